@@ -1,0 +1,2 @@
+//! photonlab: a framework for photon-mapping research.
+pub mod scene;

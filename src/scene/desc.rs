@@ -1,0 +1,152 @@
+//! A loaded scene as plain data: what every scene format (the seed dialect, the native
+//! RON format, OBJ meshes) is parsed into before any acceleration structure is built.
+//!
+//! Keeping loading separate from building means a loader can be tested on its own and a
+//! new format only has to fill this struct.
+
+use glam::{Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Where a material takes its Lambertian albedo from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Albedo {
+    /// Linear RGB albedo in 0..1.
+    Constant(Vec3),
+    /// Index into [`SceneDesc::textures`].
+    Texture(u32),
+}
+
+/// One material, as in the seed dialect's `material` block (FORMAT.md): BRDF =
+/// diffuse/π + reflective·δ(mirror), the mirror lobe made glossy when `roughness > 0`,
+/// plus one-sided emission.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MaterialDesc {
+    pub name: String,
+    pub diffuse: Albedo,
+    /// Mirror reflectance, linear RGB.
+    pub reflective: Vec3,
+    /// 0 = perfect mirror; > 0 = glossy lobe (see `material`).
+    pub roughness: f32,
+    /// Emitted radiance, linear RGB, on the front side of faces only.
+    pub emitted: Vec3,
+}
+
+impl Default for MaterialDesc {
+    fn default() -> Self {
+        MaterialDesc {
+            name: String::new(),
+            diffuse: Albedo::Constant(Vec3::splat(0.5)),
+            reflective: Vec3::ZERO,
+            roughness: 0.0,
+            emitted: Vec3::ZERO,
+        }
+    }
+}
+
+/// A decoded texture: linear RGB texels, row 0 at the **bottom** (t = 0), so that
+/// `texel(floor(s*W) mod W, floor(t*H) mod H)` is the seed's lookup.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    /// `width * height` texels, row-major from the bottom row up.
+    pub texels: Vec<Vec3>,
+}
+
+impl Texture {
+    /// Nearest-neighbour lookup with wrap (FORMAT.md): column `floor(s*W) mod W`, row
+    /// `floor(t*H) mod H` counted from the bottom.
+    pub fn lookup(&self, uv: Vec2) -> Vec3 {
+        let w = self.width.max(1) as i64;
+        let h = self.height.max(1) as i64;
+        let fx = (uv.x as f64 * w as f64).floor();
+        let fy = (uv.y as f64 * h as f64).floor();
+        // Non-finite uv (should not happen) falls back to texel 0 instead of panicking.
+        let x = if fx.is_finite() { (fx as i64).rem_euclid(w) } else { 0 };
+        let y = if fy.is_finite() { (fy as i64).rem_euclid(h) } else { 0 };
+        self.texels
+            .get((y * w + x) as usize)
+            .copied()
+            .unwrap_or(Vec3::ZERO)
+    }
+}
+
+/// A triangle. The geometric normal follows the right-hand rule of `p`:
+/// `normalize((p1 - p0) × (p2 - p1))`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TriangleDesc {
+    pub p: [Vec3; 3],
+    pub uv: [Vec2; 3],
+    pub material: u32,
+    /// Seed-dialect faces are one-sided for every ray: a ray meeting the face from behind
+    /// passes through. RON scenes may ask for two-sided faces.
+    pub two_sided: bool,
+}
+
+/// A sphere, two-sided, never emitting.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SphereDesc {
+    pub center: Vec3,
+    pub radius: f32,
+    pub material: u32,
+}
+
+/// The seed's closed thin-walled ring (tube) with a vertical axis through (center.x,
+/// center.z): outer wall of radius `r_out` (normal outward), inner wall `r_in` (normal
+/// toward the axis), top annulus at `center.y + height/2` (normal +y), bottom annulus at
+/// `center.y - height/2` (normal −y).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RingDesc {
+    pub center: Vec3,
+    pub height: f32,
+    pub r_in: f32,
+    pub r_out: f32,
+    pub material: u32,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Projection {
+    /// `fov_deg` is the full field of view across the **smaller** image dimension.
+    Perspective { fov_deg: f32 },
+    /// `size` is the width of the view across the smaller image side.
+    Orthographic { size: f32 },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraDesc {
+    pub position: Vec3,
+    pub look_at: Vec3,
+    pub up: Vec3,
+    pub projection: Projection,
+}
+
+impl Default for CameraDesc {
+    fn default() -> Self {
+        CameraDesc {
+            position: Vec3::new(0.0, 0.0, 5.0),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_deg: 30.0 },
+        }
+    }
+}
+
+/// Everything a scene file describes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneDesc {
+    /// A short name (the file stem).
+    pub name: String,
+    pub materials: Vec<MaterialDesc>,
+    pub textures: Vec<Texture>,
+    pub triangles: Vec<TriangleDesc>,
+    pub spheres: Vec<SphereDesc>,
+    pub rings: Vec<RingDesc>,
+    pub camera: CameraDesc,
+    /// Linear RGB backdrop seen by rays that miss, directly or via specular bounces. It
+    /// never lights diffuse surfaces.
+    pub background: Vec3,
+    /// Non-fatal problems found while loading (skipped degenerate faces, clamped
+    /// non-energy-conserving materials...), for the run report.
+    pub warnings: Vec<String>,
+}
