@@ -1,2 +1,21 @@
 //! photonlab: a framework for photon-mapping research.
+//!
+//! `src/` is the framework (ECS world, components, resources, scenes, geometry, BVH,
+//! sampling, film, metrics, experiments); `systems/` holds the swappable stage variants
+//! and the registry that names them.
+pub mod cli;
+pub mod ecs;
+pub mod error;
+pub mod experiment;
+pub mod film;
+pub mod geometry;
+pub mod material;
+pub mod metrics;
+pub mod render;
+pub mod run;
+pub mod sampling;
 pub mod scene;
+pub mod trace;
+
+#[path = "../systems/mod.rs"]
+pub mod systems;

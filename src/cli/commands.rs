@@ -1,0 +1,116 @@
+//! What each command does.
+use super::{Cli, Command, Common};
+use crate::experiment::{Experiment, Stages};
+use crate::run::{default_experiment, run_to_dir, RunOptions};
+use crate::trace::Tracer;
+use anyhow::{bail, Result};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// Applies the shared flags to an experiment, in the order: --shade, --set, --spp, and
+/// the direct flags (so `--shade direct --spp 8` works whichever way round).
+pub fn apply_common(exp: &mut Experiment, c: &Common) -> Result<()> {
+    if let Some(v) = &c.shade {
+        exp.set(&format!("shade={v}"))?;
+    }
+    for s in &c.set {
+        exp.set(s)?;
+    }
+    if let Some(n) = c.spp {
+        exp.set(&format!("shade.spp={n}"))?;
+    }
+    if let Some(t) = c.threads {
+        exp.threads = t;
+    }
+    if let Some(s) = c.seed {
+        exp.seed = s;
+    }
+    if let Some(sz) = &c.size {
+        if let [w, h] = sz[..] {
+            exp.set(&format!("resolution=({w},{h})"))?;
+        }
+    }
+    if let Some(r) = &c.reference {
+        exp.reference = Some(r.clone());
+    }
+    if c.no_trace {
+        exp.output.trace = false;
+    }
+    Ok(())
+}
+
+fn merged(a: &Common, b: &Common) -> Common {
+    // clap's global flags land on the subcommand's copy; keep whichever was given.
+    let mut m = b.clone();
+    m.out = b.out.clone().or(a.out.clone());
+    m.name = b.name.clone().or(a.name.clone());
+    m.threads = b.threads.or(a.threads);
+    m.seed = b.seed.or(a.seed);
+    m.size = b.size.clone().or(a.size.clone());
+    m.set = a.set.iter().chain(&b.set).cloned().collect();
+    m.reference = b.reference.clone().or(a.reference.clone());
+    m.shade = b.shade.clone().or(a.shade.clone());
+    m.spp = b.spp.or(a.spp);
+    m.no_trace = a.no_trace || b.no_trace;
+    m.quiet = a.quiet || b.quiet;
+    m
+}
+
+pub fn main_with(cli: Cli) -> Result<()> {
+    let (mut exp, common) = match &cli.command {
+        None => {
+            let mut e = default_experiment()?;
+            if e.reference.as_ref().is_some_and(|r| !r.exists()) {
+                eprintln!("note: reference image not found here; the error will not be measured");
+                e.reference = None;
+            }
+            (e, cli.common.clone())
+        }
+        Some(Command::Run { experiment, common }) => (Experiment::load(experiment)?, merged(&cli.common, common)),
+        Some(Command::Render { scene, common }) => (render_experiment(scene)?, merged(&cli.common, common)),
+        Some(Command::Stages) => {
+            print_stages();
+            return Ok(());
+        }
+    };
+    apply_common(&mut exp, &common)?;
+    if let Some(r) = &exp.reference {
+        if !r.exists() {
+            bail!("reference image {} not found", r.display());
+        }
+    }
+    let tracer = if exp.output.trace { Tracer::init() } else { None };
+    let progress = !common.quiet && std::io::stderr().is_terminal();
+    let root = common.out.clone().unwrap_or_else(|| PathBuf::from("runs"));
+    let (dir, outcome) = run_to_dir(&exp, &root, common.name.as_deref(), tracer.as_ref(), &RunOptions { progress })?;
+    if !common.quiet {
+        print!("{}", outcome.report.summary());
+    }
+    println!("wrote {}", dir.display());
+    Ok(())
+}
+
+/// `render SCENE`: the default stages on a scene file.
+fn render_experiment(scene: &Path) -> Result<Experiment> {
+    let name = scene.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned());
+    Ok(Experiment {
+        name: Some(name),
+        scene: scene.to_path_buf(),
+        resolution: (500, 500),
+        seed: 1,
+        threads: 0,
+        reference: None,
+        memory_budget_mib: None,
+        stages: Stages::default(),
+        output: Default::default(),
+    })
+}
+
+fn print_stages() {
+    let d = Stages::default();
+    println!("stage slots (set with --set SLOT=VARIANT or --set SLOT.PARAM=VALUE):");
+    for s in d.slots() {
+        let variants = Stages::variants_of(s.slot).unwrap_or(&[]);
+        println!("  {:<14} [{}] default {}{}", s.slot, variants.join(" | "), s.variant, s.params);
+    }
+}

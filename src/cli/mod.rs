@@ -1,0 +1,75 @@
+//! The `photonlab` command line.
+pub mod commands;
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "photonlab", version, about = "Photon-mapping research framework: swappable ECS stages, RON experiments, per-stage traces, error against time.",
+    long_about = "Photon-mapping research framework.\n\nWith no command, renders the embedded default experiment (Cornell box with a mirror sphere) into runs/.\nEvery run writes a new directory with image.exr, image.png, experiment.ron, report.json and trace.json (open it in https://ui.perfetto.dev or chrome://tracing).")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run an experiment file (RON).
+    Run {
+        /// The experiment file, e.g. experiments/cornell_mirror.ron.
+        experiment: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Render one scene file (seed dialect .obj, RON scene or plain OBJ) with the default
+    /// stages, overridden by flags.
+    Render {
+        /// The scene file.
+        scene: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// List the stages and their variants (what --set and experiment files accept).
+    Stages,
+}
+
+/// Flags shared by `run` and `render`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct Common {
+    /// Directory the run directory is created in.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Name of the run directory (refused if it exists).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Worker threads (0 = every core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Random seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Image size in pixels.
+    #[arg(long, num_args = 2, value_names = ["W", "H"])]
+    pub size: Option<Vec<u32>>,
+    /// Override an experiment field: PATH=VALUE (e.g. shade=direct, shade.spp=256,
+    /// resolution=(64,64)). Repeatable. See `photonlab stages` for the stage paths.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
+    /// Reference image (EXR) to measure the error against.
+    #[arg(long, value_name = "FILE.exr")]
+    pub reference: Option<PathBuf>,
+    /// Shorthand for --set shade=V.
+    #[arg(long, value_name = "V")]
+    pub shade: Option<String>,
+    /// Shorthand for --set shade.spp=N.
+    #[arg(long, value_name = "N")]
+    pub spp: Option<u32>,
+    /// Do not write trace.json.
+    #[arg(long)]
+    pub no_trace: bool,
+    /// No progress bars or summary table.
+    #[arg(long, short)]
+    pub quiet: bool,
+}

@@ -1,0 +1,60 @@
+//! Components: small plain structs, one fact each.
+use crate::geometry::{self, Ray};
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+
+/// A pixel of the film (x to the right, y down from the top row).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Pixel {
+    pub y: u32,
+    pub x: u32,
+}
+
+/// The row a pixel belongs to: shading is parallel over rows (the seed's §3.4).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Row(pub u32);
+
+/// The first camera ray of a pixel and what it hit (the camera-hits stage writes it).
+#[derive(Component, Clone, Copy, Debug)]
+pub struct Hit {
+    pub ray: Ray,
+    pub hit: Option<geometry::Hit>,
+}
+
+/// Estimated radiance of a pixel (the shading stage writes it).
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct Radiance(pub Vec3);
+
+/// A photon as cast: where it landed, where it came from, what power it carries.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Photon {
+    pub position: Vec3,
+    /// Unit direction of travel when it arrived (points into the surface).
+    pub direction: Vec3,
+    /// Power (flux) in watts per RGB channel; negative for antiphotons.
+    pub power: Vec3,
+    /// Unit geometric normal of the surface it landed on, facing the incoming photon.
+    pub normal: Vec3,
+    /// Number of bounces before it was stored (0 = direct from the light).
+    pub bounce: u8,
+}
+
+/// Marker: the photon belongs to the global map.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct Global;
+
+/// Marker: the photon belongs to the caustic map (light → specular+ → diffuse).
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct Caustic;
+
+/// Marker: the photon arrived straight from a light (bounce 0).
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct Direct;
+
+/// Marker: a shadow photon (Jensen & Christensen 1995), stored with zero power.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct ShadowPhoton;
+
+/// The light source a photon came from.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LightId(pub u16);

@@ -1,0 +1,19 @@
+//! The ECS side of a run: components, resources, the stages and the pipeline that runs
+//! them in order.
+//!
+//! One run = one `World`. Stages run one after another (each stage is a `Schedule` whose
+//! systems sit in that stage's [`Stage`] system set); heavy stages parallelise inside
+//! themselves with rayon over contiguous arrays built from the components. See README
+//! "Who owns the cores".
+pub mod builtin;
+pub mod components;
+pub mod pipeline;
+pub mod resources;
+pub mod rows;
+pub mod stage;
+
+pub use components::*;
+pub use pipeline::{Pipeline, PipelineOutput};
+pub use resources::*;
+pub use rows::{par_rows, progress_bar, RayCounters};
+pub use stage::{Off, PlanContext, Stage, StageSystem};

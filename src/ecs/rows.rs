@@ -1,0 +1,105 @@
+//! Parallel loops over rows of pixels, with thread-local counters summed at the end (no
+//! atomics or locks in the hot loop, so counts do not depend on the thread count).
+use super::resources::Counters;
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use std::ops::{Add, AddAssign};
+
+/// Per-worker counts of the work a parallel loop did.
+#[derive(Default, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RayCounters {
+    pub camera_rays: u64,
+    pub shadow_rays: u64,
+    /// Rays after the first bounce (path continuation, mirror recursion, gather rays).
+    pub secondary_rays: u64,
+    pub bvh_nodes_visited: u64,
+    pub prim_tests: u64,
+    pub gather_queries: u64,
+    pub tree_nodes_visited: u64,
+    pub photons_tested: u64,
+    /// Radiance estimates that came out negative (signed photons) and were clamped to 0.
+    pub clamped_estimates: u64,
+    /// Camera samples whose radiance came out NaN or infinite and were dropped.
+    pub nonfinite_samples: u64,
+}
+
+impl Add for RayCounters {
+    type Output = RayCounters;
+    fn add(self, o: RayCounters) -> RayCounters {
+        RayCounters {
+            camera_rays: self.camera_rays + o.camera_rays,
+            shadow_rays: self.shadow_rays + o.shadow_rays,
+            secondary_rays: self.secondary_rays + o.secondary_rays,
+            bvh_nodes_visited: self.bvh_nodes_visited + o.bvh_nodes_visited,
+            prim_tests: self.prim_tests + o.prim_tests,
+            gather_queries: self.gather_queries + o.gather_queries,
+            tree_nodes_visited: self.tree_nodes_visited + o.tree_nodes_visited,
+            photons_tested: self.photons_tested + o.photons_tested,
+            clamped_estimates: self.clamped_estimates + o.clamped_estimates,
+            nonfinite_samples: self.nonfinite_samples + o.nonfinite_samples,
+        }
+    }
+}
+
+impl AddAssign for RayCounters {
+    fn add_assign(&mut self, o: RayCounters) {
+        *self = *self + o;
+    }
+}
+
+impl RayCounters {
+    /// Adds every non-zero count to the run's named counters.
+    pub fn record(&self, c: &mut Counters) {
+        for (name, v) in [
+            ("camera_rays", self.camera_rays),
+            ("shadow_rays", self.shadow_rays),
+            ("secondary_rays", self.secondary_rays),
+            ("bvh_nodes_visited", self.bvh_nodes_visited),
+            ("bvh_prim_tests", self.prim_tests),
+            ("gather_queries", self.gather_queries),
+            ("tree_nodes_visited", self.tree_nodes_visited),
+            ("photons_tested", self.photons_tested),
+            ("clamped_estimates", self.clamped_estimates),
+            ("nonfinite_samples", self.nonfinite_samples),
+        ] {
+            if v > 0 || name == "camera_rays" || name == "shadow_rays" {
+                c.add(name, v);
+            }
+        }
+    }
+}
+
+/// Runs `f` on each row (`width` items) in parallel on the current rayon pool, one
+/// tracing span per row, and returns the summed counters.
+pub fn par_rows<T, F>(items: &mut [T], width: usize, stage: &'static str, progress: Option<&ProgressBar>, f: F) -> RayCounters
+where
+    T: Send,
+    F: Fn(usize, &mut [T], &mut RayCounters) + Sync,
+{
+    items
+        .par_chunks_mut(width.max(1))
+        .enumerate()
+        .map(|(y, row)| {
+            let _span = tracing::info_span!("row", stage, y).entered();
+            let mut c = RayCounters::default();
+            f(y, row, &mut c);
+            if let Some(p) = progress {
+                p.inc(1);
+            }
+            c
+        })
+        .reduce(RayCounters::default, |a, b| a + b)
+}
+
+/// A progress bar for a long loop of `len` steps, or `None` when progress is off.
+pub fn progress_bar(enabled: bool, len: u64, label: &'static str) -> Option<ProgressBar> {
+    if !enabled {
+        return None;
+    }
+    let pb = ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{prefix:>12} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}") {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_prefix(label);
+    Some(pb)
+}

@@ -1,0 +1,179 @@
+//! Declarative experiments: a RON file naming a scene, the variant of each stage with its
+//! parameters, an optional reference image and sweep.
+//!
+//! ```ron
+//! (
+//!     scene: "../scenes/cornell_box_reflective_sphere.obj", // relative to this file
+//!     resolution: (500, 500),
+//!     seed: 1,
+//!     threads: 0,                                           // 0 = every core
+//!     reference: "../refs/cornell_box_reflective_sphere_ref.exr",
+//!     stages: (shade: path(spp: 64)),
+//! )
+//! ```
+pub mod overrides;
+pub mod stages_macro;
+
+pub use crate::systems::registry::Stages;
+
+use crate::ecs::{Stage, StageSystem};
+use crate::error::ParseError;
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The RON dialect experiments are read with: `Some(..)` may be left out, and
+/// `variant(params)` needs no double parentheses.
+pub fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
+}
+
+/// One stage slot of an experiment, as planned.
+pub struct SlotInfo<'a> {
+    pub slot: &'static str,
+    pub stage: Stage,
+    pub variant: &'static str,
+    pub params: String,
+    pub system: &'a dyn StageSystem,
+}
+
+fn default_resolution() -> (u32, u32) {
+    (500, 500)
+}
+fn default_seed() -> u64 {
+    1
+}
+
+/// What to write besides the image.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputOptions {
+    /// PNG exposure in stops (the EXR is always linear and unscaled).
+    pub exposure: f32,
+    /// Debug pictures to write beside the render, by name (e.g. `"shadow_rays"`,
+    /// `"photons"`); each stage says which it can make.
+    pub debug: Vec<String>,
+    /// Write a Chrome trace (`trace.json`).
+    pub trace: bool,
+}
+
+impl Default for OutputOptions {
+    fn default() -> Self {
+        OutputOptions { exposure: 0.0, debug: Vec::new(), trace: true }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Name of the experiment (default: the file stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Scene file (seed dialect `.obj`, native `.ron`, or a plain OBJ), relative to the
+    /// experiment file.
+    pub scene: PathBuf,
+    #[serde(default = "default_resolution")]
+    pub resolution: (u32, u32),
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Worker threads; 0 = all cores.
+    #[serde(default)]
+    pub threads: usize,
+    /// Reference image (EXR) to measure error against, relative to the experiment file.
+    #[serde(default)]
+    pub reference: Option<PathBuf>,
+    /// Memory budget for photon maps, in MiB (casting more is refused up front).
+    #[serde(default)]
+    pub memory_budget_mib: Option<u64>,
+    #[serde(default)]
+    pub stages: Stages,
+    #[serde(default)]
+    pub output: OutputOptions,
+}
+
+impl Experiment {
+    /// Parses an experiment from RON text; `file` is used in error messages and to
+    /// resolve relative paths.
+    pub fn from_str(text: &str, file: &Path) -> Result<Experiment> {
+        let mut e: Experiment = ron_options().from_str(text).map_err(|e| {
+            ParseError::new(file, e.span.start.line, e.span.start.col, e.code.to_string())
+        })?;
+        let base = file.parent().unwrap_or(Path::new("."));
+        e.scene = resolve(base, &e.scene);
+        e.reference = e.reference.as_ref().map(|r| resolve(base, r));
+        if e.name.is_none() {
+            e.name = file.file_stem().map(|s| s.to_string_lossy().into_owned());
+        }
+        e.validate().map_err(|m| ParseError::new(file, 1, 1, m))?;
+        Ok(e)
+    }
+
+    pub fn load(path: &Path) -> Result<Experiment> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading experiment {}", path.display()))?;
+        Experiment::from_str(&text, path)
+    }
+
+    pub fn name(&self) -> &str {
+        self.name.as_deref().unwrap_or("experiment")
+    }
+
+    fn validate(&self) -> std::result::Result<(), String> {
+        let (w, h) = self.resolution;
+        if w == 0 || h == 0 || w > 16384 || h > 16384 {
+            return Err(format!("resolution ({w}, {h}) must be within 1..=16384 on each side"));
+        }
+        Ok(())
+    }
+
+    /// Applies one `--set PATH=VALUE` override.
+    pub fn set(&mut self, assignment: &str) -> Result<()> {
+        let Some((path, value)) = assignment.split_once('=') else {
+            bail!("--set expects PATH=VALUE, got `{assignment}`");
+        };
+        let (path, value) = (path.trim(), value.trim());
+        let val = || overrides::parse_value(value);
+        let num = |v: ron::Value| -> Result<u64> { Ok(v.into_rust::<u64>().with_context(|| format!("--set {path}: expected a whole number, got `{value}`"))?) };
+        match path {
+            "name" => self.name = Some(value.to_string()),
+            "scene" => self.scene = PathBuf::from(value),
+            "reference" => self.reference = Some(PathBuf::from(value)),
+            "seed" => self.seed = num(val()?)?,
+            "threads" => self.threads = num(val()?)? as usize,
+            "memory_budget_mib" => self.memory_budget_mib = Some(num(val()?)?),
+            "resolution" => {
+                self.resolution = val()?.into_rust::<(u32, u32)>().with_context(|| format!("--set resolution: expected (W, H), got `{value}`"))?
+            }
+            "output.exposure" => self.output.exposure = val()?.into_rust::<f32>().with_context(|| format!("--set output.exposure: expected a number, got `{value}`"))?,
+            "output.trace" => self.output.trace = val()?.into_rust::<bool>().with_context(|| format!("--set output.trace: expected true/false, got `{value}`"))?,
+            "output.debug" => self.output.debug = value.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
+            _ => {
+                let (slot, field) = match path.split_once('.') {
+                    Some((s, f)) => (s, Some(f)),
+                    None => (path, None),
+                };
+                if Stages::variants_of(slot).is_none() {
+                    bail!(
+                        "unknown --set path `{path}`; valid: name, scene, reference, seed, threads, resolution, memory_budget_mib, output.exposure, output.trace, output.debug, or a stage ({}) / STAGE.PARAM",
+                        Stages::SLOTS.join(", ")
+                    );
+                }
+                self.stages.set(slot, field, value)?;
+            }
+        }
+        self.validate().map_err(anyhow::Error::msg)?;
+        Ok(())
+    }
+
+    /// The experiment as RON text (what the run directory keeps as `experiment.ron`).
+    pub fn to_ron(&self) -> String {
+        let cfg = ron::ser::PrettyConfig::new().extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
+        ron::ser::to_string_pretty(self, cfg).unwrap_or_default()
+    }
+}
+
+fn resolve(base: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() { p.to_path_buf() } else { base.join(p) }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,82 @@
+//! `define_stages!`: turns the registry's list of slots and variants into the typed
+//! `Stages` struct of an experiment.
+//!
+//! For each slot it generates an enum with one newtype variant per system, named as in
+//! the experiment file (`shade: path(spp: 64)`), so that serde + ron report unknown names
+//! with the valid choices and the line and column, and `--set` can switch variants or set
+//! a parameter by name.
+
+/// See the module docs. Syntax:
+/// `slot: Enum in Stage = default_variant { variant => ParamsType, ... }, ...`
+#[macro_export]
+macro_rules! define_stages {
+    ( $( $(#[$sdoc:meta])* $slot:ident : $Enum:ident in $stage:ident = $default:ident { $( $var:ident => $Params:ty ),+ $(,)? } ),+ $(,)? ) => {
+        $(
+            $(#[$sdoc])*
+            #[allow(non_camel_case_types)]
+            #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+            pub enum $Enum { $( $var($Params), )+ }
+
+            impl Default for $Enum {
+                fn default() -> Self {
+                    $( if stringify!($var) == stringify!($default) { return $Enum::$var(<$Params>::default()); } )+
+                    unreachable!("the registry names a default variant that is not in its list")
+                }
+            }
+
+            impl $Enum {
+                pub const NAMES: &'static [&'static str] = &[$(stringify!($var)),+];
+                pub fn name(&self) -> &'static str { match self { $( $Enum::$var(_) => stringify!($var), )+ } }
+                pub fn system(&self) -> &dyn $crate::ecs::StageSystem { match self { $( $Enum::$var(p) => p, )+ } }
+                pub fn with_name(name: &str) -> Option<Self> {
+                    match name { $( stringify!($var) => Some($Enum::$var(<$Params>::default())), )+ _ => None }
+                }
+                /// The variant's parameters as RON text (for reports).
+                pub fn params_ron(&self) -> String {
+                    match self { $( $Enum::$var(p) => ron::to_string(p).unwrap_or_default(), )+ }
+                }
+                pub fn set_param(&mut self, field: &str, value: ron::Value) -> anyhow::Result<()> {
+                    match self { $( $Enum::$var(p) => *p = $crate::experiment::overrides::set_field(p, stringify!($var), field, value)?, )+ }
+                    Ok(())
+                }
+            }
+        )+
+
+        /// The chosen variant (with its parameters) of every stage slot.
+        #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct Stages { $( $(#[$sdoc])* #[serde(default)] pub $slot: $Enum, )+ }
+
+        impl Stages {
+            pub const SLOTS: &'static [&'static str] = &[$(stringify!($slot)),+];
+
+            /// Every slot with the stage it runs in and its chosen system.
+            pub fn slots(&self) -> Vec<$crate::experiment::SlotInfo<'_>> {
+                vec![ $( $crate::experiment::SlotInfo {
+                    slot: stringify!($slot),
+                    stage: $crate::ecs::Stage::$stage,
+                    variant: self.$slot.name(),
+                    params: self.$slot.params_ron(),
+                    system: self.$slot.system(),
+                }, )+ ]
+            }
+
+            /// The valid variant names of a slot.
+            pub fn variants_of(slot: &str) -> Option<&'static [&'static str]> {
+                match slot { $( stringify!($slot) => Some($Enum::NAMES), )+ _ => None }
+            }
+
+            /// `--set slot=variant`, `--set slot=variant(params...)` or
+            /// `--set slot.field=value`.
+            pub fn set(&mut self, slot: &str, field: Option<&str>, value: &str) -> anyhow::Result<()> {
+                match slot {
+                    $( stringify!($slot) => match field {
+                        Some(f) => self.$slot.set_param(f, $crate::experiment::overrides::parse_value(value)?),
+                        None => { self.$slot = $crate::experiment::overrides::parse_variant::<$Enum>(stringify!($slot), value, $Enum::NAMES, $Enum::with_name)?; Ok(()) }
+                    }, )+
+                    _ => anyhow::bail!("unknown stage `{slot}`; the stages are: {}", Self::SLOTS.join(", ")),
+                }
+            }
+        }
+    };
+}

@@ -1,0 +1,62 @@
+use super::*;
+
+fn parse(text: &str) -> Result<Experiment> {
+    Experiment::from_str(text, Path::new("exp/test.ron"))
+}
+
+#[test]
+fn parses_stages_with_params_and_resolves_paths() {
+    let e = parse("(scene: \"../scenes/a.obj\", resolution: (64, 32), stages: (shade: direct(spp: 3, shadow_samples: 2)))").unwrap();
+    assert_eq!(e.scene, Path::new("exp/../scenes/a.obj"));
+    assert_eq!(e.resolution, (64, 32));
+    assert_eq!(e.stages.shade.name(), "direct");
+    assert!(e.stages.shade.params_ron().contains("spp:3"), "{}", e.stages.shade.params_ron());
+    assert_eq!(e.name(), "test");
+    // Round trip through the RON the run directory keeps.
+    let again = Experiment::from_str(&e.to_ron(), Path::new("x.ron")).unwrap();
+    assert_eq!(again.stages.shade.params_ron(), e.stages.shade.params_ron());
+}
+
+#[test]
+fn unknown_variant_lists_choices_with_position() {
+    let err = parse("(\n  scene: \"a.obj\",\n  stages: (shade: pathh(spp: 3)),\n)").unwrap_err().to_string();
+    assert!(err.contains("test.ron:3:"), "{err}");
+    assert!(err.contains("pathh") && err.contains("direct") && err.contains("path"), "{err}");
+}
+
+#[test]
+fn unknown_stage_and_field_and_type_errors() {
+    let err = parse("(scene: \"a.obj\", stages: (shader: path(spp: 3)))").unwrap_err().to_string();
+    assert!(err.contains("shader") && err.contains("shade") && err.contains(":1:"), "{err}");
+    let err = parse("(scene: \"a.obj\", stages: (shade: path(spq: 3)))").unwrap_err().to_string();
+    assert!(err.contains("spq") && err.contains("spp"), "{err}");
+    let err = parse("(scene: \"a.obj\", stages: (shade: path(spp: \"many\")))").unwrap_err().to_string();
+    assert!(err.contains(":1:"), "{err}");
+    let err = parse("(scene: \"a.obj\", colour: 3)").unwrap_err().to_string();
+    assert!(err.contains("colour") && err.contains("resolution"), "{err}");
+    let err = parse("(scene: \"a.obj\", resolution: (0, 10))").unwrap_err().to_string();
+    assert!(err.contains("resolution"), "{err}");
+}
+
+#[test]
+fn set_overrides() {
+    let mut e = parse("(scene: \"a.obj\")").unwrap();
+    e.set("shade.spp=7").unwrap();
+    assert!(e.stages.shade.params_ron().contains("spp:7"));
+    e.set("shade=direct").unwrap();
+    assert_eq!(e.stages.shade.name(), "direct");
+    e.set("shade=direct(shadow_samples: 9)").unwrap();
+    assert!(e.stages.shade.params_ron().contains("shadow_samples:9"));
+    e.set("resolution=(8, 4)").unwrap();
+    assert_eq!(e.resolution, (8, 4));
+    e.set("seed=42").unwrap();
+    assert_eq!(e.seed, 42);
+    let err = e.set("shade=bogus").unwrap_err().to_string();
+    assert!(err.contains("bogus") && err.contains("path"), "{err}");
+    let err = e.set("shade.nope=1").unwrap_err().to_string();
+    assert!(err.contains("nope") && err.contains("shadow_samples"), "{err}");
+    let err = e.set("shadee.spp=1").unwrap_err().to_string();
+    assert!(err.contains("shadee") && err.contains("camera_hits"), "{err}");
+    assert!(e.set("seed=abc").is_err());
+    assert!(e.set("noequals").is_err());
+}

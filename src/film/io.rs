@@ -1,0 +1,75 @@
+//! EXR (linear, f32) and PNG (sRGB, exposure, clamp) output; EXR input for references.
+//! Files are written to a temporary name and renamed, so an interrupted run never leaves
+//! a half-written image under the final name.
+use super::{linear_to_srgb, Film};
+use anyhow::{Context, Result};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+
+fn tmp_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// Writes `bytes_writer` to a temporary file next to `path`, then renames it into place.
+pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let tmp = tmp_path(path);
+    write(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+}
+
+pub fn write_exr(film: &Film, path: &Path) -> Result<()> {
+    let data: Vec<f32> = film.pixels.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+    let img = image::Rgb32FImage::from_raw(film.width, film.height, data).context("image buffer size")?;
+    write_atomically(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::OpenExr)?;
+        Ok(())
+    })
+}
+
+/// sRGB PNG of `film · 2^exposure`, clamped to [0, 1]; NaN shows as magenta so it is seen.
+pub fn write_png(film: &Film, path: &Path, exposure: f32) -> Result<()> {
+    let scale = exposure.exp2();
+    let img = image::RgbImage::from_fn(film.width, film.height, |x, y| {
+        let p = film.get(x, y);
+        if !p.is_finite() {
+            return image::Rgb([255, 0, 255]);
+        }
+        let q = (p * scale).clamp(Vec3::ZERO, Vec3::ONE);
+        image::Rgb([q.x, q.y, q.z].map(|c| (linear_to_srgb(c) * 255.0 + 0.5) as u8))
+    });
+    write_atomically(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::Png)?;
+        Ok(())
+    })
+}
+
+pub fn read_exr(path: &Path) -> Result<Film> {
+    let img = image::open(path).with_context(|| format!("reading image {}", path.display()))?.to_rgb32f();
+    let (w, h) = img.dimensions();
+    let pixels = img.pixels().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+    Ok(Film { width: w, height: h, pixels })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exr_round_trip_is_exact() {
+        let dir = std::env::temp_dir().join(format!("photonlab-exr-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut f = Film::new(3, 2);
+        for (i, p) in f.pixels.iter_mut().enumerate() {
+            *p = Vec3::new(i as f32 * 0.37, 1e-3 * i as f32, 12.5);
+        }
+        let path = dir.join("a.exr");
+        write_exr(&f, &path).unwrap();
+        assert_eq!(read_exr(&path).unwrap(), f);
+        assert!(!tmp_path(&path).exists());
+        write_png(&f, &dir.join("a.png"), 0.0).unwrap();
+        assert!(dir.join("a.png").exists());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -1,0 +1,5 @@
+//! Error metrics against a reference image, and run counters.
+pub mod error;
+pub mod report;
+
+pub use error::{compare, ErrorMetrics};

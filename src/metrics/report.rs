@@ -1,0 +1,94 @@
+//! `report.json`: what a run did, how long each stage took, what it counted and how far
+//! the image is from the reference. Scripts read it: the keys named in the README are
+//! stable.
+use crate::ecs::pipeline::{Skipped, StageTiming};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ImageStats {
+    pub mean_rgb: [f64; 3],
+    pub nan_pixels: usize,
+    pub inf_pixels: usize,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ErrorReport {
+    pub reference: String,
+    pub rmse: f64,
+    pub relmse: f64,
+    pub mean_abs_pct: [f64; 3],
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PlannedSlot {
+    pub slot: String,
+    pub stage: String,
+    pub variant: String,
+    pub params: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StageRow {
+    pub stage: String,
+    pub system: String,
+    pub seconds: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SkipRow {
+    pub stage: String,
+    pub system: String,
+    pub reason: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Report {
+    pub experiment: String,
+    pub scene: String,
+    pub seed: u64,
+    pub threads: usize,
+    pub resolution: [u32; 2],
+    /// Scene loading and BVH build, before the stages.
+    pub load_seconds: f64,
+    pub stages: Vec<StageRow>,
+    pub skipped: Vec<SkipRow>,
+    pub plan: Vec<PlannedSlot>,
+    pub counters: BTreeMap<String, u64>,
+    pub memory_bytes: BTreeMap<String, u64>,
+    /// Load + every stage (excluding writing the output files).
+    pub total_seconds: f64,
+    pub image: ImageStats,
+    pub error: Option<ErrorReport>,
+    pub warnings: Vec<String>,
+    pub notes: Vec<String>,
+}
+
+impl Report {
+    pub fn stage_rows(timings: &[StageTiming]) -> Vec<StageRow> {
+        timings.iter().map(|t| StageRow { stage: t.stage.to_string(), system: t.system.clone(), seconds: t.seconds }).collect()
+    }
+    pub fn skip_rows(skipped: &[Skipped]) -> Vec<SkipRow> {
+        skipped.iter().map(|s| SkipRow { stage: s.stage.clone(), system: s.system.clone(), reason: s.reason.clone() }).collect()
+    }
+
+    /// A short table for the terminal.
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        s.push_str(&format!("{:<16} {:<24} {:>10}\n", "stage", "system", "seconds"));
+        s.push_str(&format!("{:<16} {:<24} {:>10.3}\n", "load", "scene+bvh", self.load_seconds));
+        for r in &self.stages {
+            s.push_str(&format!("{:<16} {:<24} {:>10.3}\n", r.stage, r.system, r.seconds));
+        }
+        s.push_str(&format!("{:<16} {:<24} {:>10.3}\n", "total", "", self.total_seconds));
+        for k in &self.skipped {
+            s.push_str(&format!("skipped {} ({}): {}\n", k.stage, k.system, k.reason));
+        }
+        if let Some(e) = &self.error {
+            s.push_str(&format!("error vs {}: RMSE {:.5}  relMSE {:.5}\n", e.reference, e.rmse, e.relmse));
+        }
+        let m = self.image.mean_rgb;
+        s.push_str(&format!("image mean ({:.4}, {:.4}, {:.4}), NaN pixels {}, Inf pixels {}\n", m[0], m[1], m[2], self.image.nan_pixels, self.image.inf_pixels));
+        s
+    }
+}

@@ -1,0 +1,98 @@
+//! Direct illumination from the area lights by next-event estimation (shadow rays).
+use crate::ecs::RayCounters;
+use crate::geometry::{offset_ray_origin, Ray};
+use crate::material::{Bsdf, LightSample};
+use crate::sampling::{power_heuristic, Rng};
+use crate::scene::Scene;
+use glam::Vec3;
+use std::f32::consts::FRAC_1_PI;
+
+/// A light sample seen from `p` with normal `n`: direction, distance, cosines.
+pub struct LightPath {
+    pub wi: Vec3,
+    pub dist: f32,
+    pub cos_surface: f32,
+    pub cos_light: f32,
+}
+
+/// Geometry between `p` and a light sample; `None` if the light faces away (one-sided
+/// emitters) or lies below the surface.
+pub fn light_path(p: Vec3, n: Vec3, ls: &LightSample) -> Option<LightPath> {
+    let d = ls.p - p;
+    let dist2 = d.length_squared();
+    if !(dist2 > 0.0) || !dist2.is_finite() {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let wi = d / dist;
+    let cos_surface = n.dot(wi);
+    let cos_light = -ls.n.dot(wi);
+    if cos_surface <= 0.0 || cos_light <= 0.0 {
+        return None;
+    }
+    Some(LightPath { wi, dist, cos_surface, cos_light })
+}
+
+/// Is the segment from surface point `p` (normal `n`) to light point `ls` unblocked?
+pub fn visible(scene: &Scene, p: Vec3, n: Vec3, ls: &LightSample, c: &mut RayCounters) -> bool {
+    let o = offset_ray_origin(p, n);
+    let target = offset_ray_origin(ls.p, ls.n);
+    let d = target - o;
+    let len = d.length();
+    if !(len > 0.0) || !len.is_finite() {
+        return false;
+    }
+    c.shadow_rays += 1;
+    let mut st = Default::default();
+    // The light's own face is one-sided and we aim at its front, so stopping just short
+    // of the (offset) target never counts the light itself as an occluder.
+    let occluded = scene.bvh.any_hit(&Ray::new(o, d / len), len * (1.0 - 1e-4), &mut st);
+    c.bvh_nodes_visited += st.nodes_visited;
+    c.prim_tests += st.prim_tests;
+    !occluded
+}
+
+/// Unoccluded direct light at `p` from light `ls` through the diffuse lobe, divided by
+/// the sample's area pdf: f_d · Le · cos θs · cos θl / (r² · pdf_A).
+pub fn light_contribution(bsdf: &Bsdf, lp: &LightPath, ls: &LightSample) -> Vec3 {
+    bsdf.f_diffuse() * ls.le * (lp.cos_surface * lp.cos_light / (lp.dist * lp.dist * ls.pdf_area))
+}
+
+/// Direct light at a diffuse point with `n` shadow samples stratified over the lights
+/// (light choice and position share one stratified number; see `Lights::choose`).
+/// Only the diffuse lobe is lit this way; mirror and glossy lobes are followed by the
+/// shading variant itself.
+pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+    if !bsdf.has_diffuse() || scene.lights.is_empty() || samples == 0 {
+        return Vec3::ZERO;
+    }
+    let mut sum = Vec3::ZERO;
+    for i in 0..samples {
+        let u_sel = (i as f32 + rng.f32()) / samples as f32;
+        let Some(ls) = scene.lights.sample(u_sel.min(0.999_999_94), rng.vec2()) else { continue };
+        let Some(lp) = light_path(p, n, &ls) else { continue };
+        if visible(scene, p, n, &ls, c) {
+            sum += light_contribution(bsdf, &lp, &ls);
+        }
+    }
+    sum / samples as f32
+}
+
+/// One light sample weighted by the power heuristic against BSDF sampling of the
+/// diffuse lobe (Veach 1997 §9.2), for the path tracer. `pd` is the probability the
+/// BSDF sampler picks the diffuse lobe.
+pub fn direct_light_mis(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+    if !bsdf.has_diffuse() || scene.lights.is_empty() {
+        return Vec3::ZERO;
+    }
+    let u_sel = rng.f32();
+    let u = rng.vec2();
+    let Some(ls) = scene.lights.sample(u_sel, u) else { return Vec3::ZERO };
+    let Some(lp) = light_path(p, n, &ls) else { return Vec3::ZERO };
+    if !visible(scene, p, n, &ls, c) {
+        return Vec3::ZERO;
+    }
+    let pdf_light = ls.pdf_area * lp.dist * lp.dist / lp.cos_light;
+    let pdf_bsdf = bsdf.diffuse_probability() * lp.cos_surface * FRAC_1_PI;
+    light_contribution(bsdf, &lp, &ls) * power_heuristic(pdf_light, pdf_bsdf)
+}

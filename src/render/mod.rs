@@ -1,0 +1,10 @@
+//! Light-transport building blocks shared by the shading variants: camera samples,
+//! next-event estimation, the per-pixel sample loop.
+pub mod direct_light;
+pub mod photon_lookup;
+pub mod photon_maps;
+pub mod photon_trace;
+pub mod pixel_loop;
+
+pub use direct_light::{direct_light, direct_light_mis};
+pub use pixel_loop::{camera_sample, shade_pixels, PixelSample};

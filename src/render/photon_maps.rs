@@ -1,0 +1,169 @@
+//! The shading-time photon maps and density estimation over them (Jensen 2001, ch. 7).
+//!
+//! The photon-tree stage turns the `Photon` entities of each map into a compact tree
+//! (a [`PhotonTree`] in tree order); the shading stage reads the trees through a
+//! [`Gatherer`] chosen by the `gather` slot.
+use crate::ecs::{Caustic, Counters, Direct, Global, LightId, MemoryUsage, Photon, RayCounters, ShadowPhoton};
+use crate::photon_map::{GatherScratch, Gathered, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use std::f32::consts::FRAC_1_PI;
+use std::sync::Arc;
+
+/// A photon-gathering method (the `gather` slot's variants implement it).
+pub trait Gatherer: Send + Sync {
+    fn gather<'s>(&self, tree: &dyn PhotonTree, q: Vec3, filter: &PhotonFilter, scratch: &'s mut GatherScratch, stats: &mut QueryStats) -> Gathered<'s>;
+}
+
+/// The gather method of this run.
+#[derive(Resource, Clone)]
+pub struct GatherRes(pub Arc<dyn Gatherer>);
+
+/// Builds a tree from a map's photons (the `photon_tree` slot's variants provide it).
+#[derive(Resource, Clone)]
+pub struct TreeBuilder(pub Arc<dyn Fn(Vec<MapPhoton>) -> Box<dyn PhotonTree> + Send + Sync>);
+
+/// The built maps. `None`: the map was not made.
+#[derive(Resource, Default, Clone)]
+pub struct PhotonMaps {
+    pub global: Option<Arc<dyn PhotonTree>>,
+    pub caustic: Option<Arc<dyn PhotonTree>>,
+    /// Number of photons emitted for each map (the estimate's powers already include 1/N).
+    pub global_emitted: u64,
+    pub caustic_emitted: u64,
+}
+
+/// Smoothing kernel of the density estimate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kernel {
+    /// Constant weight over the disc: Σ Φ / (π r²) (Jensen 2001, eq. 7.6).
+    #[default]
+    Box,
+    /// Jensen's cone filter with k = 1: w = 1 − d/r, normalised by 1 − 2/3 (eq. 7.7–7.8).
+    Cone,
+    /// Epanechnikov: w = 1 − d²/r², normalised by 1/2 (Silverman 1986).
+    Epanechnikov,
+}
+
+impl Kernel {
+    #[inline]
+    fn weight(self, d2: f32, r2: f32) -> f32 {
+        match self {
+            Kernel::Box => 1.0,
+            Kernel::Cone => (1.0 - (d2 / r2).sqrt()).max(0.0),
+            Kernel::Epanechnikov => (1.0 - d2 / r2).max(0.0),
+        }
+    }
+    #[inline]
+    fn normalisation(self) -> f32 {
+        match self {
+            Kernel::Box => 1.0,
+            Kernel::Cone => 1.0 / 3.0,
+            Kernel::Epanechnikov => 0.5,
+        }
+    }
+}
+
+/// Photon flag bits the shading stage filters on.
+pub mod flags {
+    pub use crate::photon_map::MapPhoton as P;
+    pub const CAUSTIC: u8 = P::FLAG_CAUSTIC;
+    pub const DIRECT: u8 = P::FLAG_DIRECT;
+    pub const SHADOW: u8 = P::FLAG_SHADOW;
+    pub const ANTI: u8 = P::FLAG_ANTI;
+}
+
+/// Reflected radiance at a diffuse point from one map: f_d · Σ_p Φ_p w_p / (c π r²).
+/// `n` faces the viewer; photons on other surfaces (normal test) and photons not matching
+/// `base` are ignored. Signed photons are summed as they are (clamping is the caller's
+/// job, at the very end).
+#[allow(clippy::too_many_arguments)]
+pub fn radiance_estimate(
+    tree: &dyn PhotonTree,
+    gatherer: &dyn Gatherer,
+    p: Vec3,
+    n: Vec3,
+    kd: Vec3,
+    base: PhotonFilter,
+    kernel: Kernel,
+    scratch: &mut GatherScratch,
+    c: &mut RayCounters,
+) -> Vec3 {
+    if kd.max_element() <= 0.0 || tree.photons().is_empty() {
+        return Vec3::ZERO;
+    }
+    let filter = base.with_normal(n, PhotonFilter::DEFAULT_MIN_COS);
+    let mut st = QueryStats::default();
+    let g = gatherer.gather(tree, p, &filter, scratch, &mut st);
+    c.gather_queries += 1;
+    c.tree_nodes_visited += st.nodes_visited;
+    c.photons_tested += st.photons_tested;
+    if g.is_empty() || !(g.r2 > 0.0) || !g.r2.is_finite() {
+        return Vec3::ZERO;
+    }
+    let photons = tree.photons();
+    let mut sum = Vec3::ZERO;
+    for nb in g.photons {
+        let ph = &photons[nb.index as usize];
+        sum += ph.power() * kernel.weight(nb.dist2, g.r2);
+    }
+    kd * FRAC_1_PI * sum / (kernel.normalisation() * std::f32::consts::PI * g.r2)
+}
+
+/// The photon-tree stage's system: copies each map's photon components into compact
+/// map photons, builds the chosen tree over them, and despawns the entities (the tree
+/// now holds the data; this keeps peak memory per photon low).
+pub fn build_photon_maps(world: &mut World) {
+    let Some(builder) = world.get_resource::<TreeBuilder>().cloned() else { return };
+    let global = collect::<Global>(world, 0);
+    let caustic = collect::<Caustic>(world, flags::CAUSTIC);
+    let (ng, nc) = (global.len(), caustic.len());
+    let mut maps = world.remove_resource::<PhotonMaps>().unwrap_or_default();
+    let mut mem = 0u64;
+    let mut build = |v: Vec<MapPhoton>, name: &str| -> Option<Arc<dyn PhotonTree>> {
+        if v.is_empty() {
+            return None;
+        }
+        let _span = tracing::info_span!("build_tree", map = name, photons = v.len()).entered();
+        let t: Arc<dyn PhotonTree> = Arc::from((builder.0)(v));
+        mem += t.memory_bytes() as u64;
+        Some(t)
+    };
+    maps.global = build(global, "global");
+    maps.caustic = build(caustic, "caustic");
+    let (gm, cm) = (maps.global.as_ref().map_or(0, |t| t.memory_bytes()), maps.caustic.as_ref().map_or(0, |t| t.memory_bytes()));
+    world.insert_resource(maps);
+    let mut q = world.query_filtered::<Entity, With<Photon>>();
+    let ents: Vec<Entity> = q.iter(world).collect();
+    for e in ents {
+        world.despawn(e);
+    }
+    let mut memory = world.resource_mut::<MemoryUsage>();
+    memory.set("photon_map_global", gm as u64);
+    memory.set("photon_map_caustic", cm as u64);
+    memory.set("photon_maps", mem);
+    let mut counters = world.resource_mut::<Counters>();
+    counters.add("tree_photons_global", ng as u64);
+    counters.add("tree_photons_caustic", nc as u64);
+}
+
+fn collect<M: Component>(world: &mut World, extra: u8) -> Vec<MapPhoton> {
+    let mut q = world.query_filtered::<(&Photon, Option<&LightId>, Has<Direct>, Has<ShadowPhoton>), With<M>>();
+    q.iter(world)
+        .map(|(p, l, direct, shadow)| {
+            let mut f = extra;
+            if direct {
+                f |= flags::DIRECT;
+            }
+            if shadow {
+                f |= flags::SHADOW;
+            }
+            if p.power.min_element() < 0.0 {
+                f |= flags::ANTI;
+            }
+            MapPhoton::new(p.position, p.direction, p.normal, p.power, f, l.map_or(0, |l| l.0), p.bounce)
+        })
+        .collect()
+}

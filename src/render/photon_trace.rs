@@ -1,0 +1,155 @@
+//! Tracing one photon path from the lights (Jensen 2001, §5.1–5.2): emission by power,
+//! Russian roulette on the surface reflectance so stored power stays unbiased (§5.2.2).
+use crate::ecs::RayCounters;
+use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
+use crate::sampling::{cosine_hemisphere, Frame, Rng};
+use crate::scene::Scene;
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// Which photons a pass keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PassKind {
+    /// The global map: photons that made at least one diffuse bounce (and, if asked,
+    /// direct photons). Pure specular paths (L S+ D) are kept too when no caustic map is
+    /// made, so their light is not lost.
+    Global { store_direct: bool, keep_caustic_paths: bool },
+    /// The caustic map: L S+ D paths only, ending at their first diffuse surface.
+    Caustic,
+}
+
+/// A photon landing on a diffuse surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Landing {
+    pub position: Vec3,
+    /// Direction of travel (into the surface).
+    pub direction: Vec3,
+    pub power: Vec3,
+    /// Geometric normal facing the incoming photon.
+    pub normal: Vec3,
+    pub bounce: u8,
+    pub light: u16,
+    /// The path so far was purely specular (L S* D).
+    pub specular_path: bool,
+}
+
+/// An emitted photon ray with its power, before any hit.
+pub struct Emission {
+    pub ray: Ray,
+    pub power: Vec3,
+    pub light: u16,
+}
+
+/// Emits photon `i` of `n`: light chosen by power, point uniform by area, direction
+/// cosine-distributed about the (one-sided) emitter normal. Power Φ = Le·π·A / (p_sel·n).
+pub fn emit(scene: &Scene, n: u64, rng: &mut Rng) -> Option<Emission> {
+    let (tri, _) = scene.lights.choose(rng.f32())?;
+    let t = &scene.lights.tris[tri];
+    let (b0, b1) = crate::sampling::uniform_triangle(rng.vec2());
+    let p = t.p0 + t.e1 * b1 + t.e2 * (1.0 - b0 - b1);
+    let d = Frame::from_normal(t.n).to_world(cosine_hemisphere(rng.vec2())).normalize_or(t.n);
+    let p_sel = scene.lights.select_pdf(tri);
+    if !(p_sel > 0.0) {
+        return None;
+    }
+    let power = t.le * (PI * t.area / (p_sel * n as f32));
+    Some(Emission { ray: Ray::new(offset_ray_origin(p, t.n), d), power, light: t.light_id })
+}
+
+/// Traces one photon path, calling `store` for each landing the pass keeps.
+pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounces: u32, rng: &mut Rng, c: &mut RayCounters, store: &mut impl FnMut(Landing)) {
+    let Emission { mut ray, mut power, light } = emission;
+    let mut specular_path = true;
+    for bounce in 0..=max_bounces {
+        let mut st = TraversalStats::default();
+        let hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+        c.secondary_rays += 1;
+        c.bvh_nodes_visited += st.nodes_visited;
+        c.prim_tests += st.prim_tests;
+        let Some(h) = hit else { return };
+        let bsdf = scene.bsdf(&h);
+        if bsdf.has_diffuse() {
+            let landing = Landing { position: h.p, direction: ray.d, power, normal: h.ng, bounce: bounce.min(255) as u8, light, specular_path };
+            match kind {
+                PassKind::Caustic => {
+                    // The diffuse part of the surface receives the caustic; a specular
+                    // part may still carry the photon on (chosen by roulette below).
+                    if bounce > 0 && specular_path {
+                        store(landing);
+                    }
+                }
+                PassKind::Global { store_direct, keep_caustic_paths } => {
+                    let keep = if bounce == 0 { store_direct } else { !specular_path || keep_caustic_paths };
+                    if keep {
+                        store(landing);
+                    }
+                }
+            }
+        }
+        if bounce == max_bounces {
+            return;
+        }
+        // Russian roulette on the mean reflectance of each lobe (Jensen 2001 §5.2.2):
+        // survive into a lobe with probability P, scale power by reflectance / P.
+        let pd = bsdf.kd.element_sum() / 3.0;
+        let ps = bsdf.ks.element_sum() / 3.0;
+        let total = pd + ps;
+        let (pd, ps) = if total > 1.0 { (pd / total, ps / total) } else { (pd, ps) };
+        let u = rng.f32();
+        let wo = -ray.d;
+        let scattered = if u < pd {
+            if matches!(kind, PassKind::Caustic) {
+                return; // caustic paths end at their first diffuse bounce
+            }
+            let wi = Frame::from_normal(h.ng).to_world(cosine_hemisphere(rng.vec2())).normalize_or(h.ng);
+            specular_path = false;
+            Some((wi, bsdf.kd / pd))
+        } else if u < pd + ps {
+            let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
+            // The specular-only BSDF picks its lobe with probability 1, so `weight` is
+            // its reflectance-weighted throughput; the roulette probability replaces the
+            // lobe's own mean reflectance.
+            spec.sample(wo, h.ng, 0.5, rng.vec2()).map(|s| (s.wi, s.weight / ps))
+        } else {
+            None
+        };
+        let Some((wi, scale)) = scattered else { return };
+        power *= scale;
+        if !(power.max_element() > 0.0) || !power.is_finite() {
+            return;
+        }
+        ray = Ray::new(offset_ray_origin(h.p, h.ng), wi);
+    }
+}
+
+/// Casts `n` photons of one pass in parallel on the current rayon pool. Photon `i` uses
+/// its own random stream, and the landings come back in photon order, so the result is
+/// the same for any thread count.
+pub fn cast_pass(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32) -> (Vec<Landing>, RayCounters) {
+    use rayon::prelude::*;
+    const CHUNK: u64 = 8192;
+    let chunks = n.div_ceil(CHUNK);
+    let parts: Vec<(Vec<Landing>, RayCounters)> = (0..chunks)
+        .into_par_iter()
+        .map(|ci| {
+            let _span = tracing::info_span!("photon_chunk", map, chunk = ci).entered();
+            let mut out = Vec::with_capacity(CHUNK as usize * 2);
+            let mut c = RayCounters::default();
+            for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
+                let mut rng = Rng::new(seed, crate::sampling::StreamKey::Photon { map, pass: 0, index: i });
+                if let Some(e) = emit(scene, n, &mut rng) {
+                    trace_photon(scene, e, kind, max_bounces, &mut rng, &mut c, &mut |l| out.push(l));
+                }
+            }
+            (out, c)
+        })
+        .collect();
+    let total: usize = parts.iter().map(|p| p.0.len()).sum();
+    let mut all = Vec::with_capacity(total);
+    let mut counters = RayCounters::default();
+    for (v, c) in parts {
+        all.extend(v);
+        counters += c;
+    }
+    (all, counters)
+}

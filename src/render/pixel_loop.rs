@@ -1,0 +1,76 @@
+//! The per-pixel sample loop every shading variant shares: pixels in parallel by row,
+//! `spp` jittered camera samples each (sample 0 reuses the camera-hits stage's `Hit`),
+//! box-filtered into `Radiance`.
+use crate::ecs::{par_rows, Hit, Pixel, Radiance, RayCounters, RunSettings};
+use crate::geometry::{self, Ray};
+use crate::sampling::{Rng, StreamKey};
+use crate::scene::{Camera, Scene};
+use bevy_ecs::prelude::*;
+use glam::{Vec2, Vec3};
+use indicatif::ProgressBar;
+
+/// The random stream of sample `s` of pixel `index`, and the sub-pixel jitter drawn
+/// first from it (camera hits and shading agree on this).
+pub fn camera_sample(seed: u64, index: u64, s: u32) -> (Rng, Vec2) {
+    let mut rng = Rng::new(seed, StreamKey::Pixel { index, sample: s as u64 });
+    let jitter = rng.vec2();
+    (rng, jitter)
+}
+
+/// What a shading function gets for one camera sample.
+pub struct PixelSample<'a> {
+    pub pixel: Pixel,
+    pub ray: Ray,
+    pub hit: Option<&'a geometry::Hit>,
+    pub sample: u32,
+}
+
+/// Shades every pixel: `f` returns the radiance of one camera sample.
+pub fn shade_pixels<F>(
+    mut q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    scene: &Scene,
+    settings: &RunSettings,
+    spp: u32,
+    progress: Option<&ProgressBar>,
+    f: F,
+) -> RayCounters
+where
+    F: Fn(&PixelSample, &mut Rng, &mut RayCounters) -> Vec3 + Sync,
+{
+    let mut items: Vec<(&Pixel, &Hit, Mut<Radiance>)> = q.iter_mut().collect();
+    if !items.windows(2).all(|w| w[0].0 <= w[1].0) {
+        items.sort_unstable_by_key(|i| *i.0);
+    }
+    let camera = Camera::new(&scene.camera, settings.width, settings.height);
+    let spp = spp.max(1);
+    let width = settings.width as usize;
+    par_rows(&mut items, width, "shade", progress, |_, row, c| {
+        for (pixel, hit, radiance) in row.iter_mut() {
+            let index = pixel.y as u64 * settings.width as u64 + pixel.x as u64;
+            let mut sum = Vec3::ZERO;
+            for s in 0..spp {
+                let (mut rng, jitter) = camera_sample(settings.seed, index, s);
+                let traced;
+                let (ray, h) = if s == 0 {
+                    (hit.ray, hit.hit.as_ref())
+                } else {
+                    let ray = camera.generate_ray(pixel.x, pixel.y, jitter);
+                    c.camera_rays += 1;
+                    let mut st = geometry::TraversalStats::default();
+                    traced = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+                    c.bvh_nodes_visited += st.nodes_visited;
+                    c.prim_tests += st.prim_tests;
+                    (ray, traced.as_ref())
+                };
+                let l = f(&PixelSample { pixel: **pixel, ray, hit: h, sample: s }, &mut rng, c);
+                // A non-finite sample would poison the pixel: it is dropped (and counted).
+                if l.is_finite() {
+                    sum += l;
+                } else {
+                    c.nonfinite_samples += 1;
+                }
+            }
+            radiance.0 = sum / spp as f32;
+        }
+    })
+}

@@ -1,0 +1,220 @@
+//! Running an experiment: load the scene, plan the stages, run them on a rayon pool of the
+//! requested size, measure the image against the reference, write the run directory.
+use crate::ecs::builtin::{assemble_film, spawn_pixels};
+use crate::ecs::{Counters, DebugImages, DebugRequests, FilmRes, MemoryUsage, Notes, Pipeline, PlanContext, RunSettings, SceneRes, Stage};
+use crate::experiment::Experiment;
+use crate::film::{self, Film};
+use crate::metrics::report::{ErrorReport, ImageStats, PlannedSlot, Report};
+use crate::metrics::compare;
+use crate::scene::Scene;
+use crate::trace::Tracer;
+use anyhow::{bail, Context, Result};
+use bevy_ecs::prelude::{IntoScheduleConfigs, World};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The default experiment `cargo run --release` renders, embedded so it runs anywhere.
+pub const DEFAULT_EXPERIMENT: &str = include_str!("../experiments/default.ron");
+const EMBEDDED_SCENES: &[(&str, &str)] = &[("cornell_box_reflective_sphere.obj", include_str!("../scenes/cornell_box_reflective_sphere.obj"))];
+
+/// The embedded default experiment, its paths relative to the working directory.
+pub fn default_experiment() -> Result<Experiment> {
+    Experiment::from_str(DEFAULT_EXPERIMENT, Path::new("experiments/default.ron"))
+}
+
+/// Loads and builds the experiment's scene (falling back to the embedded copy of a
+/// shipped scene when the file is not on disk). Returns the scene and the seconds taken.
+pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
+    let t0 = Instant::now();
+    let path = &exp.scene;
+    let desc = if path.exists() {
+        crate::scene::load::load_scene(path)?
+    } else if let Some((_, text)) = EMBEDDED_SCENES.iter().find(|(n, _)| path.file_name().is_some_and(|f| f == *n)) {
+        crate::scene::seed::parse_seed(text, path, Path::new("."))?
+    } else {
+        bail!("scene file {} not found", path.display());
+    };
+    let scene = Scene::build(desc);
+    Ok((Arc::new(scene), t0.elapsed().as_secs_f64()))
+}
+
+/// How to run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Show progress bars.
+    pub progress: bool,
+}
+
+/// What a run produced.
+pub struct RunOutcome {
+    pub film: Film,
+    pub report: Report,
+    pub debug_images: Vec<(String, Film)>,
+}
+
+pub fn resolve_threads(requested: usize) -> usize {
+    if requested > 0 { requested } else { std::thread::available_parallelism().map_or(1, |n| n.get()) }
+}
+
+/// Builds the plan: the framework's setup/output systems plus every slot's chosen
+/// variant, minus those the scene or experiment does not need (listed with reasons).
+pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipeline {
+    let mut world = World::new();
+    world.insert_resource(SceneRes(scene.clone()));
+    world.insert_resource(settings);
+    world.init_resource::<Counters>();
+    world.init_resource::<MemoryUsage>();
+    world.init_resource::<DebugImages>();
+    world.init_resource::<Notes>();
+    world.insert_resource(DebugRequests(exp.output.debug.clone()));
+    world.resource_mut::<MemoryUsage>().set("bvh", scene.bvh.memory_bytes() as u64);
+    let mut p = Pipeline::new(world);
+    p.schedule(Stage::Setup, "pixels").1.add_systems(spawn_pixels.in_set(Stage::Setup));
+    let slots = exp.stages.slots();
+    let chosen: Vec<(&'static str, &'static str)> = slots.iter().map(|s| (s.slot, s.variant)).collect();
+    let ctx = PlanContext { scene: &scene, chosen: &chosen };
+    for s in &slots {
+        if s.variant == "off" {
+            p.skip(s.slot, s.variant, "turned off in the experiment".into());
+            continue;
+        }
+        if let Some(reason) = s.system.skip_reason(&ctx) {
+            p.skip(s.slot, s.variant, reason);
+            continue;
+        }
+        for (what, reason) in s.system.partial_skips(&ctx) {
+            p.skip(s.slot, &what, reason);
+        }
+        let (world, schedule) = p.schedule(s.stage, s.variant);
+        s.system.install(world, schedule);
+    }
+    p.schedule(Stage::Output, "film").1.add_systems(assemble_film.in_set(Stage::Output));
+    p
+}
+
+/// Runs an experiment in memory (no files): what tests and sweeps call.
+pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &RunOptions) -> Result<RunOutcome> {
+    let threads = resolve_threads(exp.threads);
+    let settings = RunSettings {
+        width: exp.resolution.0,
+        height: exp.resolution.1,
+        seed: exp.seed,
+        threads,
+        memory_budget_bytes: exp.memory_budget_mib.map_or(16 << 30, |m| m << 20),
+        progress: opts.progress,
+    };
+    let slots = exp.stages.slots();
+    let plan_rows: Vec<PlannedSlot> =
+        slots.iter().map(|s| PlannedSlot { slot: s.slot.into(), stage: s.stage.name().into(), variant: s.variant.into(), params: s.params.clone() }).collect();
+    let mut pipeline = plan(exp, scene.clone(), settings);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("photonlab-worker-{i}"))
+        .build()
+        .context("starting the worker threads")?;
+    let out = pool.install(|| pipeline.run())?;
+    let world = &mut pipeline.world;
+    let film = world.remove_resource::<FilmRes>().map(|f| f.0).context("the output stage produced no image")?;
+    let error = match &exp.reference {
+        Some(r) => {
+            let reference = film::read_exr(r).with_context(|| format!("reading the reference image {}", r.display()))?;
+            let m = compare(&film, &reference).with_context(|| format!("comparing with {}", r.display()))?;
+            Some(ErrorReport { reference: r.display().to_string(), rmse: m.rmse, relmse: m.relmse, mean_abs_pct: m.mean_abs_pct })
+        }
+        None => None,
+    };
+    let mean = film.mean();
+    let (nan, inf) = film.count_nan_inf();
+    let stage_seconds: f64 = out.timings.iter().map(|t| t.seconds).sum();
+    let report = Report {
+        experiment: exp.name().to_string(),
+        scene: exp.scene.display().to_string(),
+        seed: exp.seed,
+        threads,
+        resolution: [exp.resolution.0, exp.resolution.1],
+        load_seconds,
+        stages: Report::stage_rows(&out.timings),
+        skipped: Report::skip_rows(&pipeline.skipped),
+        plan: plan_rows,
+        counters: world.resource::<Counters>().0.clone(),
+        memory_bytes: world.resource::<MemoryUsage>().0.clone(),
+        total_seconds: load_seconds + stage_seconds,
+        image: ImageStats { mean_rgb: [mean.x as f64, mean.y as f64, mean.z as f64], nan_pixels: nan, inf_pixels: inf },
+        error,
+        warnings: scene.warnings.clone(),
+        notes: std::mem::take(&mut world.resource_mut::<Notes>().0),
+    };
+    let debug_images = std::mem::take(&mut world.resource_mut::<DebugImages>().0);
+    Ok(RunOutcome { film, report, debug_images })
+}
+
+/// Creates a new run directory under `root`: `name` if given (refused if it exists), or
+/// `<experiment>-<UTC time>` made unique with a suffix. Never reuses a directory.
+pub fn create_run_dir(root: &Path, name: Option<&str>, experiment: &str) -> Result<PathBuf> {
+    std::fs::create_dir_all(root).with_context(|| format!("creating {}", root.display()))?;
+    if let Some(n) = name {
+        let dir = root.join(n);
+        std::fs::create_dir(&dir).with_context(|| format!("run directory {} already exists or cannot be made (--name never overwrites)", dir.display()))?;
+        return Ok(dir);
+    }
+    let stamp = utc_stamp();
+    for i in 0..10_000 {
+        let dir = if i == 0 { root.join(format!("{experiment}-{stamp}")) } else { root.join(format!("{experiment}-{stamp}-{i}")) };
+        if std::fs::create_dir(&dir).is_ok() {
+            return Ok(dir);
+        }
+    }
+    bail!("could not create a new run directory under {}", root.display())
+}
+
+/// `YYYYMMDD-HHMMSS` in UTC (civil-from-days, Hinnant's algorithm).
+fn utc_stamp() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem / 60 % 60, rem % 60)
+}
+
+/// Runs an experiment into a new directory under `root` and writes image.exr, image.png,
+/// experiment.ron, report.json, trace.json and any debug pictures.
+pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Option<&Tracer>, opts: &RunOptions) -> Result<(PathBuf, RunOutcome)> {
+    let dir = create_run_dir(root, name, exp.name())?;
+    let tracing_on = exp.output.trace && tracer.is_some();
+    if let (true, Some(t)) = (tracing_on, tracer) {
+        t.start_run(&dir.join("trace.json"))?;
+    }
+    let result = (|| {
+        let (scene, load_seconds) = {
+            let _s = tracing::info_span!("stage", name = "load").entered();
+            load_scene(exp)?
+        };
+        execute(exp, scene, load_seconds, opts)
+    })();
+    if let (true, Some(t)) = (tracing_on, tracer) {
+        t.finish_run();
+    }
+    let outcome = result?;
+    write_outputs(&dir, exp, &outcome)?;
+    Ok((dir, outcome))
+}
+
+pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &RunOutcome) -> Result<()> {
+    film::write_exr(&outcome.film, &dir.join("image.exr"))?;
+    film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure)?;
+    for (name, img) in &outcome.debug_images {
+        film::write_png(img, &dir.join(format!("{name}.png")), 0.0)?;
+    }
+    film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))?;
+    let json = serde_json::to_string_pretty(&outcome.report)?;
+    film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))?;
+    Ok(())
+}

@@ -1,0 +1,154 @@
+//! The built scene that rendering reads: primitives in a BVH, materials, textures, lights,
+//! camera, backdrop, and what features the scene has (for the schedule builder).
+use super::desc::{Albedo, MaterialDesc, SceneDesc, Texture};
+use crate::geometry::{Bvh, Hit, Primitive, Shape};
+use crate::material::{phong_exponent, Bsdf, Lights};
+use glam::{Vec2, Vec3};
+use serde::Serialize;
+
+/// What a scene contains, so stages can say whether they are needed.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SceneFeatures {
+    pub primitives: usize,
+    pub emissive_triangles: usize,
+    pub lights: usize,
+    /// Some surface has a mirror or glossy lobe (caustics possible).
+    pub has_specular: bool,
+    /// Some non-emissive surface has a diffuse lobe (photons can be stored).
+    pub has_diffuse: bool,
+    pub has_textures: bool,
+}
+
+pub struct Scene {
+    pub name: String,
+    pub bvh: Bvh,
+    pub materials: Vec<MaterialDesc>,
+    /// Per material: Phong exponent (None = mirror).
+    exponents: Vec<Option<f32>>,
+    pub textures: Vec<Texture>,
+    pub camera: super::desc::CameraDesc,
+    pub background: Vec3,
+    pub lights: Lights,
+    pub features: SceneFeatures,
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    pub fn build(desc: SceneDesc) -> Scene {
+        let mut prims = Vec::with_capacity(desc.triangles.len() + desc.spheres.len() + 4 * desc.rings.len());
+        for t in &desc.triangles {
+            prims.push(Primitive { shape: Shape::Triangle { p: t.p, uv: t.uv, two_sided: t.two_sided }, material: t.material });
+        }
+        for s in &desc.spheres {
+            prims.push(Primitive { shape: Shape::Sphere { center: s.center, radius: s.radius }, material: s.material });
+        }
+        for r in &desc.rings {
+            let (y0, y1) = (r.center.y - 0.5 * r.height, r.center.y + 0.5 * r.height);
+            let m = r.material;
+            prims.push(Primitive { shape: Shape::Cylinder { axis: r.center, radius: r.r_out, y0, y1, inward: false }, material: m });
+            prims.push(Primitive { shape: Shape::Cylinder { axis: r.center, radius: r.r_in, y0, y1, inward: true }, material: m });
+            let top = Vec3::new(r.center.x, y1, r.center.z);
+            let bot = Vec3::new(r.center.x, y0, r.center.z);
+            prims.push(Primitive { shape: Shape::Annulus { axis: top, r_in: r.r_in, r_out: r.r_out, up: true }, material: m });
+            prims.push(Primitive { shape: Shape::Annulus { axis: bot, r_in: r.r_in, r_out: r.r_out, up: false }, material: m });
+        }
+        let mut warnings = desc.warnings.clone();
+        for (i, m) in desc.materials.iter().enumerate() {
+            if m.emitted.max_element() > 0.0 && prims.iter().any(|p| p.material == i as u32 && !matches!(p.shape, Shape::Triangle { .. })) {
+                warnings.push(format!("material {i} is emissive but used by a sphere or ring: only faces emit (FORMAT.md)"));
+            }
+        }
+        let bvh = Bvh::build(prims);
+        let materials = desc.materials.clone();
+        let light_groups = group_lights(bvh.prims(), &materials);
+        let lights = Lights::build(bvh.prims(), |m| materials.get(m as usize).map_or(Vec3::ZERO, |m| m.emitted), |i| light_groups[i]);
+        let used = |pred: &dyn Fn(&MaterialDesc) -> bool| bvh.prims().iter().any(|p| materials.get(p.material as usize).is_some_and(pred));
+        let features = SceneFeatures {
+            primitives: bvh.prims().len(),
+            emissive_triangles: lights.tris.len(),
+            lights: lights.num_lights,
+            has_specular: used(&|m| m.reflective.max_element() > 0.0),
+            has_diffuse: used(&|m| m.emitted.max_element() <= 0.0 && albedo_nonzero(&m.diffuse, &desc.textures)),
+            has_textures: used(&|m| matches!(m.diffuse, Albedo::Texture(_))),
+        };
+        let exponents = materials.iter().map(|m| phong_exponent(m.roughness)).collect();
+        Scene { name: desc.name, bvh, materials, exponents, textures: desc.textures, camera: desc.camera, background: desc.background, lights, features, warnings }
+    }
+
+    /// The BSDF at a hit (texture looked up at its uv).
+    pub fn bsdf(&self, hit: &Hit) -> Bsdf {
+        let Some(m) = self.materials.get(hit.material as usize) else {
+            return Bsdf { kd: Vec3::ZERO, ks: Vec3::ZERO, exponent: None };
+        };
+        Bsdf { kd: self.albedo(&m.diffuse, hit.uv), ks: m.reflective, exponent: self.exponents.get(hit.material as usize).copied().flatten() }
+    }
+
+    fn albedo(&self, a: &Albedo, uv: Vec2) -> Vec3 {
+        match a {
+            Albedo::Constant(c) => *c,
+            Albedo::Texture(t) => self.textures.get(*t as usize).map_or(Vec3::ZERO, |t| t.lookup(uv)),
+        }
+    }
+
+    /// Radiance emitted toward the ray at a hit: faces emit from their front side only.
+    pub fn emitted(&self, hit: &Hit) -> Vec3 {
+        if !hit.front {
+            return Vec3::ZERO;
+        }
+        if self.lights.tri_of_prim(hit.prim).is_none() {
+            return Vec3::ZERO;
+        }
+        self.materials.get(hit.material as usize).map_or(Vec3::ZERO, |m| m.emitted)
+    }
+}
+
+fn albedo_nonzero(a: &Albedo, textures: &[Texture]) -> bool {
+    match a {
+        Albedo::Constant(c) => c.max_element() > 0.0,
+        Albedo::Texture(t) => textures.get(*t as usize).is_some_and(|t| t.texels.iter().any(|c| c.max_element() > 0.0)),
+    }
+}
+
+/// Groups emissive triangles into light sources: triangles of one material that share a
+/// vertex belong to one source (a seed quad is two triangles, one light).
+fn group_lights(prims: &[Primitive], materials: &[MaterialDesc]) -> Vec<u16> {
+    let emissive: Vec<usize> = prims
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| matches!(p.shape, Shape::Triangle { .. }) && materials.get(p.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0))
+        .map(|(i, _)| i)
+        .collect();
+    let mut parent: Vec<usize> = (0..emissive.len()).collect();
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut by_vertex: std::collections::HashMap<(u32, [u32; 3]), usize> = std::collections::HashMap::new();
+    for (k, &i) in emissive.iter().enumerate() {
+        if let Shape::Triangle { p, .. } = prims[i].shape {
+            for v in p {
+                let key = (prims[i].material, [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]);
+                match by_vertex.get(&key) {
+                    Some(&other) => {
+                        let (a, b) = (find(&mut parent, k), find(&mut parent, other));
+                        parent[a] = b;
+                    }
+                    None => {
+                        by_vertex.insert(key, k);
+                    }
+                }
+            }
+        }
+    }
+    let mut ids = vec![0u16; prims.len()];
+    let mut root_id: std::collections::HashMap<usize, u16> = std::collections::HashMap::new();
+    for (k, &i) in emissive.iter().enumerate() {
+        let r = find(&mut parent, k);
+        let n = root_id.len() as u16;
+        ids[i] = *root_id.entry(r).or_insert(n);
+    }
+    ids
+}

@@ -1,0 +1,2 @@
+//! Camera-hits stage: primary rays and their closest hits.
+pub mod pinhole;

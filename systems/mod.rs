@@ -1,0 +1,6 @@
+//! The swappable algorithm systems, one folder per stage and one file per variant.
+//! `registry.rs` names them for experiments.
+pub mod camera_hits;
+pub mod photons;
+pub mod registry;
+pub mod shade;

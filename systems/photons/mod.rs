@@ -1,0 +1,2 @@
+//! Photons stage: casting photons from the lights into `Photon` entities.
+pub mod standard;

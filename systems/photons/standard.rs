@@ -1,0 +1,119 @@
+//! `standard`: photon casting as in Jensen 1996 ("Global Illumination Using Photon Maps")
+//! and Jensen 2001 ch. 5: photons leave the area lights in proportion to their power,
+//! cosine-distributed, bounce with Russian roulette, and are stored at diffuse surfaces
+//! as `Photon` entities marked `Global` or `Caustic` (two maps, §5.3). Parallel over
+//! photons (the seed's §3.4) with one random stream per photon, spawned in bulk.
+use bevy_ecs::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::ecs::{Caustic, Counters, Direct, Global, LightId, MemoryUsage, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem};
+use crate::render::photon_trace::{cast_pass, Landing, PassKind};
+
+#[derive(Clone, Debug, Serialize, Deserialize, Resource)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Photons emitted for the global map.
+    pub count: u64,
+    /// Photons emitted for the caustic map (0: no caustic map; its paths then go to the
+    /// global map so no light is lost).
+    pub caustic_count: u64,
+    /// Bounces after which a photon path is cut (Russian roulette ends most earlier).
+    pub max_bounces: u32,
+    /// Store photons arriving straight from a light in the global map. Final gather needs
+    /// them (gather rays read the full radiance there); shadow-ray direct lighting at the
+    /// first hit does not.
+    pub store_direct: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { count: 200_000, caustic_count: 100_000, max_bounces: 16, store_direct: true }
+    }
+}
+
+/// Bytes a stored photon costs while it is both an ECS entity and in a tree (measured:
+/// bevy entities ~105–120 B for a 48-byte component, plus the compact map photon).
+pub const BYTES_PER_STORED_PHOTON: u64 = 160;
+
+impl Params {
+    fn caustic_enabled(&self, ctx_has_specular: bool) -> bool {
+        self.caustic_count > 0 && ctx_has_specular
+    }
+}
+
+impl StageSystem for Params {
+    fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
+        if ctx.scene.lights.is_empty() {
+            return Some("the scene has no emissive face: no photons to cast".into());
+        }
+        if !ctx.scene.features.has_diffuse {
+            return Some("the scene has no diffuse surface: photons would never be stored".into());
+        }
+        match ctx.variant_of("shade") {
+            Some("path") | Some("direct") => Some(format!("shade variant `{}` reads no photon map", ctx.variant_of("shade").unwrap_or(""))),
+            _ => None,
+        }
+    }
+
+    fn partial_skips(&self, ctx: &PlanContext) -> Vec<(String, String)> {
+        if self.caustic_count > 0 && !ctx.scene.features.has_specular {
+            vec![("caustic map".into(), "no specular surface in the scene: no caustic paths".into())]
+        } else {
+            Vec::new()
+        }
+    }
+
+    fn install(&self, world: &mut World, schedule: &mut Schedule) {
+        let mut p = self.clone();
+        let has_spec = world.resource::<SceneRes>().0.features.has_specular;
+        if !p.caustic_enabled(has_spec) {
+            p.caustic_count = 0;
+        }
+        world.insert_resource(p);
+        schedule.add_systems(cast_photons.in_set(Stage::Photons));
+    }
+}
+
+/// Expected stored photons per emitted photon: about 1/(1 − ρ) for a closed scene of
+/// mean reflectance ρ, capped by the bounce limit.
+fn expected_stores(scene: &crate::scene::Scene, max_bounces: u32) -> f64 {
+    let rho = scene.materials.iter().map(|m| (m.reflective.element_sum() / 3.0) as f64 + 0.5).fold(0.5f64, f64::max).min(0.95);
+    (1.0 / (1.0 - rho)).min(max_bounces as f64 + 1.0)
+}
+
+pub fn cast_photons(world: &mut World) {
+    let scene = world.resource::<SceneRes>().0.clone();
+    let settings = world.resource::<RunSettings>().clone();
+    let p = world.resource::<Params>().clone();
+    let estimate = ((p.count + p.caustic_count) as f64 * expected_stores(&scene, p.max_bounces) * BYTES_PER_STORED_PHOTON as f64) as u64;
+    if estimate > settings.memory_budget_bytes {
+        world.resource_mut::<StageErrors>().0.push(format!(
+            "{} + {} photons would need about {:.1} MiB, over the memory budget of {:.1} MiB (raise memory_budget_mib or cast fewer)",
+            p.count,
+            p.caustic_count,
+            estimate as f64 / 1048576.0,
+            settings.memory_budget_bytes as f64 / 1048576.0
+        ));
+        return;
+    }
+    let keep_caustic_paths = p.caustic_count == 0;
+    let (global, cg) = cast_pass(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct, keep_caustic_paths }, p.max_bounces);
+    let (caustic, cc) = if p.caustic_count > 0 { cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces) } else { (Vec::new(), Default::default()) };
+    let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
+    let (direct, indirect): (Vec<&Landing>, Vec<&Landing>) = global.iter().partition(|l| l.bounce == 0);
+    world.spawn_batch(direct.iter().map(|l| (comp(l), Global, Direct, LightId(l.light))).collect::<Vec<_>>());
+    world.spawn_batch(indirect.iter().map(|l| (comp(l), Global, LightId(l.light))).collect::<Vec<_>>());
+    world.spawn_batch(caustic.iter().map(|l| (comp(l), Caustic, LightId(l.light))).collect::<Vec<_>>());
+    let mut counters = world.resource_mut::<Counters>();
+    counters.add("photons_emitted_global", p.count);
+    counters.add("photons_emitted_caustic", p.caustic_count);
+    counters.add("photons_stored_global", global.len() as u64);
+    counters.add("photons_stored_caustic", caustic.len() as u64);
+    counters.add("photon_rays", cg.secondary_rays + cc.secondary_rays);
+    counters.add("bvh_nodes_visited", cg.bvh_nodes_visited + cc.bvh_nodes_visited);
+    let entity_bytes = std::mem::size_of::<Photon>() + std::mem::size_of::<LightId>() + std::mem::size_of::<Entity>();
+    world.resource_mut::<MemoryUsage>().set("photon_entities", ((global.len() + caustic.len()) * entity_bytes) as u64);
+    if keep_caustic_paths && scene.features.has_specular {
+        world.resource_mut::<Notes>().0.push("no caustic map: specular-path photons were stored in the global map".into());
+    }
+}

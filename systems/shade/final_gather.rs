@@ -1,0 +1,149 @@
+//! `final_gather`: photon mapping with a final gather (Jensen 1996 §3; Jensen 2001 §9.3;
+//! after Reichert's and Ward's gathering). At the first diffuse hit: emitted + direct
+//! light by shadow rays + caustic map + indirect light from N cosine-distributed gather
+//! rays, each reading the global map (and caustic map) where it lands. Mirror and glossy
+//! lobes are followed by ray tracing, both from the camera and from gather rays.
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::ecs::{progress_bar, Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem};
+use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
+use crate::photon_map::GatherScratch;
+use crate::render::photon_lookup::PhotonLookup;
+use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
+use crate::render::{direct_light, shade_pixels};
+use crate::sampling::{cosine_hemisphere, Frame, Rng};
+use crate::scene::Scene;
+
+#[derive(Clone, Debug, Serialize, Deserialize, Resource)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Camera samples per pixel.
+    pub spp: u32,
+    /// Shadow rays per shading point (first hit).
+    pub shadow_samples: u32,
+    /// Gather rays per first diffuse hit.
+    pub gather_rays: u32,
+    /// Maximum mirror/glossy bounces from the camera.
+    pub max_depth: u32,
+    /// Mirror bounces a gather ray may take before it must land on a diffuse surface.
+    pub gather_specular_depth: u32,
+    /// Density-estimation kernel.
+    pub kernel: Kernel,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { spp: 4, shadow_samples: 2, gather_rays: 16, max_depth: 16, gather_specular_depth: 4, kernel: Kernel::Box }
+    }
+}
+
+impl StageSystem for Params {
+    fn install(&self, world: &mut World, schedule: &mut Schedule) {
+        world.insert_resource(self.clone());
+        schedule.add_systems(shade.in_set(Stage::Shade));
+    }
+}
+
+fn shade(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: Res<SceneRes>, settings: Res<RunSettings>, params: Res<Params>, maps: Option<Res<PhotonMaps>>, gather: Option<Res<GatherRes>>, mut counters: ResMut<Counters>) {
+    let global_has_direct = maps.as_ref().and_then(|m| m.global.as_ref()).is_some_and(|t| t.photons().iter().any(|p| p.flags() & crate::render::photon_maps::flags::DIRECT != 0));
+    let lookup = PhotonLookup { maps: maps.as_deref(), gather: gather.as_deref(), kernel: params.kernel, global_has_direct };
+    let scene = &scene.0;
+    let pb = progress_bar(settings.progress, settings.height as u64, "shade");
+    let c = shade_pixels(q, scene, &settings, params.spp, pb.as_ref(), |s, rng, c| {
+        thread_local!(static SCRATCH: std::cell::RefCell<GatherScratch> = std::cell::RefCell::new(GatherScratch::new()));
+        SCRATCH.with(|sc| radiance(scene, &params, &lookup, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c))
+    });
+    c.record(&mut counters);
+}
+
+fn trace(scene: &Scene, ray: &Ray, c: &mut RayCounters) -> Option<crate::geometry::Hit> {
+    c.secondary_rays += 1;
+    let mut st = TraversalStats::default();
+    let h = scene.bvh.closest_hit(ray, f32::INFINITY, &mut st);
+    c.bvh_nodes_visited += st.nodes_visited;
+    c.prim_tests += st.prim_tests;
+    h
+}
+
+/// Outgoing diffuse radiance where a gather ray lands, from the maps (following up to
+/// `gather_specular_depth` mirror bounces first). Emission is not counted: the direct
+/// light of the gathering point was already computed with shadow rays.
+#[allow(clippy::too_many_arguments)]
+fn gathered(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray, rng: &mut Rng, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+    let mut beta = Vec3::ONE;
+    let mut l = Vec3::ZERO;
+    for depth in 0..=params.gather_specular_depth {
+        let Some(h) = trace(scene, &ray, c) else { break };
+        let bsdf = scene.bsdf(&h);
+        if bsdf.has_diffuse() {
+            l += beta * lookup.global(h.p, h.ng, bsdf.kd, true, scratch, c);
+            l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
+            if !lookup.global_has_direct {
+                l += beta * direct_light(scene, h.p, h.ng, &bsdf, 1, rng, c);
+            }
+        }
+        if !bsdf.has_specular() || depth == params.gather_specular_depth {
+            break;
+        }
+        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
+        let Some(s) = spec.sample(-ray.d, h.ng, 1.0, rng.vec2()) else { break };
+        beta *= s.weight;
+        if beta.max_element() <= 0.0 {
+            break;
+        }
+        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+    }
+    l
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn radiance(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray, mut hit: Option<crate::geometry::Hit>, rng: &mut Rng, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+    let mut l = Vec3::ZERO;
+    let mut beta = Vec3::ONE;
+    for depth in 0..=params.max_depth {
+        let Some(h) = hit else {
+            l += beta * scene.background;
+            break;
+        };
+        l += beta * scene.emitted(&h);
+        let bsdf = scene.bsdf(&h);
+        if bsdf.has_diffuse() {
+            l += beta * direct_light(scene, h.p, h.ng, &bsdf, params.shadow_samples, rng, c);
+            l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
+            if params.gather_rays > 0 {
+                // Cosine-distributed gather rays: f·cos/pdf = kd for each, so the
+                // indirect estimate is kd · mean(L_gathered); strata over the square
+                // keep the gather rays spread out.
+                let frame = Frame::from_normal(h.ng);
+                let o = offset_ray_origin(h.p, h.ng);
+                let n = params.gather_rays;
+                let side = (n as f32).sqrt().ceil() as u32;
+                let mut sum = Vec3::ZERO;
+                for i in 0..n {
+                    let (sx, sy) = ((i % side) as f32, (i / side) as f32);
+                    let rows = n.div_ceil(side) as f32;
+                    let u = glam::Vec2::new((sx + rng.f32()) / side as f32, (sy + rng.f32()) / rows);
+                    let wi = frame.to_world(cosine_hemisphere(u)).normalize_or(h.ng);
+                    sum += gathered(scene, params, lookup, Ray::new(o, wi), rng, scratch, c);
+                }
+                l += beta * bsdf.kd * sum / n as f32;
+            } else {
+                l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
+            }
+        }
+        if !bsdf.has_specular() || depth == params.max_depth {
+            break;
+        }
+        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
+        let Some(s) = spec.sample(-ray.d, h.ng, 1.0, rng.vec2()) else { break };
+        beta *= s.weight;
+        if beta.max_element() <= 0.0 {
+            break;
+        }
+        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+        hit = trace(scene, &ray, c);
+    }
+    l
+}

@@ -1,0 +1,106 @@
+//! `path`: a unidirectional path tracer (Kajiya 1986) with next-event estimation on the
+//! diffuse lobe, multiple importance sampling by the power heuristic (Veach 1997, ch. 9)
+//! and Russian roulette (Arvo & Kirk 1990). Unbiased for the seed's semantics: one-sided
+//! emitters, a backdrop seen only directly or through specular bounces. Used to make
+//! references and as the baseline every biased method is measured against.
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::ecs::{progress_bar, Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem};
+use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
+use crate::material::Lobe;
+use crate::render::{direct_light_mis, shade_pixels};
+use crate::sampling::{power_heuristic, Rng};
+use crate::scene::Scene;
+
+#[derive(Clone, Debug, Serialize, Deserialize, Resource)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Camera samples (paths) per pixel.
+    pub spp: u32,
+    /// Hard limit on path vertices (Russian roulette ends most paths far earlier).
+    pub max_depth: u32,
+    /// Bounces before Russian roulette starts.
+    pub rr_depth: u32,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { spp: 64, max_depth: 256, rr_depth: 4 }
+    }
+}
+
+impl StageSystem for Params {
+    fn install(&self, world: &mut World, schedule: &mut Schedule) {
+        world.insert_resource(self.clone());
+        schedule.add_systems(shade_path.in_set(Stage::Shade));
+    }
+}
+
+fn shade_path(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: Res<SceneRes>, settings: Res<RunSettings>, params: Res<Params>, mut counters: ResMut<Counters>) {
+    let scene = &scene.0;
+    let pb = progress_bar(settings.progress, settings.height as u64, "shade");
+    let c = shade_pixels(q, scene, &settings, params.spp, pb.as_ref(), |s, rng, c| radiance(scene, &params, s.ray, s.hit.copied(), rng, c));
+    c.record(&mut counters);
+}
+
+/// Radiance along `ray`, whose closest hit is `hit`.
+pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<crate::geometry::Hit>, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+    let mut l = Vec3::ZERO;
+    let mut beta = Vec3::ONE;
+    // Solid-angle pdf of the diffuse BSDF sample that produced `ray`, or None when the
+    // last bounce was the camera, a mirror or a glossy lobe (no NEE competes with those).
+    let mut prev_diffuse_pdf: Option<f32> = None;
+    let mut seen_diffuse = false;
+    for depth in 0..params.max_depth {
+        let Some(h) = hit else {
+            if !seen_diffuse {
+                l += beta * scene.background;
+            }
+            break;
+        };
+        let le = scene.emitted(&h);
+        if le.max_element() > 0.0 {
+            let w = match prev_diffuse_pdf {
+                None => 1.0,
+                Some(pdf_bsdf) => {
+                    // The light-sampling pdf of this point, as a solid angle from the
+                    // previous vertex: pdf_A · t² / cos θl.
+                    let cos_l = h.ng.dot(-ray.d).max(1e-12);
+                    let pdf_light = scene.lights.pdf_area_of_prim(h.prim) * h.t * h.t / cos_l;
+                    power_heuristic(pdf_bsdf, pdf_light)
+                }
+            };
+            l += beta * le * w;
+        }
+        let bsdf = scene.bsdf(&h);
+        if bsdf.is_black() {
+            break;
+        }
+        l += beta * direct_light_mis(scene, h.p, h.ng, &bsdf, rng, c);
+        let Some(s) = bsdf.sample(-ray.d, h.ng, rng.f32(), rng.vec2()) else { break };
+        beta *= s.weight;
+        prev_diffuse_pdf = (s.lobe == Lobe::Diffuse).then_some(s.pdf);
+        seen_diffuse |= s.lobe == Lobe::Diffuse;
+        if depth + 1 >= params.rr_depth {
+            // Survival probability from the throughput (pbrt-v4 §14.5.1), never above 1
+            // and floored so bright paths are not cut.
+            let q = beta.max_element().clamp(0.05, 1.0);
+            if rng.f32() >= q {
+                break;
+            }
+            beta /= q;
+        }
+        if !(beta.max_element() > 0.0) || !beta.is_finite() {
+            break;
+        }
+        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+        c.secondary_rays += 1;
+        let mut st = TraversalStats::default();
+        hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+        c.bvh_nodes_visited += st.nodes_visited;
+        c.prim_tests += st.prim_tests;
+    }
+    l
+}

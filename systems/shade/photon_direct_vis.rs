@@ -1,0 +1,92 @@
+//! `photon_direct_vis`: photon mapping with the global map visualised directly at the
+//! first diffuse hit (Jensen 1996, "Global Illumination Using Photon Maps", §3 — the
+//! "approximate" evaluation): emitted + direct light by shadow rays + caustic map +
+//! global map (indirect photons only), plus mirror/glossy recursion. Fast, but shows
+//! the global map's low-frequency noise; `final_gather` hides it.
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::ecs::{progress_bar, Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem};
+use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
+use crate::photon_map::GatherScratch;
+use crate::render::photon_lookup::PhotonLookup;
+use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
+use crate::render::{direct_light, shade_pixels};
+use crate::sampling::Rng;
+use crate::scene::Scene;
+
+#[derive(Clone, Debug, Serialize, Deserialize, Resource)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Camera samples per pixel.
+    pub spp: u32,
+    /// Shadow rays per shading point.
+    pub shadow_samples: u32,
+    /// Maximum mirror/glossy bounces.
+    pub max_depth: u32,
+    /// Density-estimation kernel.
+    pub kernel: Kernel,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { spp: 4, shadow_samples: 4, max_depth: 16, kernel: Kernel::Box }
+    }
+}
+
+impl StageSystem for Params {
+    fn install(&self, world: &mut World, schedule: &mut Schedule) {
+        world.insert_resource(self.clone());
+        schedule.add_systems(shade.in_set(Stage::Shade));
+    }
+}
+
+fn shade(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: Res<SceneRes>, settings: Res<RunSettings>, params: Res<Params>, maps: Option<Res<PhotonMaps>>, gather: Option<Res<GatherRes>>, mut counters: ResMut<Counters>) {
+    let lookup = PhotonLookup { maps: maps.as_deref(), gather: gather.as_deref(), kernel: params.kernel, global_has_direct: false };
+    run(q, &scene.0, &settings, &params, &lookup, &mut counters);
+}
+
+fn run(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: &Scene, settings: &RunSettings, params: &Params, lookup: &PhotonLookup, counters: &mut Counters) {
+    let pb = progress_bar(settings.progress, settings.height as u64, "shade");
+    let c = shade_pixels(q, scene, settings, params.spp, pb.as_ref(), |s, rng, c| {
+        thread_local!(static SCRATCH: std::cell::RefCell<GatherScratch> = std::cell::RefCell::new(GatherScratch::new()));
+        SCRATCH.with(|sc| radiance(scene, params, lookup, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c))
+    });
+    c.record(counters);
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn radiance(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray, mut hit: Option<crate::geometry::Hit>, rng: &mut Rng, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+    let mut l = Vec3::ZERO;
+    let mut beta = Vec3::ONE;
+    for depth in 0..=params.max_depth {
+        let Some(h) = hit else {
+            l += beta * scene.background;
+            break;
+        };
+        l += beta * scene.emitted(&h);
+        let bsdf = scene.bsdf(&h);
+        if bsdf.has_diffuse() {
+            l += beta * direct_light(scene, h.p, h.ng, &bsdf, params.shadow_samples, rng, c);
+            l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
+            l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
+        }
+        if !bsdf.has_specular() || depth == params.max_depth {
+            break;
+        }
+        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
+        let Some(s) = spec.sample(-ray.d, h.ng, 1.0, rng.vec2()) else { break };
+        beta *= s.weight;
+        if beta.max_element() <= 0.0 {
+            break;
+        }
+        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+        c.secondary_rays += 1;
+        let mut st = TraversalStats::default();
+        hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+        c.bvh_nodes_visited += st.nodes_visited;
+        c.prim_tests += st.prim_tests;
+    }
+    l
+}

@@ -1,0 +1,84 @@
+//! The command line end to end: run directories, report keys, traces, errors.
+mod common;
+use common::repo;
+use std::path::Path;
+use std::process::Command;
+
+fn photonlab(args: &[&str], cwd: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_photonlab")).args(args).current_dir(cwd).output().unwrap()
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("photonlab-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn run_writes_a_complete_run_directory() {
+    let out = tmp("run");
+    let exp = repo().join("experiments/cornell_mirror.ron");
+    let o = photonlab(
+        &["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--name", "r1", "--threads", "2", "--seed", "7", "--size", "32", "32", "--shade", "path", "--spp", "2", "--quiet"],
+        &repo(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dir = out.join("r1");
+    for f in ["image.exr", "image.png", "experiment.ron", "report.json", "trace.json"] {
+        assert!(dir.join(f).exists(), "missing {f}");
+    }
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    for key in ["experiment", "scene", "seed", "threads", "resolution", "stages", "skipped", "counters", "memory_bytes", "total_seconds", "image", "error"] {
+        assert!(report.get(key).is_some(), "report.json lacks {key}");
+    }
+    assert_eq!(report["seed"], 7);
+    assert_eq!(report["threads"], 2);
+    assert_eq!(report["resolution"], serde_json::json!([32, 32]));
+    assert!(report["counters"]["camera_rays"].as_u64().unwrap() >= 32 * 32 * 2);
+    assert!(report["counters"]["shadow_rays"].as_u64().unwrap() > 0);
+    assert!(report["error"]["rmse"].as_f64().unwrap() > 0.0, "the experiment names a reference");
+    assert_eq!(report["image"]["nan_pixels"], 0);
+    let stages: Vec<&str> = report["stages"].as_array().unwrap().iter().map(|s| s["stage"].as_str().unwrap()).collect();
+    assert!(stages.contains(&"shade") && stages.contains(&"camera_hits"), "{stages:?}");
+    // The photon stage is left out for the path tracer, with its reason.
+    assert!(report["skipped"].as_array().unwrap().iter().any(|s| s["stage"] == "photons"));
+
+    // The trace is Chrome JSON with stage spans and work on more than one thread.
+    let trace: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("trace.json")).unwrap()).unwrap();
+    let events = trace.as_array().unwrap();
+    assert!(events.iter().any(|e| e["name"] == "stage"), "no stage span");
+    let row_tids: std::collections::HashSet<_> = events.iter().filter(|e| e["name"] == "row").map(|e| e["tid"].clone()).collect();
+    assert!(row_tids.len() >= 2, "rows ran on {} thread(s)", row_tids.len());
+
+    // --name never overwrites.
+    let again = photonlab(&["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--name", "r1", "--size", "8", "8", "--quiet"], &repo());
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already exists"));
+}
+
+#[test]
+fn bad_experiment_fails_cleanly_and_writes_nothing() {
+    let out = tmp("bad");
+    let bad = out.join("bad.ron");
+    std::fs::write(&bad, "(\n  scene: \"x.obj\",\n  stages: (shade: nope()),\n)").unwrap();
+    let runs = out.join("runs");
+    let o = photonlab(&["run", bad.to_str().unwrap(), "--out", runs.to_str().unwrap()], &repo());
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.ron:3:") && err.contains("nope") && err.contains("path"), "{err}");
+    assert!(!runs.exists(), "a failed parse must write nothing");
+    let o = photonlab(&["run", repo().join("experiments/cornell_mirror.ron").to_str().unwrap(), "--set", "shade.bogus=1", "--out", runs.to_str().unwrap()], &repo());
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bogus"));
+    assert!(!runs.exists());
+}
+
+#[test]
+fn render_takes_a_scene_file() {
+    let out = tmp("render");
+    let scene = repo().join("scenes/reflective_ring.obj");
+    let o = photonlab(&["render", scene.to_str().unwrap(), "--size", "24", "24", "--shade", "direct", "--spp", "1", "--out", out.to_str().unwrap(), "--name", "ring", "-q"], &repo());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("ring/image.exr").exists());
+}
