@@ -1,2 +1,4 @@
 //! photonlab: a framework for photon-mapping research.
+pub mod error;
+pub mod geometry;
 pub mod scene;

@@ -10,8 +10,13 @@ use glam::{Vec2, Vec3};
 
 pub mod aabb;
 pub mod bvh;
+mod bvh_build;
 pub mod offset;
+pub mod quadrics;
 pub mod shapes;
+#[cfg(test)]
+mod test_util;
+pub mod triangle;
 
 pub use aabb::Aabb;
 pub use bvh::{Bvh, TraversalStats};

@@ -1,0 +1,189 @@
+//! Construction of the BVH: binned SAH splits (Wald 2007, "On fast Construction of
+//! SAH-based Bounding Volume Hierarchies"), built top-down in parallel with `rayon::join`
+//! and written straight into a depth-first node array (pbrt-v4 `LinearBVHNode` layout).
+//!
+//! Each subtree is emitted as a contiguous run of nodes whose interior nodes store the
+//! offset of their second child *relative to themselves*, so that independently built
+//! subtrees can be concatenated without fix-ups; one final pass turns the offsets absolute.
+use super::Aabb;
+use super::bvh::LinearBvhNode;
+use glam::Vec3;
+
+/// Bins per axis. 16 is where Wald 2007 found binned SAH as good as the full sweep.
+const N_BINS: usize = 16;
+/// Leaves hold at most this many primitives (the SAH decides below it).
+pub const MAX_LEAF: usize = 8;
+/// Cost of a traversal step relative to one primitive test (SAH constant `C_trav`).
+const TRAVERSAL_COST: f64 = 0.5;
+/// Subtrees larger than this are built on two rayon tasks.
+const PARALLEL_MIN: usize = 4096;
+/// Past this depth, splits are object medians, which halve the count: with the SAH above,
+/// depth stays below `FORCE_MEDIAN_DEPTH + log2(n)` < [`super::bvh::STACK_SIZE`].
+const FORCE_MEDIAN_DEPTH: usize = 30;
+
+/// A primitive reference during the build.
+#[derive(Clone, Copy, Debug)]
+pub struct BuildPrim {
+    pub bounds: Aabb,
+    pub centroid: Vec3,
+    /// Index into the caller's primitive list.
+    pub index: u32,
+}
+
+/// Builds the node array over `items`, reordering them into leaf order; leaves index into
+/// the reordered `items`. Returns the nodes (absolute second-child offsets) and the depth.
+pub fn build_nodes(items: &mut [BuildPrim]) -> (Vec<LinearBvhNode>, usize) {
+    let mut nodes = Vec::with_capacity(2 * items.len());
+    if items.is_empty() {
+        return (nodes, 0);
+    }
+    let depth = build_rec(items, 0, 0, &mut nodes);
+    for (i, n) in nodes.iter_mut().enumerate() {
+        if n.n_prims == 0 {
+            n.offset += i as u32;
+        }
+    }
+    (nodes, depth)
+}
+
+fn leaf(bounds: &Aabb, first: u32, n: usize) -> LinearBvhNode {
+    LinearBvhNode::new(bounds, first, n as u16, 0)
+}
+
+/// Builds the subtree of `items` (whose first element has global index `first`) onto
+/// `out`; returns its depth.
+fn build_rec(items: &mut [BuildPrim], first: u32, depth: usize, out: &mut Vec<LinearBvhNode>) -> usize {
+    let bounds = items.iter().fold(Aabb::empty(), |b, p| b.union(&p.bounds));
+    let n = items.len();
+    if n == 1 {
+        out.push(leaf(&bounds, first, 1));
+        return 1;
+    }
+    let cbounds = items.iter().fold(Aabb::empty(), |b, p| b.grow(p.centroid));
+    let split = if depth >= FORCE_MEDIAN_DEPTH { None } else { sah_split(items, &bounds, &cbounds) };
+    let (mid, axis) = match split {
+        Some(SahChoice::Leaf) if n <= MAX_LEAF => {
+            out.push(leaf(&bounds, first, n));
+            return 1;
+        }
+        Some(SahChoice::Split { axis, bin, scale, lo }) => {
+            let mid = partition(items, |p| bin_of(p.centroid[axis], lo, scale) < bin);
+            (mid, axis)
+        }
+        // No useful SAH split (all centroids coincide, or too deep) or a forced split of a
+        // big leaf: object median on the widest centroid axis. Always makes progress.
+        _ => {
+            if n <= MAX_LEAF && cbounds.diagonal().max_element() == 0.0 {
+                out.push(leaf(&bounds, first, n));
+                return 1;
+            }
+            let axis = cbounds.largest_axis();
+            let mid = n / 2;
+            items.select_nth_unstable_by(mid, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+            (mid, axis)
+        }
+    };
+    let (left, right) = items.split_at_mut(mid);
+    let me = out.len();
+    out.push(LinearBvhNode::new(&bounds, 0, 0, axis as u8));
+    let first_right = first + mid as u32;
+    let (dl, dr) = if n >= PARALLEL_MIN {
+        let (l, r) = rayon::join(
+            || {
+                let mut v = Vec::with_capacity(left.len());
+                let d = build_rec(left, first, depth + 1, &mut v);
+                (v, d)
+            },
+            || {
+                let mut v = Vec::with_capacity(right.len());
+                let d = build_rec(right, first_right, depth + 1, &mut v);
+                (v, d)
+            },
+        );
+        out.extend_from_slice(&l.0);
+        out[me].offset = (out.len() - me) as u32;
+        out.extend_from_slice(&r.0);
+        (l.1, r.1)
+    } else {
+        let dl = build_rec(left, first, depth + 1, out);
+        out[me].offset = (out.len() - me) as u32;
+        let dr = build_rec(right, first_right, depth + 1, out);
+        (dl, dr)
+    };
+    1 + dl.max(dr)
+}
+
+enum SahChoice {
+    Leaf,
+    Split { axis: usize, bin: usize, scale: f32, lo: f32 },
+}
+
+#[inline]
+fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
+    (((c - lo) * scale) as usize).min(N_BINS - 1)
+}
+
+/// The cheapest binned SAH split over the three axes, compared with making a leaf, or
+/// `None` when no axis has a usable centroid extent. Costs are in f64 so that boxes with
+/// coordinates near `f32::MAX` (whose areas overflow f32) still compare correctly.
+fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<SahChoice> {
+    let n = items.len();
+    let mut best: Option<(f64, usize, usize, f32, f32)> = None;
+    for axis in 0..3 {
+        let lo = cbounds.min[axis];
+        let extent = cbounds.max[axis] - lo;
+        if !(extent > 0.0 && extent.is_finite()) {
+            continue;
+        }
+        // Slightly under N_BINS / extent so the maximum centroid lands in the last bin.
+        let scale = N_BINS as f32 * (1.0 - 1e-6) / extent;
+        let mut counts = [0usize; N_BINS];
+        let mut boxes = [Aabb::empty(); N_BINS];
+        for p in items {
+            let b = bin_of(p.centroid[axis], lo, scale);
+            counts[b] += 1;
+            boxes[b] = boxes[b].union(&p.bounds);
+        }
+        // Sweep from the right to get the area·count of every right part, then from the
+        // left, evaluating the N_BINS − 1 split planes (Wald 2007 §3).
+        let mut right_cost = [0f64; N_BINS];
+        let (mut rb, mut rc) = (Aabb::empty(), 0usize);
+        for b in (1..N_BINS).rev() {
+            rb = rb.union(&boxes[b]);
+            rc += counts[b];
+            right_cost[b] = rb.surface_area_f64() * rc as f64;
+        }
+        let (mut lb, mut lc) = (Aabb::empty(), 0usize);
+        for b in 1..N_BINS {
+            lb = lb.union(&boxes[b - 1]);
+            lc += counts[b - 1];
+            if lc == 0 || lc == n {
+                continue;
+            }
+            let cost = lb.surface_area_f64() * lc as f64 + right_cost[b];
+            if best.is_none_or(|(c, ..)| cost < c) {
+                best = Some((cost, axis, b, scale, lo));
+            }
+        }
+    }
+    let (cost, axis, bin, scale, lo) = best?;
+    let area = bounds.surface_area_f64();
+    let split_cost = if area > 0.0 { TRAVERSAL_COST + cost / area } else { f64::INFINITY };
+    if n <= MAX_LEAF && !(split_cost < n as f64) {
+        Some(SahChoice::Leaf)
+    } else {
+        Some(SahChoice::Split { axis, bin, scale, lo })
+    }
+}
+
+/// In-place partition: elements satisfying `pred` first; returns their count.
+fn partition(items: &mut [BuildPrim], pred: impl Fn(&BuildPrim) -> bool) -> usize {
+    let mut i = 0;
+    for j in 0..items.len() {
+        if pred(&items[j]) {
+            items.swap(i, j);
+            i += 1;
+        }
+    }
+    i
+}
