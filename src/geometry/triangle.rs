@@ -170,7 +170,10 @@ mod tests {
         for _ in 0..20000 {
             let p = [rng.v(), rng.v(), rng.v()];
             let o = rng.v() * 3.0;
-            let d = rng.v().normalize_or(Vec3::Y);
+            // Aim at a point near the triangle so that most rays hit or nearly hit it.
+            let (s, t) = (rng.f() * 1.2 - 0.1, rng.f() * 1.2 - 0.1);
+            let target = p[0] + (p[1] - p[0]) * s + (p[2] - p[0]) * t * (1.0 - s).abs();
+            let d = (target - o).normalize_or(Vec3::Y);
             let r = WatertightRay::new(o, d);
             let got = intersect_triangle(&p, true, &r, f32::INFINITY);
             // Reference.
@@ -189,17 +192,20 @@ mod tests {
             let outside = bu < -margin || bv < -margin || bu + bv > 1.0 + margin || t < -margin;
             if inside {
                 let h = got.expect("reference hit missed");
-                assert!((h.t as f64 - t).abs() < 1e-4 * t.max(1.0));
-                assert!((h.b[1] as f64 - bu).abs() < 1e-4 && (h.b[2] as f64 - bv).abs() < 1e-4);
-                // Orientation: front iff d·n < 0.
                 let n = triangle_cross_f64(&p);
                 assert_eq!(h.front, n.dot(dd) < 0.0);
                 hits += 1;
+                // Values are ill-conditioned for grazing rays; compare them elsewhere.
+                if n.normalize().dot(dd).abs() < 0.2 {
+                    continue;
+                }
+                assert!((h.t as f64 - t).abs() < 1e-4 * t.max(1.0));
+                assert!((h.b[1] as f64 - bu).abs() < 1e-4 && (h.b[2] as f64 - bv).abs() < 1e-4, "{h:?} {bu} {bv} {p:?}");
             } else if outside {
                 assert!(got.is_none());
             }
         }
-        assert!(hits > 500, "too few hits to mean anything: {hits}");
+        assert!(hits > 5000, "too few hits to mean anything: {hits}");
     }
 
     #[test]
@@ -216,25 +222,35 @@ mod tests {
         assert!(intersect_triangle(&p, false, &from_front, 1.0).is_none());
     }
 
-    /// Rays through a shared edge hit exactly one or both of two adjacent triangles, never
-    /// neither (watertightness).
+    /// Rays through a shared edge that cross the surface (the two triangles lie on opposite
+    /// sides of the edge as seen along the ray) hit at least one of them, never neither
+    /// (watertightness). Rays that only graze the crease may legitimately miss both.
     #[test]
     fn shared_edge_is_watertight() {
         let mut rng = Rng(5);
         let a = Vec3::new(-1.0, 0.3, -0.7);
         let b = Vec3::new(1.1, -0.2, 0.9);
-        let t1 = [a, b, Vec3::new(0.2, 1.0, 0.1)];
-        let t2 = [b, a, Vec3::new(-0.1, -1.0, -0.3)];
+        let (c1, c2) = (Vec3::new(0.2, 1.0, 0.1), Vec3::new(-0.1, -1.0, -0.3));
+        let t1 = [a, b, c1];
+        let t2 = [b, a, c2];
+        let mut tested = 0;
         for _ in 0..5000 {
-            let s = rng.f();
+            // Interior of the edge: at a vertex the fan of two triangles is incomplete.
+            let s = 0.01 + 0.98 * rng.f();
             let target = a + (b - a) * s;
             let o = target + rng.v().normalize_or(Vec3::Z) * 5.0;
             let d = (target - o).normalize();
+            let side = |c: Vec3| (c - a).as_dvec3().dot(d.as_dvec3().cross((b - a).as_dvec3()));
+            if side(c1) * side(c2) >= 0.0 {
+                continue;
+            }
+            tested += 1;
             let r = WatertightRay::new(o, d);
             let h1 = intersect_triangle(&t1, true, &r, f32::INFINITY);
             let h2 = intersect_triangle(&t2, true, &r, f32::INFINITY);
-            assert!(h1.is_some() || h2.is_some(), "ray slipped through the edge");
+            assert!(h1.is_some() || h2.is_some(), "ray slipped through the edge: o={o:?} d={d:?} s={s}");
         }
+        assert!(tested > 1000, "{tested}");
     }
 
     #[test]
