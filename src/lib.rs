@@ -11,6 +11,7 @@ pub mod film;
 pub mod geometry;
 pub mod material;
 pub mod metrics;
+pub mod photon_map;
 pub mod render;
 pub mod run;
 pub mod sampling;
