@@ -1,2 +1,3 @@
 //! photonlab: a framework for photon-mapping research.
+pub mod error;
 pub mod scene;

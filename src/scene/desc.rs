@@ -150,3 +150,52 @@ pub struct SceneDesc {
     /// non-energy-conserving materials...), for the run report.
     pub warnings: Vec<String>,
 }
+
+impl TriangleDesc {
+    /// True when the triangle has (numerically) no area, so it has no well-defined normal
+    /// and must not enter the scene: `|(p1-p0) × (p2-p1)| <= 1e-7 · (longest edge)²`, or
+    /// the cross product is not finite. Loaders skip such faces with a warning.
+    pub fn is_degenerate(&self) -> bool {
+        let [a, b, c] = self.p;
+        let n = (b - a).cross(c - b);
+        let longest = (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
+        let len = n.length();
+        !len.is_finite() || !longest.is_finite() || longest == 0.0 || len <= 1e-7 * longest
+    }
+}
+
+impl MaterialDesc {
+    /// Enforces energy conservation, diffuse + reflective ≤ 1 per channel (FORMAT.md: "If
+    /// diffuse + reflective exceeds 1 in a channel, the scene is not energy-conserving: warn,
+    /// and clamp"). A constant albedo is scaled together with the mirror part so their sum
+    /// is 1 (the ratio of the two lobes is kept); for a textured albedo, whose texels cannot
+    /// be changed per material, the mirror part is lowered to `1 - max texel`. Returns the
+    /// warning to report when something was clamped.
+    pub fn conserve_energy(&mut self, textures: &[Texture]) -> Option<String> {
+        let before = (self.diffuse.clone(), self.reflective);
+        match &mut self.diffuse {
+            Albedo::Constant(d) => {
+                let sum = *d + self.reflective;
+                for c in 0..3 {
+                    if sum[c] > 1.0 {
+                        d[c] /= sum[c];
+                        self.reflective[c] /= sum[c];
+                    }
+                }
+            }
+            Albedo::Texture(t) => {
+                let max = textures
+                    .get(*t as usize)
+                    .map(|t| t.texels.iter().fold(Vec3::ZERO, |m, &x| m.max(x)))
+                    .unwrap_or(Vec3::ZERO);
+                self.reflective = self.reflective.min((Vec3::ONE - max).max(Vec3::ZERO));
+            }
+        }
+        (before != (self.diffuse.clone(), self.reflective)).then(|| {
+            format!(
+                "material `{}`: diffuse + reflective exceeds 1 (not energy-conserving); clamped to diffuse {:?}, reflective {:?}",
+                self.name, self.diffuse, self.reflective
+            )
+        })
+    }
+}

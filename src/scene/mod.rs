@@ -1,4 +1,10 @@
 //! Scenes: loaders for each format into a [`SceneDesc`], and the built [`Scene`] that
 //! rendering reads.
 pub mod desc;
+pub mod load;
+pub mod obj;
+pub mod ron_scene;
+pub mod seed;
+pub mod texture_io;
 pub use desc::*;
+pub use load::{SceneFormat, detect_format, load_scene};

@@ -1,0 +1,284 @@
+//! Triangle meshes from plain Wavefront OBJ (+MTL) files, read with `tobj` (triangulated,
+//! single index).
+//!
+//! MTL → [`MaterialDesc`]: `Kd` → diffuse, `map_Kd` → textured diffuse (sRGB-decoded like
+//! every albedo texture), `Ks` → mirror reflectance, `Ke` → emitted radiance; `Ns`, `illum`
+//! and the rest have no counterpart in the seed's material model and are ignored. Phong's
+//! `Ks` is not a mirror reflectance, so a physically tidy scene should set it on purpose;
+//! the usual exporter values (`Kd + Ks > 1`) are clamped with a warning like any material.
+//!
+//! Mesh faces are **two-sided by default**: OBJ models found in the wild are not
+//! consistently oriented, and one-sided culling (the seed's rule for its own faces) would
+//! punch holes in them. RON scenes can ask for one-sided meshes.
+//!
+//! `tobj` reports errors without positions; when it fails (or reads a non-finite
+//! coordinate), [`find_obj_problem`] scans the text to name the offending line.
+use std::path::Path;
+
+use anyhow::Result;
+use glam::{Affine3A, Vec2, Vec3};
+
+use super::desc::{Albedo, CameraDesc, MaterialDesc, Projection, SceneDesc, TriangleDesc};
+use super::texture_io::load_texture;
+use crate::error::ParseError;
+
+/// How a mesh enters a scene.
+#[derive(Clone, Debug)]
+pub struct ObjOptions {
+    /// Object-to-world transform applied to every vertex. A mirroring transform
+    /// (negative determinant) also reverses the vertex order, so each face keeps its side.
+    pub transform: Affine3A,
+    /// Use this scene material for every face instead of the MTL materials.
+    pub material_override: Option<u32>,
+    /// Faces visible from both sides (the default, see the module doc).
+    pub two_sided: bool,
+}
+
+impl Default for ObjOptions {
+    fn default() -> Self {
+        ObjOptions { transform: Affine3A::IDENTITY, material_override: None, two_sided: true }
+    }
+}
+
+/// Loads a plain OBJ as a whole scene: the mesh, its MTL materials, a camera on +z looking
+/// at the centre of the mesh's bounds with a 30° field of view that fits its bounding
+/// sphere, and the seed's white backdrop. A mesh without emitters gets a warning (see
+/// [`super::load`]).
+pub fn load_obj_scene(path: &Path) -> Result<SceneDesc> {
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut scene = SceneDesc { name, background: Vec3::ONE, ..SceneDesc::default() };
+    load_obj_into(&mut scene, path, &ObjOptions::default())?;
+    scene.camera = framing_camera(&scene.triangles);
+    scene.warnings.push(format!("{}: plain OBJ: camera placed to frame the mesh", path.display()));
+    let lit = scene.triangles.iter().any(|t| scene.materials[t.material as usize].emitted.max_element() > 0.0);
+    if !lit {
+        scene.warnings.push(format!("{}: no material has `Ke` emission: the scene is unlit", path.display()));
+    }
+    Ok(scene)
+}
+
+/// A camera on the +z side of the mesh's bounding sphere, looking at its centre (30° fov).
+fn framing_camera(tris: &[TriangleDesc]) -> CameraDesc {
+    let (lo, hi) = tris
+        .iter()
+        .flat_map(|t| t.p)
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
+    if !lo.is_finite() || !hi.is_finite() {
+        return CameraDesc::default();
+    }
+    let fov_deg = 30.0f32;
+    let center = (lo + hi) * 0.5;
+    let radius = ((hi - lo).length() * 0.5).max(1e-3);
+    // The bounding sphere just fits the half-angle: distance = r / sin(fov/2), plus 10%.
+    let distance = 1.1 * radius / (fov_deg.to_radians() * 0.5).sin();
+    CameraDesc {
+        position: center + Vec3::Z * distance,
+        look_at: center,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_deg },
+    }
+}
+
+/// Appends the triangles of the OBJ at `path` (and, without an override, its MTL
+/// materials and textures) to `scene`. Returns the number of triangles added.
+pub fn load_obj_into(scene: &mut SceneDesc, path: &Path, opts: &ObjOptions) -> Result<usize> {
+    let text = super::load::read_scene_text(path)?;
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    let load_opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &load_opts, |p| tobj::load_mtl(base_dir.join(p)));
+    let (models, mtl) = match loaded {
+        Ok(x) => x,
+        Err(e) => {
+            let (line, col, msg) = find_obj_problem(&text).unwrap_or((1, 1, "cannot parse the OBJ".to_string()));
+            return Err(ParseError::new(path, line, col, format!("{msg} (tobj: {e})")).into());
+        }
+    };
+
+    // Scene material for each MTL material, created on first use.
+    let mtl = mtl.unwrap_or_else(|e| {
+        scene.warnings.push(format!("{}: materials not loaded ({e}): using a default material", path.display()));
+        Vec::new()
+    });
+    let mut scene_material: Vec<Option<u32>> = vec![None; mtl.len()];
+    let mut default_material: Option<u32> = None;
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+
+    let flip = opts.transform.matrix3.determinant() < 0.0;
+    let (mut added, mut degenerate) = (0usize, 0usize);
+    for model in &models {
+        let mesh = &model.mesh;
+        let material = match (opts.material_override, mesh.material_id) {
+            (Some(m), _) => m,
+            (None, Some(id)) if id < mtl.len() => match scene_material[id] {
+                Some(m) => m,
+                None => {
+                    let m = add_mtl_material(scene, &mtl[id], &stem, base_dir, path, &text)?;
+                    scene_material[id] = Some(m);
+                    m
+                }
+            },
+            (None, _) => *default_material.get_or_insert_with(|| {
+                scene.warnings.push(format!("{}: faces without a material: using a grey diffuse", path.display()));
+                scene.materials.push(MaterialDesc { name: format!("{stem}/default"), ..MaterialDesc::default() });
+                scene.materials.len() as u32 - 1
+            }),
+        };
+        let positions = &mesh.positions;
+        if positions.iter().any(|x| !x.is_finite()) {
+            let (line, col, msg) = find_obj_problem(&text).unwrap_or((1, 1, "non-finite vertex coordinate".to_string()));
+            return Err(ParseError::new(path, line, col, msg).into());
+        }
+        let has_uv = mesh.texcoords.len() / 2 == positions.len() / 3 && !mesh.texcoords.is_empty();
+        let vertex = |i: u32| -> Option<(Vec3, Vec2)> {
+            let i = i as usize;
+            let p = Vec3::new(*positions.get(3 * i)?, *positions.get(3 * i + 1)?, *positions.get(3 * i + 2)?);
+            let uv = if has_uv { Vec2::new(mesh.texcoords[2 * i], mesh.texcoords[2 * i + 1]) } else { Vec2::ZERO };
+            Some((opts.transform.transform_point3(p), uv))
+        };
+        scene.triangles.reserve(mesh.indices.len() / 3);
+        for f in mesh.indices.chunks_exact(3) {
+            let order = if flip { [f[0], f[2], f[1]] } else { [f[0], f[1], f[2]] };
+            let (Some(a), Some(b), Some(c)) = (vertex(order[0]), vertex(order[1]), vertex(order[2])) else {
+                degenerate += 1;
+                continue;
+            };
+            let tri = TriangleDesc { p: [a.0, b.0, c.0], uv: [a.1, b.1, c.1], material, two_sided: opts.two_sided };
+            if tri.is_degenerate() {
+                degenerate += 1;
+            } else {
+                scene.triangles.push(tri);
+                added += 1;
+            }
+        }
+    }
+    if degenerate > 0 {
+        scene.warnings.push(format!("{}: skipped {degenerate} degenerate triangle(s)", path.display()));
+    }
+    Ok(added)
+}
+
+/// Converts one MTL material, loading its `map_Kd` texture, and appends it to `scene`.
+fn add_mtl_material(
+    scene: &mut SceneDesc,
+    m: &tobj::Material,
+    stem: &str,
+    base_dir: &Path,
+    obj_path: &Path,
+    obj_text: &str,
+) -> Result<u32> {
+    let rgb = |c: Option<[f32; 3]>| c.map_or(Vec3::ZERO, Vec3::from_array).max(Vec3::ZERO);
+    let diffuse = match m.diffuse_texture.as_deref().and_then(|t| t.split_whitespace().last()) {
+        Some(tex) => {
+            let texture = load_texture(&base_dir.join(tex), tex).map_err(|e| {
+                // tobj keeps no positions: point at the OBJ line that selects the material.
+                let line = obj_text
+                    .lines()
+                    .position(|l| l.split_whitespace().eq(["usemtl", m.name.as_str()]))
+                    .map_or(1, |i| i + 1);
+                ParseError::new(obj_path, line, 1, format!("material `{}`: map_Kd: {e:#}", m.name))
+            })?;
+            scene.textures.push(texture);
+            Albedo::Texture(scene.textures.len() as u32 - 1)
+        }
+        None => Albedo::Constant(rgb(m.diffuse).min(Vec3::ONE)),
+    };
+    let mut desc = MaterialDesc {
+        name: format!("{stem}/{}", m.name),
+        diffuse,
+        reflective: rgb(m.specular),
+        roughness: 0.0,
+        emitted: rgb(m.emissive),
+    };
+    if let Some(w) = desc.conserve_energy(&scene.textures) {
+        scene.warnings.push(w);
+    }
+    scene.materials.push(desc);
+    Ok(scene.materials.len() as u32 - 1)
+}
+
+/// Finds the first line of an OBJ text that `tobj` would reject or that holds a
+/// non-finite coordinate: `v`/`vn` with fewer than three numbers, non-numeric or
+/// non-finite fields, faces with fewer than three vertices or an index (1-based, negative
+/// = relative) outside the elements read so far. Returns (line, column, message).
+pub fn find_obj_problem(text: &str) -> Option<(usize, usize, String)> {
+    let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
+    for (i, line) in text.lines().enumerate() {
+        let line_no = i + 1;
+        let line = line.split('#').next().unwrap_or("");
+        let mut fields = fields_with_columns(line);
+        let Some((_, kw)) = fields.next() else { continue };
+        let fields: Vec<(usize, &str)> = fields.collect();
+        let numbers = |need: usize| -> Option<(usize, usize, String)> {
+            if fields.len() < need {
+                return Some((line_no, 1, format!("`{kw}` needs {need} numbers, found {}", fields.len())));
+            }
+            fields.iter().take(need.max(3).min(fields.len())).find_map(|&(col, f)| match f.parse::<f32>() {
+                Ok(x) if x.is_finite() => None,
+                Ok(_) => Some((line_no, col, format!("`{kw}`: `{f}` is not a finite number"))),
+                Err(_) => Some((line_no, col, format!("`{kw}`: expected a number, found `{f}`"))),
+            })
+        };
+        match kw {
+            "v" => {
+                if let Some(p) = numbers(3) {
+                    return Some(p);
+                }
+                nv += 1;
+            }
+            "vt" => {
+                if let Some(p) = numbers(1) {
+                    return Some(p);
+                }
+                nvt += 1;
+            }
+            "vn" => {
+                if let Some(p) = numbers(3) {
+                    return Some(p);
+                }
+                nvn += 1;
+            }
+            "f" => {
+                if fields.len() < 3 {
+                    return Some((line_no, 1, format!("face with {} vertices (at least 3)", fields.len())));
+                }
+                for &(col, f) in &fields {
+                    for (k, (part, n)) in f.split('/').zip([nv, nvt, nvn]).enumerate() {
+                        if part.is_empty() && k > 0 {
+                            continue;
+                        }
+                        let ok = part.parse::<i64>().is_ok_and(|x| x != 0 && x.unsigned_abs() as usize <= n);
+                        if !ok {
+                            let what = ["vertex", "texture coordinate", "normal"][k];
+                            return Some((line_no, col, format!("bad {what} reference `{part}` ({n} read so far)")));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// Whitespace-separated fields with their 1-based character columns.
+fn fields_with_columns(line: &str) -> impl Iterator<Item = (usize, &str)> {
+    let mut col = 0;
+    let mut rest = line;
+    std::iter::from_fn(move || {
+        let skipped = rest.len() - rest.trim_start().len();
+        col += rest[..skipped].chars().count();
+        rest = &rest[skipped..];
+        if rest.is_empty() {
+            return None;
+        }
+        let end = rest.find(char::is_whitespace).unwrap_or(rest.len());
+        let (field, tail) = rest.split_at(end);
+        let start = col + 1;
+        col += field.chars().count();
+        rest = tail;
+        Some((start, field))
+    })
+}
+
+#[cfg(test)]
+mod tests;
