@@ -4,8 +4,12 @@ pub mod build;
 pub mod camera;
 pub mod desc;
 pub mod load;
+pub mod obj;
+pub mod ron_scene;
 pub mod seed;
+pub mod texture_io;
 
 pub use build::{Scene, SceneFeatures};
 pub use camera::Camera;
 pub use desc::*;
+pub use load::{SceneFormat, detect_format, load_scene};
