@@ -1,0 +1,126 @@
+//! Test-only checks every [`PhotonTree`] variant must pass: its queries agree with
+//! brute force on the distributions of [`synthetic`](super::synthetic).
+use glam::Vec3;
+
+use super::synthetic::{self, Rng};
+use super::{KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats, brute};
+
+/// The distributions each tree is tested on, with a name for failure messages.
+pub fn distributions() -> Vec<(&'static str, Vec<MapPhoton>)> {
+    vec![
+        ("uniform", synthetic::uniform(5000, 1)),
+        ("clustered", synthetic::clustered(5000, 4, 2)),
+        (
+            "coincident",
+            synthetic::coincident(10_000, Vec3::new(0.3, 0.3, 0.3)),
+        ),
+        ("line", synthetic::on_line(3000, 3)),
+        ("plane", synthetic::on_plane(3000, 4)),
+        ("surfaces", synthetic::on_surfaces(5000, 5)),
+        ("empty", Vec::new()),
+        ("single", synthetic::uniform(1, 6)),
+    ]
+}
+
+/// Query points: photons themselves (r = 0 must find them), near them and at random.
+fn queries(photons: &[MapPhoton], rng: &mut Rng) -> Vec<Vec3> {
+    let mut q = Vec::new();
+    for i in 0..12 {
+        if !photons.is_empty() {
+            let p = photons[rng.below(photons.len())].position();
+            q.push(p);
+            q.push(p + (rng.vec3() - 0.5) * 0.01 * (i as f32));
+        }
+        q.push(rng.vec3() * 1.2 - 0.1);
+    }
+    q
+}
+
+/// Radius queries return the same set as brute force, for radii from 0 up.
+pub fn check_within(tree: &dyn PhotonTree, what: &str) {
+    let photons = tree.photons();
+    let mut rng = Rng::new(11);
+    let mut stats = QueryStats::default();
+    for q in queries(photons, &mut rng) {
+        for r in [0.0f32, 1e-3, 0.01, 0.05, 0.2] {
+            let r2 = r * r;
+            let mut got = Vec::new();
+            tree.for_each_within(q, r2, &mut stats, &mut |i, d2| got.push((i, d2)));
+            got.sort_by_key(|&(i, _)| i);
+            let want = brute::within(photons, q, r2);
+            assert_eq!(got, want, "{}/{what}: within r={r} of {q}", tree.name());
+        }
+    }
+}
+
+/// kNN returns the same multiset of distances as brute force, for k from 1 past n,
+/// with and without radius limit and filter.
+pub fn check_knn(tree: &dyn PhotonTree, what: &str) {
+    let photons = tree.photons();
+    let mut rng = Rng::new(12);
+    let mut heap = KnnHeap::new();
+    let mut stats = QueryStats::default();
+    let filters = [
+        PhotonFilter::ALL,
+        PhotonFilter::ALL.with_flags(MapPhoton::FLAG_SHADOW, MapPhoton::FLAG_SHADOW),
+        PhotonFilter::ALL.with_normal(Vec3::Y, 0.7).with_light(1),
+    ];
+    for q in queries(photons, &mut rng) {
+        for k in [1usize, 8, 50, photons.len() + 3] {
+            for max_r2 in [0.0f32, 1e-4, 0.01, f32::INFINITY] {
+                for filter in &filters {
+                    tree.knn(q, k, max_r2, filter, &mut heap, &mut stats);
+                    let mut got: Vec<f32> = heap.as_slice().iter().map(|n| n.dist2).collect();
+                    got.sort_by(f32::total_cmp);
+                    let want = brute::knn_dist2(photons, q, k, max_r2, filter);
+                    assert_eq!(
+                        got,
+                        want,
+                        "{}/{what}: knn k={k} r2={max_r2} {filter:?} at {q}",
+                        tree.name()
+                    );
+                    for n in heap.as_slice() {
+                        let p = &photons[n.index as usize];
+                        assert!(filter.accepts(p));
+                        assert_eq!(p.position().distance_squared(q), n.dist2);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Both checks.
+pub fn check_all(tree: &dyn PhotonTree, what: &str) {
+    check_within(tree, what);
+    check_knn(tree, what);
+}
+
+/// A small query on a big uniform tree must not test most photons (the tree prunes).
+pub fn check_prunes(tree: &dyn PhotonTree) {
+    let mut heap = KnnHeap::new();
+    let mut stats = QueryStats::default();
+    tree.knn(
+        Vec3::splat(0.5),
+        8,
+        f32::INFINITY,
+        &PhotonFilter::ALL,
+        &mut heap,
+        &mut stats,
+    );
+    let n = tree.photons().len() as u64;
+    assert!(
+        stats.photons_tested * 20 < n,
+        "{}: tested {} of {n}",
+        tree.name(),
+        stats.photons_tested
+    );
+    let mut stats = QueryStats::default();
+    tree.for_each_within(Vec3::splat(0.5), 1e-4, &mut stats, &mut |_, _| {});
+    assert!(
+        stats.photons_tested * 20 < n,
+        "{}: tested {} of {n}",
+        tree.name(),
+        stats.photons_tested
+    );
+}

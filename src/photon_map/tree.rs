@@ -1,0 +1,106 @@
+//! The query interface every photon-map build variant implements.
+//!
+//! Object safe, so a stage can hold `Box<dyn PhotonTree>` chosen by the experiment
+//! file; no query allocates (the caller owns the [`KnnHeap`] and the callback's
+//! storage, and traversal stacks are fixed arrays on the call stack).
+use glam::Vec3;
+
+use super::{Bounds, KnnHeap, MapPhoton, PhotonFilter};
+
+/// Work done by queries, summed over as many queries as the caller likes.
+#[derive(Default, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct QueryStats {
+    /// Tree nodes entered.
+    pub nodes_visited: u64,
+    /// Photons whose distance to the query was computed.
+    pub photons_tested: u64,
+}
+
+impl std::ops::AddAssign for QueryStats {
+    fn add_assign(&mut self, o: QueryStats) {
+        self.nodes_visited += o.nodes_visited;
+        self.photons_tested += o.photons_tested;
+    }
+}
+
+/// Deepest tree any variant may build; traversal stacks have this many slots.
+pub const MAX_DEPTH: usize = 96;
+
+pub trait PhotonTree: Send + Sync {
+    fn name(&self) -> &'static str;
+
+    /// The photons, in tree order: the indices queries report point into this slice.
+    fn photons(&self) -> &[MapPhoton];
+
+    /// Bytes held by photons and nodes (the shading-time footprint).
+    fn memory_bytes(&self) -> usize;
+
+    /// Nodes on the longest root-to-leaf path (a single leaf has depth 1).
+    fn depth(&self) -> usize;
+
+    /// Calls `f(index, dist2)` for every photon with `|p - q|² <= r2`, in no particular
+    /// order.
+    fn for_each_within(
+        &self,
+        q: Vec3,
+        r2: f32,
+        stats: &mut QueryStats,
+        f: &mut dyn FnMut(u32, f32),
+    );
+
+    /// Leaves in `heap` (reset first) the `k` nearest photons accepted by `filter`
+    /// with `dist2 <= max_r2`. Fewer than `k` if fewer qualify; among photons tied with
+    /// the k-th distance, which are kept is unspecified.
+    fn knn(
+        &self,
+        q: Vec3,
+        k: usize,
+        max_r2: f32,
+        filter: &PhotonFilter,
+        heap: &mut KnnHeap,
+        stats: &mut QueryStats,
+    );
+
+    /// The leaf cells as boxes (for the seed's Figure 1 debug picture).
+    fn leaf_boxes(&self) -> Vec<Bounds>;
+
+    /// Shading-time bytes per photon, nodes included.
+    fn bytes_per_photon(&self) -> f64 {
+        self.memory_bytes() as f64 / self.photons().len().max(1) as f64
+    }
+}
+
+/// Squared distance between a photon and a query point, evaluated in one fixed order so
+/// that cell lower bounds computed by [`box_dist2`] never exceed it (IEEE subtraction
+/// and multiplication are monotonic; see `BucketKdTree`).
+#[inline(always)]
+pub(crate) fn dist2(p: &[f32; 3], q: &[f32; 3]) -> f32 {
+    let dx = p[0] - q[0];
+    let dy = p[1] - q[1];
+    let dz = p[2] - q[2];
+    dx * dx + dy * dy + dz * dz
+}
+
+/// Squared lower bound of the distance from `q` to a cell given the per-axis offsets
+/// `q - plane` of the nearest bounding planes crossed so far (Arya & Mount 1993,
+/// "Algorithms for fast vector quantization": incremental distance computation).
+#[inline(always)]
+pub(crate) fn box_dist2(off: &[f32; 3]) -> f32 {
+    off[0] * off[0] + off[1] * off[1] + off[2] * off[2]
+}
+
+/// A pending subtree of an iterative traversal.
+#[derive(Clone, Copy)]
+pub(crate) struct StackEntry {
+    pub node: u32,
+    pub rd: f32,
+    pub off: [f32; 3],
+}
+
+impl StackEntry {
+    pub const ROOT: StackEntry = StackEntry {
+        node: 0,
+        rd: 0.0,
+        off: [0.0; 3],
+    };
+}

@@ -1,0 +1,208 @@
+//! The seed's balanced kd-tree (seed paper §3.1, Figure 1b): each cell is split on the
+//! longest axis of its photons' bounds, between the two medians, so both halves hold
+//! the same number of photons (±1) and the depth is ⌈log2(n / leaf_size)⌉ + 1 whatever
+//! the distribution — the fix for the midpoint tree's deep, lopsided cells in caustics.
+//!
+//! The median comes from `select_nth_unstable_by` (introselect, O(n) per cell) rather
+//! than the full sort the seed used: the split only needs the median element and the
+//! two sides partitioned around it, not the order within each side, so a sort's
+//! O(n log n) per cell (O(n log² n) for the tree) is wasted work. The build is
+//! O(n log n) and runs the two halves of big cells in parallel with `rayon::join`.
+//!
+//! Because every split is by count, the node count of a subtree depends only on its
+//! photon count ([`node_count`]), so the depth-first node array is allocated once and
+//! each parallel task writes its own disjoint slice of it — no merging.
+
+use serde::{Deserialize, Serialize};
+
+use crate::photon_map::photon::drop_non_finite;
+use crate::photon_map::{Bounds, BucketKdTree, KdNode, MapPhoton};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// A cell with at most this many photons becomes a leaf (≥ 1).
+    pub leaf_size: usize,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { leaf_size: 12 }
+    }
+}
+
+/// Cells at least this big build their halves in parallel.
+const PARALLEL_MIN: usize = 32 * 1024;
+
+/// Builds the tree; photons with non-finite positions are dropped (see
+/// [`drop_non_finite`]).
+pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
+    drop_non_finite(&mut photons);
+    assert!(photons.len() <= u32::MAX as usize, "more than 2^32 photons");
+    let leaf = params.leaf_size.clamp(1, KdNode::MAX_INDEX);
+    let n = photons.len();
+    if n == 0 {
+        return BucketKdTree::from_parts("median", photons, Vec::new(), Bounds::EMPTY, 0);
+    }
+    let bounds = Bounds::of_points(photons.iter().map(MapPhoton::position));
+    let mut nodes = vec![KdNode::default(); node_count(n, leaf)];
+    build_cell(&mut photons, 0, &mut nodes, 0, leaf);
+    BucketKdTree::from_parts("median", photons, nodes, bounds, depth(n, leaf))
+}
+
+/// Nodes of a subtree over `n` photons: 1 for a leaf, else 1 + both halves.
+pub fn node_count(n: usize, leaf: usize) -> usize {
+    node_count_pair(n, leaf).0
+}
+
+/// `(node_count(m), node_count(m + 1))`. Halving keeps every level's cell sizes within
+/// one of each other, so the pair recursion is O(log n) instead of visiting every node.
+fn node_count_pair(m: usize, leaf: usize) -> (usize, usize) {
+    if m < leaf {
+        return (1, 1);
+    }
+    let h = m / 2;
+    let (a, b) = node_count_pair(h, leaf);
+    let f = |x: usize| if x == h { a } else { b };
+    let count = |x: usize| {
+        if x <= leaf {
+            1
+        } else {
+            1 + f(x / 2) + f(x - x / 2)
+        }
+    };
+    (count(m), count(m + 1))
+}
+
+/// Depth of the subtree over `n` photons (the larger half is the deeper).
+pub fn depth(n: usize, leaf: usize) -> usize {
+    let (mut n, mut d) = (n, 1);
+    while n > leaf {
+        n -= n / 2;
+        d += 1;
+    }
+    d
+}
+
+/// Builds the cell over `photons` (tree positions `first..`) into `nodes`, whose first
+/// element has global index `base`.
+fn build_cell(
+    photons: &mut [MapPhoton],
+    first: usize,
+    nodes: &mut [KdNode],
+    base: usize,
+    leaf: usize,
+) {
+    let n = photons.len();
+    if n <= leaf {
+        nodes[0] = KdNode::leaf(first, n);
+        return;
+    }
+    let axis = Bounds::of_points(photons.iter().map(MapPhoton::position)).longest_axis();
+    let mid = n / 2;
+    let (lo, median, _) =
+        photons.select_nth_unstable_by(mid, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
+    // Between the two medians: the largest coordinate left and the smallest right.
+    let hi_min = median.pos[axis];
+    let lo_max = lo.iter().fold(f32::NEG_INFINITY, |m, p| m.max(p.pos[axis]));
+    let mut split = lo_max + (hi_min - lo_max) * 0.5;
+    if !(split >= lo_max && split <= hi_min) {
+        split = hi_min; // rounding or overflow at extreme coordinates
+    }
+    let left_nodes = node_count(mid, leaf);
+    nodes[0] = KdNode::interior(axis, split, base + 1 + left_nodes);
+    let (lp, rp) = photons.split_at_mut(mid);
+    let (ln, rn) = nodes[1..].split_at_mut(left_nodes);
+    if n >= PARALLEL_MIN {
+        rayon::join(
+            || build_cell(lp, first, ln, base + 1, leaf),
+            || build_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf),
+        );
+    } else {
+        build_cell(lp, first, ln, base + 1, leaf);
+        build_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::photon_map::{PhotonTree, conformance, synthetic};
+
+    #[test]
+    fn node_count_matches_direct_recursion() {
+        fn direct(n: usize, leaf: usize) -> usize {
+            if n <= leaf {
+                1
+            } else {
+                1 + direct(n / 2, leaf) + direct(n - n / 2, leaf)
+            }
+        }
+        for leaf in [1, 2, 3, 8, 12] {
+            for n in 0..2000 {
+                assert_eq!(node_count(n, leaf), direct(n, leaf), "n={n} leaf={leaf}");
+            }
+        }
+    }
+
+    #[test]
+    fn agrees_with_brute_force() {
+        for leaf_size in [1, 12] {
+            for (what, photons) in conformance::distributions() {
+                let tree = build(photons, &Params { leaf_size });
+                tree.validate().unwrap_or_else(|e| panic!("{what}: {e}"));
+                conformance::check_all(&tree, what);
+            }
+        }
+        conformance::check_prunes(&build(synthetic::uniform(50_000, 9), &Params::default()));
+    }
+
+    #[test]
+    fn depth_is_logarithmic_even_when_degenerate() {
+        let leaf = Params::default().leaf_size;
+        for photons in [
+            synthetic::coincident(10_000, glam::Vec3::ZERO),
+            synthetic::clustered(100_000, 3, 1),
+            synthetic::on_line(40_000, 2),
+        ] {
+            let n = photons.len();
+            let tree = build(photons, &Params::default());
+            tree.validate().unwrap();
+            let bound = (n as f64 / leaf as f64).log2().ceil() as usize + 2;
+            assert!(
+                tree.depth() <= bound,
+                "depth {} > {bound} for n={n}",
+                tree.depth()
+            );
+            assert!(
+                tree.bytes_per_photon() <= 40.0,
+                "{}",
+                tree.bytes_per_photon()
+            );
+        }
+    }
+
+    #[test]
+    fn parallel_build_is_deterministic_and_valid() {
+        let photons = synthetic::on_surfaces(200_000, 4);
+        let a = build(photons.clone(), &Params::default());
+        a.validate().unwrap();
+        let b = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| build(photons, &Params::default()));
+        assert_eq!(a.nodes(), b.nodes());
+        assert_eq!(a.photons(), b.photons());
+    }
+
+    #[test]
+    fn drops_non_finite_photons() {
+        let mut photons = synthetic::uniform(100, 1);
+        photons[5].pos[1] = f32::NAN;
+        photons[7].pos[0] = f32::INFINITY;
+        let tree = build(photons, &Params::default());
+        assert_eq!(tree.photons().len(), 98);
+        tree.validate().unwrap();
+    }
+}
