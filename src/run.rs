@@ -73,14 +73,17 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
     p.schedule(Stage::Setup, "pixels").1.add_systems(spawn_pixels.in_set(Stage::Setup));
     let slots = exp.stages.slots();
     let chosen: Vec<(&'static str, &'static str)> = slots.iter().map(|s| (s.slot, s.variant)).collect();
-    let ctx = PlanContext { scene: &scene, chosen: &chosen };
+    let mut skipped: Vec<&'static str> = Vec::new();
     for s in &slots {
+        let ctx = PlanContext { scene: &scene, chosen: &chosen, skipped: &skipped };
         if s.variant == "off" {
             p.skip(s.slot, s.variant, "turned off in the experiment".into());
+            skipped.push(s.slot);
             continue;
         }
         if let Some(reason) = s.system.skip_reason(&ctx) {
             p.skip(s.slot, s.variant, reason);
+            skipped.push(s.slot);
             continue;
         }
         for (what, reason) in s.system.partial_skips(&ctx) {

@@ -8,13 +8,26 @@ crate::define_stages! {
         standard => photons::standard::Params,
         off => crate::ecs::Off,
     },
+    /// The kd-tree each photon map is stored in for shading.
+    photon_tree: PhotonTreeVariant in PhotonTree = median {
+        midpoint => photon_tree::midpoint::Params,
+        median => photon_tree::median::Params,
+        left_balanced => photon_tree::left_balanced::Params,
+    },
+    /// How photons are selected for a density estimate.
+    gather: GatherVariant in Shade = knn {
+        knn => gather::knn::Params,
+        radius_grow => gather::radius_grow::Params,
+    },
     /// Primary rays and their closest hits.
     camera_hits: CameraHitsVariant in CameraHits = pinhole {
         pinhole => camera_hits::pinhole::Params,
     },
     /// How each pixel's radiance is estimated.
-    shade: ShadeVariant in Shade = path {
+    shade: ShadeVariant in Shade = final_gather {
         direct => shade::direct::Params,
         path => shade::path::Params,
+        photon_direct_vis => shade::photon_direct_vis::Params,
+        final_gather => shade::final_gather::Params,
     },
 }

@@ -49,12 +49,18 @@ pub struct PlanContext<'a> {
     pub scene: &'a Scene,
     /// The chosen variant of every slot: (slot, variant).
     pub chosen: &'a [(&'static str, &'static str)],
+    /// Slots already left out of the plan (slots are planned in registry order).
+    pub skipped: &'a [&'static str],
 }
 
 impl PlanContext<'_> {
     /// The variant chosen for a slot (e.g. `"shade"`), if that slot exists.
     pub fn variant_of(&self, slot: &str) -> Option<&'static str> {
         self.chosen.iter().find(|(s, _)| *s == slot).map(|(_, v)| *v)
+    }
+    /// Was this slot left out of the plan (turned off, or not needed)?
+    pub fn is_skipped(&self, slot: &str) -> bool {
+        self.skipped.contains(&slot)
     }
 }
 

@@ -28,6 +28,36 @@ impl Film {
         let inf = self.pixels.iter().filter(|p| !p.is_nan() && !p.is_finite()).count();
         (nan, inf)
     }
+    /// Area-weighted box resampling to `w`×`h` (each output pixel averages the input
+    /// over its footprint, with fractional overlaps weighted): the exact box filter for
+    /// any size ratio, equal to [`Film::downsample`] for integer factors.
+    pub fn resample(&self, w: u32, h: u32) -> Film {
+        let mut out = Film::new(w, h);
+        let (sx, sy) = (self.width as f64 / w as f64, self.height as f64 / h as f64);
+        let spans = |n_out: u32, scale: f64, n_in: u32| -> Vec<Vec<(u32, f64)>> {
+            (0..n_out)
+                .map(|o| {
+                    let (a, b) = (o as f64 * scale, (o as f64 + 1.0) * scale);
+                    let (i0, i1) = (a.floor() as u32, (b.ceil() as u32).min(n_in));
+                    (i0..i1).map(|i| (i, ((i as f64 + 1.0).min(b) - (i as f64).max(a)) / scale)).filter(|(_, wgt)| *wgt > 0.0).collect()
+                })
+                .collect()
+        };
+        let (xs, ys) = (spans(w, sx, self.width), spans(h, sy, self.height));
+        for (y, yspan) in ys.iter().enumerate() {
+            for (x, xspan) in xs.iter().enumerate() {
+                let mut acc = glam::DVec3::ZERO;
+                for &(iy, wy) in yspan {
+                    for &(ix, wx) in xspan {
+                        acc += self.get(ix, iy).as_dvec3() * (wx * wy);
+                    }
+                }
+                out.pixels[y * w as usize + x] = acc.as_vec3();
+            }
+        }
+        out
+    }
+
     /// Box-filter downsampling by an integer factor (for comparing against a reference
     /// made at a larger size).
     pub fn downsample(&self, factor: u32) -> Film {

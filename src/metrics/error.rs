@@ -12,15 +12,15 @@ pub struct ErrorMetrics {
     pub mean_abs_pct: [f64; 3],
 }
 
-/// Compares `img` with `reference`. A reference larger by an integer factor is box-
-/// downsampled first (tests render small and compare with the 500×500 references).
+/// Compares `img` with `reference`. A larger reference is box-filtered down to the
+/// image's size first (tests render small and compare with the 500×500 references).
 pub fn compare(img: &Film, reference: &Film) -> Result<ErrorMetrics> {
     let reference = if (reference.width, reference.height) == (img.width, img.height) {
         std::borrow::Cow::Borrowed(reference)
-    } else if img.width > 0 && reference.width % img.width == 0 && reference.width / img.width == reference.height / img.height.max(1) && reference.height % img.height.max(1) == 0 {
-        std::borrow::Cow::Owned(reference.downsample(reference.width / img.width))
+    } else if img.width > 0 && img.height > 0 && img.width <= reference.width && img.height <= reference.height {
+        std::borrow::Cow::Owned(reference.resample(img.width, img.height))
     } else {
-        bail!("reference is {}x{}, the image {}x{}: sizes must match or differ by an integer factor", reference.width, reference.height, img.width, img.height);
+        bail!("reference is {}x{}, the image {}x{}: the reference must be at least as large (it is box-filtered down)", reference.width, reference.height, img.width, img.height);
     };
     let n = (img.pixels.len() * 3).max(1) as f64;
     let (mut se, mut rel) = (0.0f64, 0.0f64);
@@ -64,6 +64,13 @@ mod tests {
         let small = big.downsample(2);
         assert_eq!(small.get(0, 0), Vec3::splat((0.0 + 1.0 + 4.0 + 5.0) / 4.0));
         assert_eq!(compare(&small, &big).unwrap().rmse, 0.0);
-        assert!(compare(&Film::new(3, 3), &big).is_err());
+        assert!(compare(&Film::new(8, 8), &big).is_err());
+        // Non-integer ratio: a constant image stays constant, the mean is kept.
+        let r = big.resample(3, 3);
+        let m: f32 = r.pixels.iter().map(|p| p.x).sum::<f32>() / 9.0;
+        assert!((m - big.mean().x).abs() < 1e-4, "{m}");
+        let mut flat = Film::new(5, 5);
+        flat.pixels.iter_mut().for_each(|p| *p = Vec3::splat(2.0));
+        assert!(flat.resample(2, 3).pixels.iter().all(|p| (p.x - 2.0).abs() < 1e-6));
     }
 }

@@ -58,21 +58,54 @@ pub fn light_contribution(bsdf: &Bsdf, lp: &LightPath, ls: &LightSample) -> Vec3
     bsdf.f_diffuse() * ls.le * (lp.cos_surface * lp.cos_light / (lp.dist * lp.dist * ls.pdf_area))
 }
 
-/// Direct light at a diffuse point with `n` shadow samples stratified over the lights
-/// (light choice and position share one stratified number; see `Lights::choose`).
-/// Only the diffuse lobe is lit this way; mirror and glossy lobes are followed by the
-/// shading variant itself.
+/// Direct light through the diffuse lobe at `p` with `samples` stratified light samples
+/// *and* `samples` stratified cosine-distributed samples, combined by multiple importance
+/// sampling with the power heuristic (Veach 1997, §9.2.4). Light sampling alone has
+/// unbounded variance next to a light that touches the surface (the 1/r² singularity at a
+/// wall meeting the Cornell box's light wall); the cosine samples cover it. Both kinds of
+/// ray count as shadow rays. Mirror and glossy lobes are followed by the shading variant.
 pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
     if !bsdf.has_diffuse() || scene.lights.is_empty() || samples == 0 {
         return Vec3::ZERO;
     }
     let mut sum = Vec3::ZERO;
+    let frame = crate::sampling::Frame::from_normal(n);
+    let side = (samples as f32).sqrt().ceil() as u32;
+    let rows = samples.div_ceil(side);
     for i in 0..samples {
-        let u_sel = (i as f32 + rng.f32()) / samples as f32;
-        let Some(ls) = scene.lights.sample(u_sel.min(0.999_999_94), rng.vec2()) else { continue };
-        let Some(lp) = light_path(p, n, &ls) else { continue };
-        if visible(scene, p, n, &ls, c) {
-            sum += light_contribution(bsdf, &lp, &ls);
+        // Light sampling, the light choice and the point sharing one stratified number.
+        let u_sel = ((i as f32 + rng.f32()) / samples as f32).min(0.999_999_94);
+        if let Some(ls) = scene.lights.sample(u_sel, rng.vec2()) {
+            if let Some(lp) = light_path(p, n, &ls) {
+                if visible(scene, p, n, &ls, c) {
+                    let pdf_light = ls.pdf_area * lp.dist * lp.dist / lp.cos_light;
+                    let pdf_cos = lp.cos_surface * FRAC_1_PI;
+                    sum += light_contribution(bsdf, &lp, &ls) * power_heuristic(pdf_light, pdf_cos);
+                }
+            }
+        }
+        // Cosine sampling of the diffuse lobe, stratified over the square.
+        let u = glam::Vec2::new(((i % side) as f32 + rng.f32()) / side as f32, ((i / side) as f32 + rng.f32()) / rows as f32);
+        let local = crate::sampling::cosine_hemisphere(u);
+        if local.z <= 0.0 {
+            continue;
+        }
+        let wi = frame.to_world(local).normalize_or(n);
+        let ray = Ray::new(offset_ray_origin(p, n), wi);
+        c.shadow_rays += 1;
+        let mut st = Default::default();
+        let hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+        c.bvh_nodes_visited += st.nodes_visited;
+        c.prim_tests += st.prim_tests;
+        if let Some(h) = hit {
+            let le = scene.emitted(&h);
+            if le.max_element() > 0.0 {
+                let cos_l = h.ng.dot(-wi).max(1e-12);
+                let pdf_light = scene.lights.pdf_area_of_prim(h.prim) * h.t * h.t / cos_l;
+                let pdf_cos = local.z * FRAC_1_PI;
+                // f·Le·cos/pdf = (kd/π)·Le·cos/(cos/π) = kd·Le
+                sum += bsdf.kd * le * power_heuristic(pdf_cos, pdf_light);
+            }
         }
     }
     sum / samples as f32

@@ -167,3 +167,17 @@ fn collect<M: Component>(world: &mut World, extra: u8) -> Vec<MapPhoton> {
         })
         .collect()
 }
+
+/// Why a photon-map consumer (tree build, gather) has nothing to do, if it has not.
+pub fn photon_consumer_skip_reason(ctx: &crate::ecs::PlanContext) -> Option<String> {
+    if ctx.is_skipped("photons") {
+        return Some("no photons are cast (the photons stage is left out)".into());
+    }
+    None
+}
+
+/// What every `photon_tree` variant installs: its builder and the build system.
+pub fn install_tree_builder(world: &mut World, schedule: &mut Schedule, builder: TreeBuilder) {
+    world.insert_resource(builder);
+    schedule.add_systems(build_photon_maps.in_set(crate::ecs::Stage::PhotonTree));
+}

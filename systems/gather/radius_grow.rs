@@ -143,3 +143,18 @@ mod tests {
         assert!(g.len() < 100 && g.photons.iter().all(|p| p.dist2 <= g.r2));
     }
 }
+
+impl crate::render::photon_maps::Gatherer for Params {
+    fn gather<'s>(&self, tree: &dyn PhotonTree, q: Vec3, filter: &PhotonFilter, scratch: &'s mut GatherScratch, stats: &mut QueryStats) -> Gathered<'s> {
+        gather(tree, q, filter, self, scratch, stats)
+    }
+}
+
+impl crate::ecs::StageSystem for Params {
+    fn skip_reason(&self, ctx: &crate::ecs::PlanContext) -> Option<String> {
+        crate::render::photon_maps::photon_consumer_skip_reason(ctx)
+    }
+    fn install(&self, world: &mut bevy_ecs::world::World, _schedule: &mut bevy_ecs::schedule::Schedule) {
+        world.insert_resource(crate::render::photon_maps::GatherRes(std::sync::Arc::new(self.clone())));
+    }
+}
