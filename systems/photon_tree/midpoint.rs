@@ -23,13 +23,14 @@ use crate::photon_map::{Bounds, BucketKdTree, KdNode, MapPhoton};
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Params {
-    /// A cell with at most this many photons becomes a leaf (≥ 1).
+    /// A cell with at most this many photons becomes a leaf (≥ 1). 32 measured fastest
+    /// for k = 50 on 10⁶ photons (benches/kdtree.rs: 6 and 64 were slower).
     pub leaf_size: usize,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { leaf_size: 12 }
+        Params { leaf_size: 32 }
     }
 }
 
