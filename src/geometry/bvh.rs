@@ -181,6 +181,7 @@ impl Bvh {
                     };
                     stack[sp] = far as u32;
                     sp += 1;
+                    prefetch(&self.nodes[far]);
                     idx = near;
                     continue;
                 }
@@ -256,6 +257,21 @@ impl Bvh {
         stats.prim_tests += tests;
         sort_hits(out);
     }
+}
+
+/// Ask for the far child's cache line while the near subtree is traversed: incoherent
+/// rays are bound by node-fetch latency once the tree outgrows L2.
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        // SAFETY: SSE is part of the x86_64 baseline, and a prefetch never faults or reads
+        // memory architecturally; the pointer comes from a live reference anyway.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>((x as *const T).cast::<i8>()) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 /// Sort by distance, ties by primitive index, so results are deterministic.

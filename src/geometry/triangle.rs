@@ -13,16 +13,17 @@
 //! `(p1 − p0) × (p2 − p1)` points to (`d · n < 0`).
 use glam::{DVec3, Vec2, Vec3};
 
-/// Per-ray constants of the watertight test: axis permutation and shear (paper §3).
+/// Per-ray constants of the watertight test: axis permutation and shear (paper §3), stored
+/// as the three rows of the permute-and-shear matrix so the hot loop needs no dynamic
+/// indexing: `x' = v[kx] − Sx·v[kz]` is `mx · v` with `mx = e_kx − Sx·e_kz` (the zero entry
+/// and the 1 make the dot product round exactly like the paper's expression).
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
     pub o: Vec3,
-    pub kx: usize,
-    pub ky: usize,
-    pub kz: usize,
-    pub sx: f32,
-    pub sy: f32,
-    pub sz: f32,
+    pub mx: Vec3,
+    pub my: Vec3,
+    /// `Sz · e_kz`.
+    pub mz: Vec3,
 }
 
 impl WatertightRay {
@@ -44,7 +45,13 @@ impl WatertightRay {
             std::mem::swap(&mut kx, &mut ky);
         }
         let sz = 1.0 / d[kz];
-        WatertightRay { o, kx, ky, kz, sx: d[kx] * sz, sy: d[ky] * sz, sz }
+        let (sx, sy) = (d[kx] * sz, d[ky] * sz);
+        let e = |k: usize, s: f32| {
+            let mut v = Vec3::ZERO;
+            v[k] = s;
+            v
+        };
+        WatertightRay { o, mx: e(kx, 1.0) + e(kz, -sx), my: e(ky, 1.0) + e(kz, -sy), mz: e(kz, sz) }
     }
 }
 
@@ -70,9 +77,9 @@ pub fn intersect_triangle(
     let a = p[0] - r.o;
     let b = p[1] - r.o;
     let c = p[2] - r.o;
-    let (ax, ay) = (a[r.kx] - r.sx * a[r.kz], a[r.ky] - r.sy * a[r.kz]);
-    let (bx, by) = (b[r.kx] - r.sx * b[r.kz], b[r.ky] - r.sy * b[r.kz]);
-    let (cx, cy) = (c[r.kx] - r.sx * c[r.kz], c[r.ky] - r.sy * c[r.kz]);
+    let (ax, ay) = (r.mx.dot(a), r.my.dot(a));
+    let (bx, by) = (r.mx.dot(b), r.my.dot(b));
+    let (cx, cy) = (r.mx.dot(c), r.my.dot(c));
     let mut u = cx * by - cy * bx;
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
@@ -91,7 +98,7 @@ pub fn intersect_triangle(
     if det == 0.0 {
         return None;
     }
-    let tz = u * (r.sz * a[r.kz]) + v * (r.sz * b[r.kz]) + w * (r.sz * c[r.kz]);
+    let tz = u * r.mz.dot(a) + v * r.mz.dot(b) + w * r.mz.dot(c);
     let inv_det = 1.0 / det;
     let t = tz * inv_det;
     if !(t > 0.0 && t < t_max) {
