@@ -47,10 +47,20 @@ const _: () = assert!(std::mem::size_of::<LinearBvhNode>() == 32);
 
 impl LinearBvhNode {
     pub fn new(b: &Aabb, offset: u32, n_prims: u16, axis: u8) -> LinearBvhNode {
-        LinearBvhNode { min: b.min, offset, max: b.max, n_prims, axis, _pad: 0 }
+        LinearBvhNode {
+            min: b.min,
+            offset,
+            max: b.max,
+            n_prims,
+            axis,
+            _pad: 0,
+        }
     }
     pub fn bounds(&self) -> Aabb {
-        Aabb { min: self.min, max: self.max }
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
     }
 }
 
@@ -84,10 +94,17 @@ impl Bvh {
         let mut dead: Vec<u32> = Vec::new();
         for (i, p) in prims.iter().enumerate() {
             let b = shapes::bounds(&p.shape);
-            if is_degenerate_shape(&p.shape) || b.is_empty() || !(b.min.is_finite() && b.max.is_finite()) {
+            if is_degenerate_shape(&p.shape)
+                || b.is_empty()
+                || !(b.min.is_finite() && b.max.is_finite())
+            {
                 dead.push(i as u32);
             } else {
-                items.push(BuildPrim { bounds: b, centroid: b.centroid(), index: i as u32 });
+                items.push(BuildPrim {
+                    bounds: b,
+                    centroid: b.centroid(),
+                    index: i as u32,
+                });
             }
         }
         let (nodes, depth) = build_nodes(&mut items);
@@ -97,13 +114,26 @@ impl Bvh {
         let packed = prims[..items.len()]
             .iter()
             .map(|p| match p.shape {
-                Shape::Triangle { p, two_sided, .. } => {
-                    PackedPrim { p, kind: if two_sided { TWO_SIDED_TRIANGLE } else { ONE_SIDED_TRIANGLE } }
-                }
-                _ => PackedPrim { p: [Vec3::ZERO; 3], kind: OTHER_SHAPE },
+                Shape::Triangle { p, two_sided, .. } => PackedPrim {
+                    p,
+                    kind: if two_sided {
+                        TWO_SIDED_TRIANGLE
+                    } else {
+                        ONE_SIDED_TRIANGLE
+                    },
+                },
+                _ => PackedPrim {
+                    p: [Vec3::ZERO; 3],
+                    kind: OTHER_SHAPE,
+                },
             })
             .collect();
-        Bvh { nodes, prims, packed, depth }
+        Bvh {
+            nodes,
+            prims,
+            packed,
+            depth,
+        }
     }
 
     /// The primitives in BVH order; [`Hit::prim`] indexes this.

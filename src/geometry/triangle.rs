@@ -51,7 +51,12 @@ impl WatertightRay {
             v[k] = s;
             v
         };
-        WatertightRay { o, mx: e(kx, 1.0) + e(kz, -sx), my: e(ky, 1.0) + e(kz, -sy), mz: e(kz, sz) }
+        WatertightRay {
+            o,
+            mx: e(kx, 1.0) + e(kz, -sx),
+            my: e(ky, 1.0) + e(kz, -sy),
+            mz: e(kz, sz),
+        }
     }
 }
 
@@ -84,7 +89,9 @@ pub fn intersect_triangle(
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
     if u == 0.0 || v == 0.0 || w == 0.0 {
-        let f = |px: f32, py: f32, qx: f32, qy: f32| (px as f64 * qy as f64 - py as f64 * qx as f64) as f32;
+        let f = |px: f32, py: f32, qx: f32, qy: f32| {
+            (px as f64 * qy as f64 - py as f64 * qx as f64) as f32
+        };
         u = f(cx, cy, bx, by);
         v = f(ax, ay, cx, cy);
         w = f(bx, by, ax, ay);
@@ -104,7 +111,11 @@ pub fn intersect_triangle(
     if !(t > 0.0 && t < t_max) {
         return None;
     }
-    Some(TriangleHit { t, b: [u * inv_det, v * inv_det, w * inv_det], front: det > 0.0 })
+    Some(TriangleHit {
+        t,
+        b: [u * inv_det, v * inv_det, w * inv_det],
+        front: det > 0.0,
+    })
 }
 
 /// Unnormalised geometric normal `(p1 − p0) × (p2 − p1)`, in f64 so that huge coordinates
@@ -207,7 +218,10 @@ mod tests {
                     continue;
                 }
                 assert!((h.t as f64 - t).abs() < 1e-4 * t.max(1.0));
-                assert!((h.b[1] as f64 - bu).abs() < 1e-4 && (h.b[2] as f64 - bv).abs() < 1e-4, "{h:?} {bu} {bv} {p:?}");
+                assert!(
+                    (h.b[1] as f64 - bu).abs() < 1e-4 && (h.b[2] as f64 - bv).abs() < 1e-4,
+                    "{h:?} {bu} {bv} {p:?}"
+                );
             } else if outside {
                 assert!(got.is_none());
             }
@@ -217,7 +231,11 @@ mod tests {
 
     #[test]
     fn one_sided_culls_back_faces() {
-        let p = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let p = [
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
         // n = (p1-p0) x (p2-p1) = +z.
         assert!(triangle_normal(&p).abs_diff_eq(Vec3::Z, 1e-6));
         let from_front = WatertightRay::new(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
@@ -247,7 +265,11 @@ mod tests {
             let target = a + (b - a) * s;
             let o = target + rng.v().normalize_or(Vec3::Z) * 5.0;
             let d = (target - o).normalize();
-            let side = |c: Vec3| (c - a).as_dvec3().dot(d.as_dvec3().cross((b - a).as_dvec3()));
+            let side = |c: Vec3| {
+                (c - a)
+                    .as_dvec3()
+                    .dot(d.as_dvec3().cross((b - a).as_dvec3()))
+            };
             if side(c1) * side(c2) >= 0.0 {
                 continue;
             }
@@ -255,7 +277,10 @@ mod tests {
             let r = WatertightRay::new(o, d);
             let h1 = intersect_triangle(&t1, true, &r, f32::INFINITY);
             let h2 = intersect_triangle(&t2, true, &r, f32::INFINITY);
-            assert!(h1.is_some() || h2.is_some(), "ray slipped through the edge: o={o:?} d={d:?} s={s}");
+            assert!(
+                h1.is_some() || h2.is_some(),
+                "ray slipped through the edge: o={o:?} d={d:?} s={s}"
+            );
         }
         assert!(tested > 1000, "{tested}");
     }
