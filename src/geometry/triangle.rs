@@ -13,16 +13,17 @@
 //! `(p1 − p0) × (p2 − p1)` points to (`d · n < 0`).
 use glam::{DVec3, Vec2, Vec3};
 
-/// Per-ray constants of the watertight test: axis permutation and shear (paper §3).
+/// Per-ray constants of the watertight test: axis permutation and shear (paper §3), stored
+/// as the three rows of the permute-and-shear matrix so the hot loop needs no dynamic
+/// indexing: `x' = v[kx] − Sx·v[kz]` is `mx · v` with `mx = e_kx − Sx·e_kz` (the zero entry
+/// and the 1 make the dot product round exactly like the paper's expression).
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
     pub o: Vec3,
-    pub kx: usize,
-    pub ky: usize,
-    pub kz: usize,
-    pub sx: f32,
-    pub sy: f32,
-    pub sz: f32,
+    pub mx: Vec3,
+    pub my: Vec3,
+    /// `Sz · e_kz`.
+    pub mz: Vec3,
 }
 
 impl WatertightRay {
@@ -44,7 +45,18 @@ impl WatertightRay {
             std::mem::swap(&mut kx, &mut ky);
         }
         let sz = 1.0 / d[kz];
-        WatertightRay { o, kx, ky, kz, sx: d[kx] * sz, sy: d[ky] * sz, sz }
+        let (sx, sy) = (d[kx] * sz, d[ky] * sz);
+        let e = |k: usize, s: f32| {
+            let mut v = Vec3::ZERO;
+            v[k] = s;
+            v
+        };
+        WatertightRay {
+            o,
+            mx: e(kx, 1.0) + e(kz, -sx),
+            my: e(ky, 1.0) + e(kz, -sy),
+            mz: e(kz, sz),
+        }
     }
 }
 
@@ -70,14 +82,16 @@ pub fn intersect_triangle(
     let a = p[0] - r.o;
     let b = p[1] - r.o;
     let c = p[2] - r.o;
-    let (ax, ay) = (a[r.kx] - r.sx * a[r.kz], a[r.ky] - r.sy * a[r.kz]);
-    let (bx, by) = (b[r.kx] - r.sx * b[r.kz], b[r.ky] - r.sy * b[r.kz]);
-    let (cx, cy) = (c[r.kx] - r.sx * c[r.kz], c[r.ky] - r.sy * c[r.kz]);
+    let (ax, ay) = (r.mx.dot(a), r.my.dot(a));
+    let (bx, by) = (r.mx.dot(b), r.my.dot(b));
+    let (cx, cy) = (r.mx.dot(c), r.my.dot(c));
     let mut u = cx * by - cy * bx;
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
     if u == 0.0 || v == 0.0 || w == 0.0 {
-        let f = |px: f32, py: f32, qx: f32, qy: f32| (px as f64 * qy as f64 - py as f64 * qx as f64) as f32;
+        let f = |px: f32, py: f32, qx: f32, qy: f32| {
+            (px as f64 * qy as f64 - py as f64 * qx as f64) as f32
+        };
         u = f(cx, cy, bx, by);
         v = f(ax, ay, cx, cy);
         w = f(bx, by, ax, ay);
@@ -91,13 +105,17 @@ pub fn intersect_triangle(
     if det == 0.0 {
         return None;
     }
-    let tz = u * (r.sz * a[r.kz]) + v * (r.sz * b[r.kz]) + w * (r.sz * c[r.kz]);
+    let tz = u * r.mz.dot(a) + v * r.mz.dot(b) + w * r.mz.dot(c);
     let inv_det = 1.0 / det;
     let t = tz * inv_det;
     if !(t > 0.0 && t < t_max) {
         return None;
     }
-    Some(TriangleHit { t, b: [u * inv_det, v * inv_det, w * inv_det], front: det > 0.0 })
+    Some(TriangleHit {
+        t,
+        b: [u * inv_det, v * inv_det, w * inv_det],
+        front: det > 0.0,
+    })
 }
 
 /// Unnormalised geometric normal `(p1 − p0) × (p2 − p1)`, in f64 so that huge coordinates
@@ -200,7 +218,10 @@ mod tests {
                     continue;
                 }
                 assert!((h.t as f64 - t).abs() < 1e-4 * t.max(1.0));
-                assert!((h.b[1] as f64 - bu).abs() < 1e-4 && (h.b[2] as f64 - bv).abs() < 1e-4, "{h:?} {bu} {bv} {p:?}");
+                assert!(
+                    (h.b[1] as f64 - bu).abs() < 1e-4 && (h.b[2] as f64 - bv).abs() < 1e-4,
+                    "{h:?} {bu} {bv} {p:?}"
+                );
             } else if outside {
                 assert!(got.is_none());
             }
@@ -210,7 +231,11 @@ mod tests {
 
     #[test]
     fn one_sided_culls_back_faces() {
-        let p = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let p = [
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
         // n = (p1-p0) x (p2-p1) = +z.
         assert!(triangle_normal(&p).abs_diff_eq(Vec3::Z, 1e-6));
         let from_front = WatertightRay::new(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
@@ -240,7 +265,11 @@ mod tests {
             let target = a + (b - a) * s;
             let o = target + rng.v().normalize_or(Vec3::Z) * 5.0;
             let d = (target - o).normalize();
-            let side = |c: Vec3| (c - a).as_dvec3().dot(d.as_dvec3().cross((b - a).as_dvec3()));
+            let side = |c: Vec3| {
+                (c - a)
+                    .as_dvec3()
+                    .dot(d.as_dvec3().cross((b - a).as_dvec3()))
+            };
             if side(c1) * side(c2) >= 0.0 {
                 continue;
             }
@@ -248,7 +277,10 @@ mod tests {
             let r = WatertightRay::new(o, d);
             let h1 = intersect_triangle(&t1, true, &r, f32::INFINITY);
             let h2 = intersect_triangle(&t2, true, &r, f32::INFINITY);
-            assert!(h1.is_some() || h2.is_some(), "ray slipped through the edge: o={o:?} d={d:?} s={s}");
+            assert!(
+                h1.is_some() || h2.is_some(),
+                "ray slipped through the edge: o={o:?} d={d:?} s={s}"
+            );
         }
         assert!(tested > 1000, "{tested}");
     }
