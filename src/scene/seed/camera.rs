@@ -92,7 +92,8 @@ pub(super) fn parse_block(file: &Path, lines: &[&str], start: usize) -> Result<(
                 }
             }
         }
-        *slot = Some((Vec3::from_array(v), *key));
+        // Later checks point at the field's first value.
+        *slot = Some((Vec3::from_array(v), tail[0]));
         rest = &tail[n..];
     }
 
