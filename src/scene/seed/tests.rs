@@ -115,9 +115,9 @@ fn reflective_ring_loads() {
 fn bunny_loads() {
     let s = load("bunny_1k_test.obj");
     assert_eq!(s.materials.len(), 3);
-    let degenerate = s.warnings.iter().filter(|w| w.contains("degenerate")).count();
-    assert_eq!(s.triangles.len() + degenerate, 1000 + 2 + 2, "{:?}", s.warnings);
-    assert_eq!(s.triangles.iter().filter(|t| t.material == 1).count() + degenerate, 1000);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!(s.triangles.len(), 1000 + 2 + 2, "1000 f3 + two quads");
+    assert_eq!(s.triangles.iter().filter(|t| t.material == 1).count(), 1000);
     assert_eq!(s.textures.len(), 1);
     let bg = Vec3::new(srgb_to_linear(0.2), srgb_to_linear(0.1), srgb_to_linear(0.4));
     assert!(approx(s.background, bg));
