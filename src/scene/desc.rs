@@ -158,7 +158,10 @@ impl TriangleDesc {
     pub fn is_degenerate(&self) -> bool {
         let [a, b, c] = self.p;
         let n = (b - a).cross(c - b);
-        let longest = (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
+        let longest = (b - a)
+            .length_squared()
+            .max((c - b).length_squared())
+            .max((a - c).length_squared());
         let len = n.length();
         !len.is_finite() || !longest.is_finite() || longest == 0.0 || len <= 1e-7 * longest
     }

@@ -29,7 +29,11 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 
 /// [`srgb_to_linear`] per channel.
 pub fn srgb_to_linear_rgb(c: Vec3) -> Vec3 {
-    Vec3::new(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z))
+    Vec3::new(
+        srgb_to_linear(c.x),
+        srgb_to_linear(c.y),
+        srgb_to_linear(c.z),
+    )
 }
 
 /// Largest texture accepted, in texels: far above any scene texture, small enough that a
@@ -39,7 +43,8 @@ const MAX_TEXELS: u64 = 1 << 28;
 /// Loads an sRGB-encoded image file as a linear-RGB texture named `name`. `.ppm` files use
 /// [`parse_ppm`]; anything else goes through the `image` crate.
 pub fn load_texture(path: &Path, name: &str) -> Result<Texture> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read texture {}", path.display()))?;
+    let bytes =
+        std::fs::read(path).with_context(|| format!("cannot read texture {}", path.display()))?;
     let is_ppm = path
         .extension()
         .and_then(|e| e.to_str())
@@ -91,7 +96,9 @@ pub fn parse_ppm(bytes: &[u8], name: &str) -> Result<Texture> {
         );
     }
     // A lookup table makes the decode one load per sample for the common 8-bit case.
-    let lut: Vec<f32> = (0..=maxval).map(|v| srgb_to_linear(v as f32 / maxval as f32)).collect();
+    let lut: Vec<f32> = (0..=maxval)
+        .map(|v| srgb_to_linear(v as f32 / maxval as f32))
+        .collect();
     let sample = |i: usize| -> f32 {
         let v = if bytes_per_sample == 1 {
             raster[i] as usize
@@ -109,7 +116,12 @@ pub fn parse_ppm(bytes: &[u8], name: &str) -> Result<Texture> {
             *texel = Vec3::new(sample(i), sample(i + 1), sample(i + 2));
         }
     }
-    Ok(Texture { name: name.to_string(), width, height, texels: out })
+    Ok(Texture {
+        name: name.to_string(),
+        width,
+        height,
+        texels: out,
+    })
 }
 
 /// Skips whitespace and `#` comments, then returns the next header token.
@@ -127,7 +139,10 @@ fn header_token<'a>(bytes: &'a [u8], pos: &mut usize) -> Option<&'a [u8]> {
         }
     }
     let start = *pos;
-    while bytes.get(*pos).is_some_and(|b| !b.is_ascii_whitespace() && *b != b'#') {
+    while bytes
+        .get(*pos)
+        .is_some_and(|b| !b.is_ascii_whitespace() && *b != b'#')
+    {
         *pos += 1;
     }
     Some(&bytes[start..*pos])
@@ -158,10 +173,19 @@ fn decode_with_image(bytes: &[u8], name: &str) -> Result<Texture> {
         let dst_row = h - 1 - y;
         for (x, px) in row.chunks_exact(3).enumerate() {
             let c = Vec3::new(px[0], px[1], px[2]);
-            out[dst_row * w + x] = if linear_input { c } else { srgb_to_linear_rgb(c) };
+            out[dst_row * w + x] = if linear_input {
+                c
+            } else {
+                srgb_to_linear_rgb(c)
+            };
         }
     }
-    Ok(Texture { name: name.to_string(), width, height, texels: out })
+    Ok(Texture {
+        name: name.to_string(),
+        width,
+        height,
+        texels: out,
+    })
 }
 
 #[cfg(test)]
@@ -202,7 +226,12 @@ mod tests {
         // t = 0 is the last row of the file.
         assert_eq!(t.lookup(glam::Vec2::new(0.25, 0.25)), Vec3::ZERO);
         let g = srgb_to_linear(128.0 / 255.0);
-        assert!((t.lookup(glam::Vec2::new(0.75, 0.25)) - Vec3::splat(g)).abs().max_element() < 1e-6);
+        assert!(
+            (t.lookup(glam::Vec2::new(0.75, 0.25)) - Vec3::splat(g))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
         assert_eq!(t.lookup(glam::Vec2::new(0.25, 0.75)), Vec3::X);
         assert_eq!(t.lookup(glam::Vec2::new(0.75, 0.75)), Vec3::ONE);
     }

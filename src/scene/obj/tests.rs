@@ -1,1 +1,152 @@
+//! Tests of plain-OBJ loading: MTL mapping, triangulation, two-sidedness, the framing
+//! camera, and error positions.
+use std::path::PathBuf;
 
+use glam::Vec3;
+
+use super::*;
+use crate::scene::load::load_scene;
+
+/// A fresh temporary directory for one test.
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("photonlab-obj-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const MTL: &str = "newmtl lamp\nKd 0.2 0.2 0.2\nKe 5 4 3\n\nnewmtl shiny\nKd 0.8 0.8 0.8\nKs 0.5 0.5 0.5\n\nnewmtl tex\nKd 1 1 1\nmap_Kd t.ppm\n";
+const OBJ: &str = "mtllib m.mtl\no box\nv 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nv 0 0 2\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+usemtl lamp\nf 1/1 2/2 3/3 4/4\nusemtl shiny\ns 1\nf 1 2 5\nusemtl tex\nf 1 5 4\n";
+
+#[test]
+fn obj_with_mtl_loads_as_a_scene() {
+    let dir = temp_dir("mtl");
+    std::fs::write(dir.join("m.mtl"), MTL).unwrap();
+    std::fs::write(dir.join("t.ppm"), b"P6 1 1 255\n\x80\x80\x80").unwrap();
+    std::fs::write(dir.join("box.obj"), OBJ).unwrap();
+    let s = load_scene(&dir.join("box.obj")).unwrap();
+    assert_eq!(s.triangles.len(), 4, "the quad is triangulated");
+    assert!(
+        s.triangles.iter().all(|t| t.two_sided),
+        "OBJ meshes are two-sided by default"
+    );
+    let by_name = |n: &str| {
+        s.materials
+            .iter()
+            .position(|m| m.name == format!("box/{n}"))
+            .unwrap()
+    };
+    let lamp = &s.materials[by_name("lamp")];
+    assert_eq!(
+        (lamp.diffuse.clone(), lamp.emitted),
+        (Albedo::Constant(Vec3::splat(0.2)), Vec3::new(5.0, 4.0, 3.0))
+    );
+    // Kd 0.8 + Ks 0.5 > 1: clamped to the sum 1, keeping the ratio, with a warning.
+    let shiny = &s.materials[by_name("shiny")];
+    assert!(shiny.reflective.abs_diff_eq(Vec3::splat(0.5 / 1.3), 1e-6));
+    assert!(s.warnings.iter().any(|w| w.contains("energy")));
+    let tex = &s.materials[by_name("tex")];
+    assert_eq!(tex.diffuse, Albedo::Texture(0));
+    assert_eq!(s.textures[0].width, 1);
+    // uv of the lamp quad's vertices come through the single index.
+    let lamp_tris: Vec<_> = s
+        .triangles
+        .iter()
+        .filter(|t| t.material as usize == by_name("lamp"))
+        .collect();
+    assert_eq!(lamp_tris.len(), 2);
+    assert_eq!(lamp_tris[0].uv[1], glam::Vec2::new(1.0, 0.0));
+    // The camera looks at the centre of the bounds from +z, far enough to see it all.
+    let c = &s.camera;
+    assert_eq!(c.look_at, Vec3::ONE);
+    let radius = Vec3::splat(2.0).length() / 2.0;
+    let half = 15f32.to_radians();
+    assert!(
+        (c.position - c.look_at)
+            .normalize()
+            .abs_diff_eq(Vec3::Z, 1e-6)
+    );
+    assert!(radius / (c.position - c.look_at).length() <= half.sin());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn obj_without_mtl_or_light_warns() {
+    let dir = temp_dir("plain");
+    std::fs::write(
+        dir.join("p.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 2 0\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
+    let s = load_scene(&dir.join("p.obj")).unwrap();
+    assert_eq!(s.triangles.len(), 1, "the collinear face is skipped");
+    assert_eq!(s.materials.len(), 1);
+    assert!(s.warnings.iter().any(|w| w.contains("unlit")));
+    assert!(s.warnings.iter().any(|w| w.contains("degenerate")));
+    // An override and a mirror through z = 0: the +z-facing face becomes the mirror
+    // image of itself, facing -z (without the reversed order it would still face +z).
+    let mut scene = SceneDesc::default();
+    let opts = ObjOptions {
+        transform: Affine3A::from_scale(Vec3::new(1.0, 1.0, -1.0)),
+        material_override: Some(7),
+        two_sided: false,
+    };
+    assert_eq!(
+        load_obj_into(&mut scene, &dir.join("p.obj"), &opts).unwrap(),
+        1
+    );
+    let t = &scene.triangles[0];
+    assert_eq!((t.material, t.two_sided), (7, false));
+    assert!(
+        (t.p[1] - t.p[0])
+            .cross(t.p[2] - t.p[1])
+            .normalize()
+            .abs_diff_eq(-Vec3::Z, 1e-6)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_objs_name_file_and_line() {
+    let dir = temp_dir("bad");
+    let cases = [
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", 4, 7, "out of"),
+        ("v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n", 2, 5, "number"),
+        ("v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n", 3, 5, "finite"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", 4, 1, "face"),
+    ];
+    for (k, (text, line, col, needle)) in cases.into_iter().enumerate() {
+        let path = dir.join(format!("bad{k}.obj"));
+        std::fs::write(&path, text).unwrap();
+        let err = load_scene(&path).unwrap_err();
+        let pe = err
+            .downcast_ref::<ParseError>()
+            .unwrap_or_else(|| panic!("{text}: {err:#}"));
+        assert_eq!((pe.line, pe.column), (line, col), "{text}: {err:#}");
+        assert!(pe.message.contains(needle) && pe.file == path, "{err:#}");
+    }
+    let missing = dir.join("missing.obj");
+    assert!(format!("{:#}", load_scene(&missing).unwrap_err()).contains("missing.obj"));
+    // A missing map_Kd texture is an error at the `usemtl` line that selects it.
+    std::fs::write(dir.join("m.mtl"), MTL).unwrap();
+    std::fs::write(dir.join("box.obj"), OBJ).unwrap();
+    let err = load_scene(&dir.join("box.obj")).unwrap_err();
+    let pe = err.downcast_ref::<ParseError>().unwrap();
+    assert_eq!(pe.line, 17, "{err:#}");
+    assert!(pe.message.contains("t.ppm"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn problem_finder_accepts_valid_obj() {
+    assert_eq!(find_obj_problem(OBJ), None);
+    assert_eq!(
+        find_obj_problem("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf -3//1 -2//1 -1//1\n"),
+        None
+    );
+    assert!(
+        find_obj_problem("v 0 0 0\nf 1/2 1 1\n")
+            .is_some_and(|p| p.0 == 2 && p.2.contains("texture"))
+    );
+}
