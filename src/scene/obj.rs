@@ -64,10 +64,12 @@ pub fn load_obj_scene(path: &Path) -> Result<SceneDesc> {
         "{}: plain OBJ: camera placed to frame the mesh",
         path.display()
     ));
-    let lit = scene
-        .triangles
-        .iter()
-        .any(|t| scene.materials[t.material as usize].emitted.max_element() > 0.0);
+    let lit = scene.triangles.iter().any(|t| {
+        scene
+            .materials
+            .get(t.material as usize)
+            .is_some_and(|m| m.emitted.max_element() > 0.0)
+    });
     if !lit {
         scene.warnings.push(format!(
             "{}: no material has `Ke` emission: the scene is unlit",

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
+use proptest::prelude::*;
 
 use super::*;
 use crate::scene::desc::Projection;
@@ -297,4 +298,28 @@ fn errors_name_line_and_column() {
         }
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n\n"));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// Random single-character edits of the worked example never panic, and every error
+    /// has a position.
+    #[test]
+    fn mutated_ron_never_panics(edits in prop::collection::vec((any::<prop::sample::Index>(), any::<bool>(), "[(),:\\[\\]{}\"a-z0-9. -]"), 1..6)) {
+        let mut text = include_str!("../../../scenes/cornell_mirror.ron").to_string();
+        for (at, insert, ch) in edits {
+            let boundaries: Vec<usize> = (0..=text.len()).filter(|&b| text.is_char_boundary(b)).collect();
+            let b = boundaries[at.index(boundaries.len())];
+            if insert {
+                text.insert_str(b, &ch);
+            } else if b < text.len() {
+                text.remove(b);
+            }
+        }
+        match parse(&text) {
+            Ok(s) => prop_assert!(s.triangles.iter().all(|t| t.p.iter().all(|p| p.is_finite()))),
+            Err(e) => prop_assert!(e.downcast_ref::<ParseError>().is_some_and(|p| p.line >= 1 && p.column >= 1)),
+        }
+    }
 }
