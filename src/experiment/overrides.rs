@@ -15,17 +15,51 @@ pub fn parse_value(text: &str) -> Result<ron::Value> {
 }
 
 /// Sets one field of a variant's parameter struct by name, with the struct's own
-/// validation (unknown fields list the valid ones).
-pub fn set_field<P: Serialize + DeserializeOwned>(params: &P, variant: &str, field: &str, value: ron::Value) -> Result<P> {
+/// validation (unknown fields list the valid ones). Works on the RON text of the struct
+/// (not on `ron::Value`, which cannot hold enum variants such as a kernel name).
+pub fn set_field<P: Serialize + DeserializeOwned>(params: &P, variant: &str, field: &str, value: &str) -> Result<P> {
     let text = ron::to_string(params).context("serialising parameters")?;
-    let mut v: ron::Value = ron_options().from_str(&text).context("re-reading parameters")?;
-    match &mut v {
-        ron::Value::Map(m) => {
-            m.insert(ron::Value::String(field.to_string()), value);
-        }
-        _ => bail!("`{variant}` has no parameters (cannot set `{field}`)"),
+    let inner = text.trim().strip_prefix('(').and_then(|t| t.strip_suffix(')')).ok_or_else(|| anyhow!("`{variant}` has no parameters (cannot set `{field}`)"))?;
+    let mut fields: Vec<(String, String)> = split_top_level(inner)
+        .into_iter()
+        .filter(|p| !p.trim().is_empty())
+        .filter_map(|p| p.split_once(':').map(|(k, v)| (k.trim().to_string(), v.to_string())))
+        .collect();
+    match fields.iter_mut().find(|(k, _)| k == field) {
+        Some(f) => f.1 = value.to_string(),
+        None => fields.push((field.to_string(), value.to_string())),
     }
-    P::deserialize(v).map_err(|e| anyhow!("{variant}.{field}: {e}"))
+    let rebuilt = format!("({})", fields.iter().map(|(k, v)| format!("{k}:{v}")).collect::<Vec<_>>().join(","));
+    ron_options().from_str::<P>(&rebuilt).map_err(|e| anyhow!("--set {variant}.{field}={value}: {}", e.code))
+}
+
+/// Splits RON text on the commas that are not inside brackets or strings.
+fn split_top_level(s: &str) -> Vec<&str> {
+    let (mut depth, mut in_str, mut escaped, mut start) = (0i32, false, false, 0usize);
+    let mut parts = Vec::new();
+    for (i, ch) in s.char_indices() {
+        if in_str {
+            match (escaped, ch) {
+                (true, _) => escaped = false,
+                (false, '\\') => escaped = true,
+                (false, '"') => in_str = false,
+                _ => {}
+            }
+            continue;
+        }
+        match ch {
+            '"' => in_str = true,
+            '(' | '[' | '{' => depth += 1,
+            ')' | ']' | '}' => depth -= 1,
+            ',' if depth == 0 => {
+                parts.push(&s[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&s[start..]);
+    parts
 }
 
 /// `slot=variant` or `slot=variant(field: value, ...)`.

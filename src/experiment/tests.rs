@@ -60,3 +60,14 @@ fn set_overrides() {
     assert!(e.set("seed=abc").is_err());
     assert!(e.set("noequals").is_err());
 }
+
+#[test]
+fn set_enum_and_nested_params() {
+    let mut e = parse("(scene: \"a.obj\", stages: (shade: final_gather(gather_rays: 8)))").unwrap();
+    e.set("shade.kernel=cone").unwrap();
+    e.set("shade.spp=2").unwrap();
+    let p = e.stages.shade.params_ron();
+    assert!(p.contains("kernel:cone") && p.contains("gather_rays:8") && p.contains("spp:2"), "{p}");
+    let err = e.set("shade.kernel=triangle").unwrap_err().to_string();
+    assert!(err.contains("triangle") && err.contains("epanechnikov"), "{err}");
+}
