@@ -14,10 +14,7 @@ use std::time::{Duration, Instant};
 fn torus(nu: usize, nv: usize) -> Vec<Primitive> {
     let (big_r, small_r) = (1.0f32, 0.35f32);
     let pos = |i: usize, j: usize| {
-        let (u, v) = (
-            TAU * (i % nu) as f32 / nu as f32,
-            TAU * (j % nv) as f32 / nv as f32,
-        );
+        let (u, v) = (TAU * (i % nu) as f32 / nu as f32, TAU * (j % nv) as f32 / nv as f32);
         let ring = big_r + small_r * v.cos();
         Vec3::new(ring * u.cos(), small_r * v.sin(), ring * u.sin())
     };
@@ -33,14 +30,7 @@ fn torus(nu: usize, nv: usize) -> Vec<Primitive> {
                 if n.dot(centre - spine) < 0.0 {
                     p.swap(1, 2);
                 }
-                prims.push(Primitive {
-                    shape: Shape::Triangle {
-                        p,
-                        uv: [Vec2::ZERO; 3],
-                        two_sided: false,
-                    },
-                    material: 0,
-                });
+                prims.push(Primitive { shape: Shape::Triangle { p, uv: [Vec2::ZERO; 3], two_sided: false }, material: 0 });
             }
         }
     }
@@ -90,19 +80,13 @@ fn trace_all(bvh: &Bvh, rays: &[Ray]) -> (usize, TraversalStats) {
     rays.par_chunks(1024)
         .map(|chunk| {
             let mut st = TraversalStats::default();
-            let hits = chunk
-                .iter()
-                .filter(|r| bvh.closest_hit(r, f32::INFINITY, &mut st).is_some())
-                .count();
+            let hits = chunk.iter().filter(|r| bvh.closest_hit(r, f32::INFINITY, &mut st).is_some()).count();
             (hits, st)
         })
         .reduce(
             || (0, TraversalStats::default()),
             |a, b| {
-                let st = TraversalStats {
-                    nodes_visited: a.1.nodes_visited + b.1.nodes_visited,
-                    prim_tests: a.1.prim_tests + b.1.prim_tests,
-                };
+                let st = TraversalStats { nodes_visited: a.1.nodes_visited + b.1.nodes_visited, prim_tests: a.1.prim_tests + b.1.prim_tests };
                 (a.0 + b.0, st)
             },
         )
@@ -131,10 +115,7 @@ fn bench(c: &mut Criterion) {
         bvh.depth(),
         bvh.memory_bytes() as f64 / 1e6
     );
-    let cases = [
-        ("coherent", camera_rays(512, 512)),
-        ("incoherent", random_rays(1 << 18, b.min, b.max)),
-    ];
+    let cases = [("coherent", camera_rays(512, 512)), ("incoherent", random_rays(1 << 18, b.min, b.max))];
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut group = c.benchmark_group("bvh_closest_hit");
     for (name, rays) in &cases {
@@ -158,17 +139,12 @@ fn bench(c: &mut Criterion) {
             println!(
                 "{name:>10}, {threads} thread(s): {:.2} M rays/s wall, {} ({:.0}% hit, {:.1} nodes, {:.1} prim tests per ray)",
                 n / dt / 1e6,
-                dcpu.map_or("?".into(), |c| format!(
-                    "{:.2} M rays per CPU-second",
-                    n / c / 1e6
-                )),
+                dcpu.map_or("?".into(), |c| format!("{:.2} M rays per CPU-second", n / c / 1e6)),
                 100.0 * hits as f64 / rays.len() as f64,
                 st.nodes_visited as f64 / rays.len() as f64,
                 st.prim_tests as f64 / rays.len() as f64
             );
-            group.bench_function(format!("{name}/{threads}t"), |bch| {
-                bch.iter(|| pool.install(|| trace_all(&bvh, rays)).0)
-            });
+            group.bench_function(format!("{name}/{threads}t"), |bch| bch.iter(|| pool.install(|| trace_all(&bvh, rays)).0));
         }
     }
     group.finish();

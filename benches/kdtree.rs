@@ -33,10 +33,7 @@ type Builder = fn(Vec<MapPhoton>) -> Box<dyn PhotonTree>;
 
 /// `KDTREE_LEAF=N` overrides the bucket trees' leaf size (default: their `Params`).
 fn leaf_size(default: usize) -> usize {
-    std::env::var("KDTREE_LEAF")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
+    std::env::var("KDTREE_LEAF").ok().and_then(|s| s.parse().ok()).unwrap_or(default)
 }
 
 fn builders() -> Vec<(&'static str, Builder)> {
@@ -49,26 +46,16 @@ fn builders() -> Vec<(&'static str, Builder)> {
             let leaf_size = leaf_size(median::Params::default().leaf_size);
             Box::new(median::build(p, &median::Params { leaf_size }))
         }),
-        ("left_balanced", |p| {
-            Box::new(left_balanced::build(p, &Default::default()))
-        }),
+        ("left_balanced", |p| Box::new(left_balanced::build(p, &Default::default()))),
     ]
 }
 
 fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool")
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool")
 }
 
 /// Queries/s of our kNN over `queries` on `threads` threads, and a checksum.
-fn ours_qps(
-    tree: &dyn PhotonTree,
-    queries: &[glam::Vec3],
-    threads: usize,
-    max_r2: f32,
-) -> (f64, f64, QueryStats) {
+fn ours_qps(tree: &dyn PhotonTree, queries: &[glam::Vec3], threads: usize, max_r2: f32) -> (f64, f64, QueryStats) {
     pool(threads).install(|| {
         let (t, (sum, stats)) = best_of(1, || {
             queries
@@ -95,12 +82,7 @@ fn ours_qps(
     })
 }
 
-fn kiddo_qps(
-    tree: &ImmutableKdTree<f32, 3>,
-    queries: &[[f32; 3]],
-    threads: usize,
-    max_r2: Option<f32>,
-) -> (f64, f64) {
+fn kiddo_qps(tree: &ImmutableKdTree<f32, 3>, queries: &[[f32; 3]], threads: usize, max_r2: Option<f32>) -> (f64, f64) {
     let k = NonZero::new(K).expect("K > 0");
     pool(threads).install(|| {
         let (t, sum) = best_of(1, || {
@@ -110,15 +92,8 @@ fn kiddo_qps(
                     let mut sum = 0.0f64;
                     for q in chunk {
                         let found = match max_r2 {
-                            None => tree
-                                .query(q)
-                                .nearest_n::<SquaredEuclidean<f32>>(k)
-                                .execute(),
-                            Some(r2) => tree
-                                .query(q)
-                                .nearest_n::<SquaredEuclidean<f32>>(k)
-                                .within(r2)
-                                .execute(),
+                            None => tree.query(q).nearest_n::<SquaredEuclidean<f32>>(k).execute(),
+                            Some(r2) => tree.query(q).nearest_n::<SquaredEuclidean<f32>>(k).within(r2).execute(),
                         };
                         sum += found.iter().fold(0.0f32, |m, n| m.max(n.distance)) as f64;
                     }
@@ -131,38 +106,21 @@ fn kiddo_qps(
 }
 
 fn main() {
-    let n_queries: usize = std::env::var("KDTREE_QUERIES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(100_000);
+    let n_queries: usize = std::env::var("KDTREE_QUERIES").ok().and_then(|s| s.parse().ok()).unwrap_or(100_000);
     let all = synthetic::on_surfaces(1_000_000, 1);
     let mut rng = Rng::new(2);
-    let queries: Vec<glam::Vec3> = (0..n_queries)
-        .map(|_| synthetic::surface_point(&mut rng).0)
-        .collect();
+    let queries: Vec<glam::Vec3> = (0..n_queries).map(|_| synthetic::surface_point(&mut rng).0).collect();
     let queries_arr: Vec<[f32; 3]> = queries.iter().map(|q| q.to_array()).collect();
-    println!(
-        "photons on box faces + sphere; {} queries, k = {K}; {} threads available",
-        n_queries,
-        rayon::current_num_threads()
-    );
+    println!("photons on box faces + sphere; {} queries, k = {K}; {} threads available", n_queries, rayon::current_num_threads());
 
     println!("\n## build (best of runs, default rayon pool)");
-    println!(
-        "{:<14} {:>9} {:>10} {:>7} {:>8}",
-        "tree", "photons", "ms", "depth", "B/photon"
-    );
+    println!("{:<14} {:>9} {:>10} {:>7} {:>8}", "tree", "photons", "ms", "depth", "B/photon");
     let mut big: Vec<Box<dyn PhotonTree>> = Vec::new();
     for (name, build) in builders() {
         for n in [10_000usize, 100_000, 1_000_000] {
             let runs = if n < 1_000_000 { 3 } else { 1 };
             let (t, tree) = best_of(runs, || build(all[..n].to_vec()));
-            println!(
-                "{name:<14} {n:>9} {:>10.2} {:>7} {:>8.2}",
-                t * 1e3,
-                tree.depth(),
-                tree.bytes_per_photon()
-            );
+            println!("{name:<14} {n:>9} {:>10.2} {:>7} {:>8.2}", t * 1e3, tree.depth(), tree.bytes_per_photon());
             if n == 1_000_000 {
                 big.push(tree);
             }
@@ -171,30 +129,16 @@ fn main() {
     let points: Vec<[f32; 3]> = all.iter().map(|p| p.pos).collect();
     for n in [10_000usize, 100_000, 1_000_000] {
         let runs = if n < 1_000_000 { 3 } else { 1 };
-        let (t, _) = best_of(runs, || {
-            ImmutableKdTree::<f32, 3>::new_from_slice(&points[..n]).expect("kiddo build")
-        });
-        let (tp, _) = best_of(runs, || {
-            ImmutableKdTree::<f32, 3>::new_from_slice_parallel(&points[..n]).expect("kiddo build")
-        });
-        println!(
-            "{:<14} {n:>9} {:>10.2}   (parallel: {:.2} ms)",
-            "kiddo",
-            t * 1e3,
-            tp * 1e3
-        );
+        let (t, _) = best_of(runs, || ImmutableKdTree::<f32, 3>::new_from_slice(&points[..n]).expect("kiddo build"));
+        let (tp, _) = best_of(runs, || ImmutableKdTree::<f32, 3>::new_from_slice_parallel(&points[..n]).expect("kiddo build"));
+        println!("{:<14} {n:>9} {:>10.2}   (parallel: {:.2} ms)", "kiddo", t * 1e3, tp * 1e3);
     }
     let kiddo = ImmutableKdTree::<f32, 3>::new_from_slice(&points).expect("kiddo build");
 
     // Rounds interleave kiddo and our trees so load changes on the shared machine hit
     // both alike; each reports its best round.
-    for (label, max_r2) in [
-        ("unbounded", None),
-        ("max_radius 0.05", Some(0.05f32 * 0.05)),
-    ] {
-        println!(
-            "\n## k = {K} nearest, 1e6 photons, {label}: queries/s (x = vs kiddo on as many threads)"
-        );
+    for (label, max_r2) in [("unbounded", None), ("max_radius 0.05", Some(0.05f32 * 0.05))] {
+        println!("\n## k = {K} nearest, 1e6 photons, {label}: queries/s (x = vs kiddo on as many threads)");
         for threads in [1usize, 2] {
             let mut kiddo_best = (0.0f64, 0.0f64);
             let mut ours_best = vec![(0.0f64, 0.0f64, QueryStats::default()); big.len()];
@@ -202,12 +146,7 @@ fn main() {
                 let (kq, ksum) = kiddo_qps(&kiddo, &queries_arr, threads, max_r2);
                 kiddo_best = (kiddo_best.0.max(kq), ksum);
                 for (tree, best) in big.iter().zip(&mut ours_best) {
-                    let r = ours_qps(
-                        tree.as_ref(),
-                        &queries,
-                        threads,
-                        max_r2.unwrap_or(f32::INFINITY),
-                    );
+                    let r = ours_qps(tree.as_ref(), &queries, threads, max_r2.unwrap_or(f32::INFINITY));
                     if r.0 > best.0 {
                         *best = r;
                     }
@@ -224,11 +163,7 @@ fn main() {
                     q / kq,
                     stats.nodes_visited as f64 / n_queries as f64,
                     stats.photons_tested as f64 / n_queries as f64,
-                    if agree {
-                        ""
-                    } else {
-                        "  (k-th distances DIFFER from kiddo)"
-                    }
+                    if agree { "" } else { "  (k-th distances DIFFER from kiddo)" }
                 );
             }
         }

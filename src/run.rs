@@ -4,11 +4,11 @@ use crate::ecs::builtin::{assemble_film, spawn_pixels};
 use crate::ecs::{Counters, DebugImages, DebugRequests, FilmRes, MemoryUsage, Notes, Pipeline, PlanContext, RunSettings, SceneRes, Stage};
 use crate::experiment::Experiment;
 use crate::film::{self, Film};
-use crate::metrics::report::{ErrorReport, ImageStats, PlannedSlot, Report};
 use crate::metrics::compare;
+use crate::metrics::report::{ErrorReport, ImageStats, PlannedSlot, Report};
 use crate::scene::Scene;
 use crate::trace::Tracer;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use bevy_ecs::prelude::{IntoScheduleConfigs, World};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -111,11 +111,8 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     let plan_rows: Vec<PlannedSlot> =
         slots.iter().map(|s| PlannedSlot { slot: s.slot.into(), stage: s.stage.name().into(), variant: s.variant.into(), params: s.params.clone() }).collect();
     let mut pipeline = plan(exp, scene.clone(), settings);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("photonlab-worker-{i}"))
-        .build()
-        .context("starting the worker threads")?;
+    let pool =
+        rayon::ThreadPoolBuilder::new().num_threads(threads).thread_name(|i| format!("photonlab-worker-{i}")).build().context("starting the worker threads")?;
     let out = pool.install(|| pipeline.run())?;
     let world = &mut pipeline.world;
     let film = world.remove_resource::<FilmRes>().map(|f| f.0).context("the output stage produced no image")?;

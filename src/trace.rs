@@ -16,11 +16,8 @@ impl Tracer {
     /// Installs the global subscriber. Returns `None` if one is already installed (e.g.
     /// in tests that run several pipelines).
     pub fn init() -> Option<Tracer> {
-        let (layer, guard) = tracing_chrome::ChromeLayerBuilder::new()
-            .writer(std::io::sink())
-            .include_args(true)
-            .trace_style(tracing_chrome::TraceStyle::Threaded)
-            .build();
+        let (layer, guard) =
+            tracing_chrome::ChromeLayerBuilder::new().writer(std::io::sink()).include_args(true).trace_style(tracing_chrome::TraceStyle::Threaded).build();
         let subscriber = tracing_subscriber::registry().with(layer.with_filter(tracing_subscriber::filter::LevelFilter::INFO));
         tracing::subscriber::set_global_default(subscriber).ok()?;
         Some(Tracer { guard })

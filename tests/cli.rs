@@ -20,7 +20,26 @@ fn run_writes_a_complete_run_directory() {
     let out = tmp("run");
     let exp = repo().join("experiments/cornell_mirror.ron");
     let o = photonlab(
-        &["run", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--name", "r1", "--threads", "2", "--seed", "7", "--size", "32", "32", "--shade", "path", "--spp", "2", "--quiet"],
+        &[
+            "run",
+            exp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--name",
+            "r1",
+            "--threads",
+            "2",
+            "--seed",
+            "7",
+            "--size",
+            "32",
+            "32",
+            "--shade",
+            "path",
+            "--spp",
+            "2",
+            "--quiet",
+        ],
         &repo(),
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -68,7 +87,10 @@ fn bad_experiment_fails_cleanly_and_writes_nothing() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("bad.ron:3:") && err.contains("nope") && err.contains("path"), "{err}");
     assert!(!runs.exists(), "a failed parse must write nothing");
-    let o = photonlab(&["run", repo().join("experiments/cornell_mirror.ron").to_str().unwrap(), "--set", "shade.bogus=1", "--out", runs.to_str().unwrap()], &repo());
+    let o = photonlab(
+        &["run", repo().join("experiments/cornell_mirror.ron").to_str().unwrap(), "--set", "shade.bogus=1", "--out", runs.to_str().unwrap()],
+        &repo(),
+    );
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("bogus"));
     assert!(!runs.exists());
@@ -78,7 +100,10 @@ fn bad_experiment_fails_cleanly_and_writes_nothing() {
 fn render_takes_a_scene_file() {
     let out = tmp("render");
     let scene = repo().join("scenes/reflective_ring.obj");
-    let o = photonlab(&["render", scene.to_str().unwrap(), "--size", "24", "24", "--shade", "direct", "--spp", "1", "--out", out.to_str().unwrap(), "--name", "ring", "-q"], &repo());
+    let o = photonlab(
+        &["render", scene.to_str().unwrap(), "--size", "24", "24", "--shade", "direct", "--spp", "1", "--out", out.to_str().unwrap(), "--name", "ring", "-q"],
+        &repo(),
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("ring/image.exr").exists());
 }

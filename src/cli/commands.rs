@@ -1,9 +1,9 @@
 //! What each command does.
 use super::{Cli, Command, Common};
 use crate::experiment::{Experiment, Stages};
-use crate::run::{default_experiment, run_to_dir, RunOptions};
+use crate::run::{RunOptions, default_experiment, run_to_dir};
 use crate::trace::Tracer;
-use anyhow::{bail, Result};
+use anyhow::{Result, bail};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 

@@ -5,8 +5,12 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
-#[command(name = "photonlab", version, about = "Photon-mapping research framework: swappable ECS stages, RON experiments, per-stage traces, error against time.",
-    long_about = "Photon-mapping research framework.\n\nWith no command, renders the embedded default experiment (Cornell box with a mirror sphere) into runs/.\nEvery run writes a new directory with image.exr, image.png, experiment.ron, report.json and trace.json (open it in https://ui.perfetto.dev or chrome://tracing).")]
+#[command(
+    name = "photonlab",
+    version,
+    about = "Photon-mapping research framework: swappable ECS stages, RON experiments, per-stage traces, error against time.",
+    long_about = "Photon-mapping research framework.\n\nWith no command, renders the embedded default experiment (Cornell box with a mirror sphere) into runs/.\nEvery run writes a new directory with image.exr, image.png, experiment.ron, report.json and trace.json (open it in https://ui.perfetto.dev or chrome://tracing)."
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,

@@ -2,7 +2,7 @@
 //! tracing span per stage.
 use super::resources::StageErrors;
 use super::stage::Stage;
-use anyhow::{bail, Result};
+use anyhow::{Result, bail};
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::SingleThreadedExecutor;
 use serde::Serialize;

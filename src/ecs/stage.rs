@@ -19,16 +19,8 @@ pub enum Stage {
 }
 
 impl Stage {
-    pub const ORDER: [Stage; 8] = [
-        Stage::Setup,
-        Stage::Photons,
-        Stage::ShadowPhotons,
-        Stage::Cache,
-        Stage::PhotonTree,
-        Stage::CameraHits,
-        Stage::Shade,
-        Stage::Output,
-    ];
+    pub const ORDER: [Stage; 8] =
+        [Stage::Setup, Stage::Photons, Stage::ShadowPhotons, Stage::Cache, Stage::PhotonTree, Stage::CameraHits, Stage::Shade, Stage::Output];
 
     pub fn name(self) -> &'static str {
         match self {

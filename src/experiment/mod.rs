@@ -18,7 +18,7 @@ pub use crate::systems::registry::Stages;
 
 use crate::ecs::{Stage, StageSystem};
 use crate::error::ParseError;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -95,9 +95,7 @@ impl Experiment {
     /// Parses an experiment from RON text; `file` is used in error messages and to
     /// resolve relative paths.
     pub fn from_str(text: &str, file: &Path) -> Result<Experiment> {
-        let mut e: Experiment = ron_options().from_str(text).map_err(|e| {
-            ParseError::new(file, e.span.start.line, e.span.start.col, e.code.to_string())
-        })?;
+        let mut e: Experiment = ron_options().from_str(text).map_err(|e| ParseError::new(file, e.span.start.line, e.span.start.col, e.code.to_string()))?;
         let base = file.parent().unwrap_or(Path::new("."));
         e.scene = resolve(base, &e.scene);
         e.reference = e.reference.as_ref().map(|r| resolve(base, r));
@@ -140,11 +138,13 @@ impl Experiment {
             "seed" => self.seed = num(val()?)?,
             "threads" => self.threads = num(val()?)? as usize,
             "memory_budget_mib" => self.memory_budget_mib = Some(num(val()?)?),
-            "resolution" => {
-                self.resolution = val()?.into_rust::<(u32, u32)>().with_context(|| format!("--set resolution: expected (W, H), got `{value}`"))?
+            "resolution" => self.resolution = val()?.into_rust::<(u32, u32)>().with_context(|| format!("--set resolution: expected (W, H), got `{value}`"))?,
+            "output.exposure" => {
+                self.output.exposure = val()?.into_rust::<f32>().with_context(|| format!("--set output.exposure: expected a number, got `{value}`"))?
             }
-            "output.exposure" => self.output.exposure = val()?.into_rust::<f32>().with_context(|| format!("--set output.exposure: expected a number, got `{value}`"))?,
-            "output.trace" => self.output.trace = val()?.into_rust::<bool>().with_context(|| format!("--set output.trace: expected true/false, got `{value}`"))?,
+            "output.trace" => {
+                self.output.trace = val()?.into_rust::<bool>().with_context(|| format!("--set output.trace: expected true/false, got `{value}`"))?
+            }
             "output.debug" => self.output.debug = value.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
             _ => {
                 let (slot, field) = match path.split_once('.') {

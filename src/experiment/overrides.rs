@@ -1,7 +1,7 @@
 //! `--set PATH=VALUE` overrides, applied to the typed experiment.
-use anyhow::{anyhow, bail, Context, Result};
-use serde::de::DeserializeOwned;
+use anyhow::{Context, Result, anyhow, bail};
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 
 use super::ron_options;
 
@@ -19,7 +19,8 @@ pub fn parse_value(text: &str) -> Result<ron::Value> {
 /// (not on `ron::Value`, which cannot hold enum variants such as a kernel name).
 pub fn set_field<P: Serialize + DeserializeOwned>(params: &P, variant: &str, field: &str, value: &str) -> Result<P> {
     let text = ron::to_string(params).context("serialising parameters")?;
-    let inner = text.trim().strip_prefix('(').and_then(|t| t.strip_suffix(')')).ok_or_else(|| anyhow!("`{variant}` has no parameters (cannot set `{field}`)"))?;
+    let inner =
+        text.trim().strip_prefix('(').and_then(|t| t.strip_suffix(')')).ok_or_else(|| anyhow!("`{variant}` has no parameters (cannot set `{field}`)"))?;
     let mut fields: Vec<(String, String)> = split_top_level(inner)
         .into_iter()
         .filter(|p| !p.trim().is_empty())

@@ -1,7 +1,7 @@
 //! EXR (linear, f32) and PNG (sRGB, exposure, clamp) output; EXR input for references.
 //! Files are written to a temporary name and renamed, so an interrupted run never leaves
 //! a half-written image under the final name.
-use super::{linear_to_srgb, Film};
+use super::{Film, linear_to_srgb};
 use anyhow::{Context, Result};
 use glam::Vec3;
 use std::path::{Path, PathBuf};

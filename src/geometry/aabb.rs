@@ -44,15 +44,7 @@ impl RayInv {
     #[inline]
     pub fn new(o: Vec3, d: Vec3) -> RayInv {
         let inv_d = Vec3::ONE / d;
-        RayInv {
-            o,
-            inv_d,
-            neg: [
-                inv_d.x.is_sign_negative(),
-                inv_d.y.is_sign_negative(),
-                inv_d.z.is_sign_negative(),
-            ],
-        }
+        RayInv { o, inv_d, neg: [inv_d.x.is_sign_negative(), inv_d.y.is_sign_negative(), inv_d.z.is_sign_negative()] }
     }
 }
 
@@ -71,10 +63,7 @@ fn min_keep(a: f32, b: f32) -> f32 {
 impl Aabb {
     /// The empty box: the identity of [`Aabb::union`].
     pub const fn empty() -> Aabb {
-        Aabb {
-            min: Vec3::splat(f32::INFINITY),
-            max: Vec3::splat(f32::NEG_INFINITY),
-        }
+        Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) }
     }
 
     pub fn from_point(p: Vec3) -> Aabb {
@@ -82,10 +71,7 @@ impl Aabb {
     }
 
     pub fn from_points(a: Vec3, b: Vec3) -> Aabb {
-        Aabb {
-            min: a.min(b),
-            max: a.max(b),
-        }
+        Aabb { min: a.min(b), max: a.max(b) }
     }
 
     /// True when the box contains no point (some `min > max`).
@@ -95,19 +81,13 @@ impl Aabb {
 
     #[inline]
     pub fn union(&self, other: &Aabb) -> Aabb {
-        Aabb {
-            min: self.min.min(other.min),
-            max: self.max.max(other.max),
-        }
+        Aabb { min: self.min.min(other.min), max: self.max.max(other.max) }
     }
 
     /// The smallest box containing `self` and the point `p`.
     #[inline]
     pub fn grow(&self, p: Vec3) -> Aabb {
-        Aabb {
-            min: self.min.min(p),
-            max: self.max.max(p),
-        }
+        Aabb { min: self.min.min(p), max: self.max.max(p) }
     }
 
     /// Centre of the box, computed as `min/2 + max/2` so that boxes near `f32::MAX` do not
@@ -119,11 +99,7 @@ impl Aabb {
 
     /// `max − min`; zero for the empty box.
     pub fn diagonal(&self) -> Vec3 {
-        if self.is_empty() {
-            Vec3::ZERO
-        } else {
-            self.max - self.min
-        }
+        if self.is_empty() { Vec3::ZERO } else { self.max - self.min }
     }
 
     /// Surface area, the SAH's measure of hit probability (MacDonald & Booth 1990). Zero for
@@ -229,14 +205,8 @@ mod tests {
     fn slab_test_matches_sampling() {
         let mut rng = Rng(0x9e3779b97f4a7c15);
         let b = Aabb::from_points(Vec3::splat(-1.0), Vec3::new(1.0, 0.5, 2.0));
-        let big = Aabb {
-            min: b.min - 0.01,
-            max: b.max + 0.01,
-        };
-        let small = Aabb {
-            min: b.min + 0.01,
-            max: b.max - 0.01,
-        };
+        let big = Aabb { min: b.min - 0.01, max: b.max + 0.01 };
+        let small = Aabb { min: b.min + 0.01, max: b.max - 0.01 };
         let mut checked = 0;
         for _ in 0..4000 {
             let o = rng.v(-3.0, 3.0);
@@ -245,8 +215,7 @@ mod tests {
             let r = RayInv::new(o, d);
             let hit = b.intersect_p(&r, t_max);
             let n = 2000;
-            let inside =
-                |bb: &Aabb| (0..=n).any(|i| bb.contains(o + d * (t_max * i as f32 / n as f32)));
+            let inside = |bb: &Aabb| (0..=n).any(|i| bb.contains(o + d * (t_max * i as f32 / n as f32)));
             if inside(&small) {
                 assert!(hit, "missed o={o} d={d}");
                 checked += 1;
@@ -272,11 +241,7 @@ mod tests {
             (Vec3::new(0.5, 0.5, 0.5), Vec3::new(-0.0, -0.0, 1.0), true),
             (Vec3::new(-0.0, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0), true),
         ] {
-            assert_eq!(
-                b.intersect_p(&RayInv::new(o, d), 10.0),
-                expect,
-                "o={o} d={d}"
-            );
+            assert_eq!(b.intersect_p(&RayInv::new(o, d), 10.0), expect, "o={o} d={d}");
         }
         // t range is clipped to [0, t_max].
         let r = RayInv::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);

@@ -47,20 +47,10 @@ const _: () = assert!(std::mem::size_of::<LinearBvhNode>() == 32);
 
 impl LinearBvhNode {
     pub fn new(b: &Aabb, offset: u32, n_prims: u16, axis: u8) -> LinearBvhNode {
-        LinearBvhNode {
-            min: b.min,
-            offset,
-            max: b.max,
-            n_prims,
-            axis,
-            _pad: 0,
-        }
+        LinearBvhNode { min: b.min, offset, max: b.max, n_prims, axis, _pad: 0 }
     }
     pub fn bounds(&self) -> Aabb {
-        Aabb {
-            min: self.min,
-            max: self.max,
-        }
+        Aabb { min: self.min, max: self.max }
     }
 }
 
@@ -94,17 +84,10 @@ impl Bvh {
         let mut dead: Vec<u32> = Vec::new();
         for (i, p) in prims.iter().enumerate() {
             let b = shapes::bounds(&p.shape);
-            if is_degenerate_shape(&p.shape)
-                || b.is_empty()
-                || !(b.min.is_finite() && b.max.is_finite())
-            {
+            if is_degenerate_shape(&p.shape) || b.is_empty() || !(b.min.is_finite() && b.max.is_finite()) {
                 dead.push(i as u32);
             } else {
-                items.push(BuildPrim {
-                    bounds: b,
-                    centroid: b.centroid(),
-                    index: i as u32,
-                });
+                items.push(BuildPrim { bounds: b, centroid: b.centroid(), index: i as u32 });
             }
         }
         let (nodes, depth) = build_nodes(&mut items);
@@ -114,26 +97,11 @@ impl Bvh {
         let packed = prims[..items.len()]
             .iter()
             .map(|p| match p.shape {
-                Shape::Triangle { p, two_sided, .. } => PackedPrim {
-                    p,
-                    kind: if two_sided {
-                        TWO_SIDED_TRIANGLE
-                    } else {
-                        ONE_SIDED_TRIANGLE
-                    },
-                },
-                _ => PackedPrim {
-                    p: [Vec3::ZERO; 3],
-                    kind: OTHER_SHAPE,
-                },
+                Shape::Triangle { p, two_sided, .. } => PackedPrim { p, kind: if two_sided { TWO_SIDED_TRIANGLE } else { ONE_SIDED_TRIANGLE } },
+                _ => PackedPrim { p: [Vec3::ZERO; 3], kind: OTHER_SHAPE },
             })
             .collect();
-        Bvh {
-            nodes,
-            prims,
-            packed,
-            depth,
-        }
+        Bvh { nodes, prims, packed, depth }
     }
 
     /// The primitives in BVH order; [`Hit::prim`] indexes this.
@@ -180,13 +148,7 @@ impl Bvh {
     /// Ordered depth-first traversal. `leaf(first, count, t_max)` tests a leaf's primitives,
     /// may shrink `t_max`, and returns true to stop.
     #[inline(always)]
-    fn traverse(
-        &self,
-        ray: &Ray,
-        mut t_max: f32,
-        stats: &mut TraversalStats,
-        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
-    ) {
+    fn traverse(&self, ray: &Ray, mut t_max: f32, stats: &mut TraversalStats, mut leaf: impl FnMut(usize, usize, &mut f32) -> bool) {
         if self.nodes.is_empty() || !(t_max > 0.0) {
             return;
         }
@@ -204,11 +166,7 @@ impl Bvh {
                         break;
                     }
                 } else {
-                    let (near, far) = if ri.neg[node.axis as usize] {
-                        (node.offset as usize, idx + 1)
-                    } else {
-                        (idx + 1, node.offset as usize)
-                    };
+                    let (near, far) = if ri.neg[node.axis as usize] { (node.offset as usize, idx + 1) } else { (idx + 1, node.offset as usize) };
                     stack[sp] = far as u32;
                     sp += 1;
                     prefetch(&self.nodes[far]);

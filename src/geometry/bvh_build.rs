@@ -52,12 +52,7 @@ fn leaf(bounds: &Aabb, first: u32, n: usize) -> LinearBvhNode {
 
 /// Builds the subtree of `items` (whose first element has global index `first`) onto
 /// `out`; returns its depth.
-fn build_rec(
-    items: &mut [BuildPrim],
-    first: u32,
-    depth: usize,
-    out: &mut Vec<LinearBvhNode>,
-) -> usize {
+fn build_rec(items: &mut [BuildPrim], first: u32, depth: usize, out: &mut Vec<LinearBvhNode>) -> usize {
     let bounds = items.iter().fold(Aabb::empty(), |b, p| b.union(&p.bounds));
     let n = items.len();
     if n == 1 {
@@ -65,22 +60,13 @@ fn build_rec(
         return 1;
     }
     let cbounds = items.iter().fold(Aabb::empty(), |b, p| b.grow(p.centroid));
-    let split = if depth >= FORCE_MEDIAN_DEPTH {
-        None
-    } else {
-        sah_split(items, &bounds, &cbounds)
-    };
+    let split = if depth >= FORCE_MEDIAN_DEPTH { None } else { sah_split(items, &bounds, &cbounds) };
     let (mid, axis) = match split {
         Some(SahChoice::Leaf) if n <= MAX_LEAF => {
             out.push(leaf(&bounds, first, n));
             return 1;
         }
-        Some(SahChoice::Split {
-            axis,
-            bin,
-            scale,
-            lo,
-        }) => {
+        Some(SahChoice::Split { axis, bin, scale, lo }) => {
             let mid = partition(items, |p| bin_of(p.centroid[axis], lo, scale) < bin);
             (mid, axis)
         }
@@ -129,12 +115,7 @@ fn build_rec(
 
 enum SahChoice {
     Leaf,
-    Split {
-        axis: usize,
-        bin: usize,
-        scale: f32,
-        lo: f32,
-    },
+    Split { axis: usize, bin: usize, scale: f32, lo: f32 },
 }
 
 #[inline]
@@ -187,21 +168,8 @@ fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<SahCh
     }
     let (cost, axis, bin, scale, lo) = best?;
     let area = bounds.surface_area_f64();
-    let split_cost = if area > 0.0 {
-        TRAVERSAL_COST + cost / area
-    } else {
-        f64::INFINITY
-    };
-    if n <= MAX_LEAF && !(split_cost < n as f64) {
-        Some(SahChoice::Leaf)
-    } else {
-        Some(SahChoice::Split {
-            axis,
-            bin,
-            scale,
-            lo,
-        })
-    }
+    let split_cost = if area > 0.0 { TRAVERSAL_COST + cost / area } else { f64::INFINITY };
+    if n <= MAX_LEAF && !(split_cost < n as f64) { Some(SahChoice::Leaf) } else { Some(SahChoice::Split { axis, bin, scale, lo }) }
 }
 
 /// In-place partition: elements satisfying `pred` first; returns their count.

@@ -37,17 +37,11 @@ fn check_tree(bvh: &Bvh) {
         max_depth = max_depth.max(depth);
         let n = &nodes[i];
         if n.n_prims > 0 {
-            assert!(
-                n.n_prims as usize <= crate::geometry::bvh_build::MAX_LEAF
-                    || n.n_prims as usize == bvh.prims().len()
-            );
+            assert!(n.n_prims as usize <= crate::geometry::bvh_build::MAX_LEAF || n.n_prims as usize == bvh.prims().len());
             for k in n.offset as usize..(n.offset + n.n_prims as u32) as usize {
                 seen[k] += 1;
                 let b = shapes::bounds(&bvh.prims()[k].shape);
-                assert!(
-                    n.bounds().union(&b) == n.bounds(),
-                    "leaf does not bound its prim"
-                );
+                assert!(n.bounds().union(&b) == n.bounds(), "leaf does not bound its prim");
             }
         } else {
             for c in [i + 1, n.offset as usize] {
@@ -60,10 +54,7 @@ fn check_tree(bvh: &Bvh) {
     assert_eq!(max_depth, bvh.depth());
     assert!(max_depth <= STACK_SIZE);
     let in_tree = bvh.packed.len();
-    assert!(
-        seen[..in_tree].iter().all(|&s| s == 1),
-        "a primitive is not in exactly one leaf"
-    );
+    assert!(seen[..in_tree].iter().all(|&s| s == 1), "a primitive is not in exactly one leaf");
     assert!(seen[in_tree..].iter().all(|&s| s == 0));
 }
 
@@ -92,17 +83,9 @@ fn queries_match_brute_force_on_random_scenes() {
         for _ in 0..1500 {
             let o = rng.cube() * 12.0;
             let ray = Ray::new(o, rng.unit());
-            let t_max = if rng.f() < 0.3 {
-                rng.range(0.0, 20.0)
-            } else {
-                f32::INFINITY
-            };
+            let t_max = if rng.f() < 0.3 { rng.range(0.0, 20.0) } else { f32::INFINITY };
             let got = bvh.closest_hit(&ray, t_max, &mut stats);
-            assert_eq!(
-                got,
-                brute_closest(prims, &ray, t_max),
-                "closest, scene {scene}"
-            );
+            assert_eq!(got, brute_closest(prims, &ray, t_max), "closest, scene {scene}");
             assert_eq!(bvh.any_hit(&ray, t_max, &mut stats), got.is_some(), "any");
             bvh.all_hits(&ray, t_max, &mut stats, &mut out);
             assert_eq!(out, brute_all(prims, &ray, t_max), "all hits");
@@ -123,29 +106,13 @@ fn closed_mesh_is_watertight_and_one_sided() {
     // back-facing), rays from outside aimed at it always hit the front.
     let v = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
     let mut prims = Vec::new();
-    for (a, b, c) in [
-        (0, 2, 4),
-        (2, 1, 4),
-        (1, 3, 4),
-        (3, 0, 4),
-        (2, 0, 5),
-        (1, 2, 5),
-        (3, 1, 5),
-        (0, 3, 5),
-    ] {
+    for (a, b, c) in [(0, 2, 4), (2, 1, 4), (1, 3, 4), (3, 0, 4), (2, 0, 5), (1, 2, 5), (3, 1, 5), (0, 3, 5)] {
         let p = [v[a], v[b], v[c]];
         let mut tri = [p[0], p[1], p[2]];
         if shapes::triangle_normal(&p).dot(p[0] + p[1] + p[2]) < 0.0 {
             tri.swap(1, 2);
         }
-        prims.push(Primitive {
-            shape: Shape::Triangle {
-                p: tri,
-                uv: [Vec2::ZERO; 3],
-                two_sided: false,
-            },
-            material: 0,
-        });
+        prims.push(Primitive { shape: Shape::Triangle { p: tri, uv: [Vec2::ZERO; 3], two_sided: false }, material: 0 });
     }
     let bvh = Bvh::build(prims);
     let mut rng = Rng(8);
@@ -155,11 +122,7 @@ fn closed_mesh_is_watertight_and_one_sided() {
         assert!(bvh.closest_hit(&inside, f32::INFINITY, &mut st).is_none());
         let o = rng.unit() * 5.0;
         let target = rng.cube() * 0.3;
-        let h = bvh.closest_hit(
-            &Ray::new(o, (target - o).normalize()),
-            f32::INFINITY,
-            &mut st,
-        );
+        let h = bvh.closest_hit(&Ray::new(o, (target - o).normalize()), f32::INFINITY, &mut st);
         assert!(h.is_some_and(|h| h.front), "ray slipped into the mesh");
     }
 }
@@ -176,34 +139,17 @@ fn empty_and_single_scenes() {
     empty.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
     assert!(out.is_empty());
 
-    let one = Bvh::build(vec![Primitive {
-        shape: Shape::Sphere {
-            center: Vec3::Z * 3.0,
-            radius: 1.0,
-        },
-        material: 4,
-    }]);
+    let one = Bvh::build(vec![Primitive { shape: Shape::Sphere { center: Vec3::Z * 3.0, radius: 1.0 }, material: 4 }]);
     assert_eq!(one.node_count(), 1);
-    let h = one
-        .closest_hit(&ray, f32::INFINITY, &mut st)
-        .map(|h| (h.t, h.material, h.front));
+    let h = one.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| (h.t, h.material, h.front));
     assert_eq!(h, Some((2.0, 4, true)));
     one.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
-    assert_eq!(
-        out.iter().map(|h| (h.t, h.front)).collect::<Vec<_>>(),
-        vec![(2.0, true), (4.0, false)]
-    );
+    assert_eq!(out.iter().map(|h| (h.t, h.front)).collect::<Vec<_>>(), vec![(2.0, true), (4.0, false)]);
     assert!(!one.any_hit(&ray, 2.0, &mut st));
     assert!(one.memory_bytes() >= 32);
 
     // Only degenerate primitives: kept in prims, never hit.
-    let dead = Primitive {
-        shape: Shape::Sphere {
-            center: Vec3::Z,
-            radius: 0.0,
-        },
-        material: 0,
-    };
+    let dead = Primitive { shape: Shape::Sphere { center: Vec3::Z, radius: 0.0 }, material: 0 };
     let d = Bvh::build(vec![dead; 3]);
     assert_eq!(d.prims().len(), 3);
     assert!(d.closest_hit(&ray, f32::INFINITY, &mut st).is_none() && d.bounds().is_empty());
@@ -214,20 +160,11 @@ fn coincident_primitives_and_huge_coordinates() {
     let mut st = TraversalStats::default();
     // 1000 identical spheres: no SAH split exists, the median fallback must still bound
     // the leaves and the depth.
-    let s = Primitive {
-        shape: Shape::Sphere {
-            center: Vec3::new(1.0, 2.0, 3.0),
-            radius: 0.5,
-        },
-        material: 0,
-    };
+    let s = Primitive { shape: Shape::Sphere { center: Vec3::new(1.0, 2.0, 3.0), radius: 0.5 }, material: 0 };
     let bvh = Bvh::build(vec![s; 1000]);
     check_tree(&bvh);
     let ray = Ray::new(Vec3::new(1.0, 2.0, -10.0), Vec3::Z);
-    assert_eq!(
-        bvh.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| h.t),
-        Some(12.5)
-    );
+    assert_eq!(bvh.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| h.t), Some(12.5));
     let mut out = vec![];
     bvh.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
     assert_eq!(out.len(), 2000);
@@ -235,24 +172,15 @@ fn coincident_primitives_and_huge_coordinates() {
     // Huge coordinates: centroids and SAH areas must not overflow to NaN.
     let mut rng = Rng(21);
     let big = 1e37f32;
-    let prims: Vec<Primitive> = (0..500)
-        .map(|i| random_prim(&mut rng, i, Vec3::ZERO, 1.0))
-        .collect();
+    let prims: Vec<Primitive> = (0..500).map(|i| random_prim(&mut rng, i, Vec3::ZERO, 1.0)).collect();
     let prims: Vec<Primitive> = prims
         .into_iter()
         .enumerate()
         .map(|(i, p)| {
             let off = rng.cube() * big * 2.0;
             let shape = match p.shape {
-                Shape::Triangle { p, uv, two_sided } => Shape::Triangle {
-                    p: p.map(|v| v * big * 0.1 + off),
-                    uv,
-                    two_sided,
-                },
-                _ => Shape::Sphere {
-                    center: off,
-                    radius: big * 0.05 * (1 + i % 3) as f32,
-                },
+                Shape::Triangle { p, uv, two_sided } => Shape::Triangle { p: p.map(|v| v * big * 0.1 + off), uv, two_sided },
+                _ => Shape::Sphere { center: off, radius: big * 0.05 * (1 + i % 3) as f32 },
             };
             Primitive { shape, material: 0 }
         })
@@ -276,43 +204,22 @@ fn axis_aligned_rays_in_box_planes() {
     let mut prims = Vec::new();
     let quad = |a: Vec3, b: Vec3, c: Vec3, d: Vec3, prims: &mut Vec<Primitive>| {
         for t in [[a, b, c], [a, c, d]] {
-            prims.push(Primitive {
-                shape: Shape::Triangle {
-                    p: t,
-                    uv: [Vec2::ZERO; 3],
-                    two_sided: true,
-                },
-                material: 0,
-            });
+            prims.push(Primitive { shape: Shape::Triangle { p: t, uv: [Vec2::ZERO; 3], two_sided: true }, material: 0 });
         }
     };
     for i in 0..20 {
         let x = i as f32 * 0.1;
-        quad(
-            Vec3::new(x, 0.0, 0.0),
-            Vec3::new(x + 0.1, 0.0, 0.0),
-            Vec3::new(x + 0.1, 0.0, 1.0),
-            Vec3::new(x, 0.0, 1.0),
-            &mut prims,
-        );
+        quad(Vec3::new(x, 0.0, 0.0), Vec3::new(x + 0.1, 0.0, 0.0), Vec3::new(x + 0.1, 0.0, 1.0), Vec3::new(x, 0.0, 1.0), &mut prims);
     }
     let bvh = Bvh::build(prims);
     let mut st = TraversalStats::default();
     for i in 0..=40 {
         let x = i as f32 * 0.05;
         // Straight down onto the floor strip, origins exactly on node boundary planes.
-        for o in [
-            Vec3::new(x, 1.0, 0.5),
-            Vec3::new(x, 1.0, 0.0),
-            Vec3::new(x, 1.0, 1.0),
-        ] {
+        for o in [Vec3::new(x, 1.0, 0.5), Vec3::new(x, 1.0, 0.0), Vec3::new(x, 1.0, 1.0)] {
             let ray = Ray::new(o, Vec3::NEG_Y);
             let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-            assert_eq!(
-                got,
-                brute_closest(bvh.prims(), &ray, f32::INFINITY),
-                "o={o}"
-            );
+            assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY), "o={o}");
             assert!(got.is_some(), "missed the floor at {o}");
         }
     }
@@ -323,10 +230,7 @@ fn build_is_deterministic_and_parallel_safe() {
     let mut rng = Rng(1);
     let prims = random_scene(&mut rng, 20000);
     let a = Bvh::build(prims.clone());
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("pool");
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
     let b = pool.install(|| Bvh::build(prims));
     assert_eq!(a.nodes(), b.nodes());
     assert_eq!(a.prims(), b.prims());

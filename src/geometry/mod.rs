@@ -43,14 +43,32 @@ impl Ray {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shape {
     /// Geometric normal `normalize((p1-p0) × (p2-p1))`.
-    Triangle { p: [Vec3; 3], uv: [Vec2; 3], two_sided: bool },
-    Sphere { center: Vec3, radius: f32 },
+    Triangle {
+        p: [Vec3; 3],
+        uv: [Vec2; 3],
+        two_sided: bool,
+    },
+    Sphere {
+        center: Vec3,
+        radius: f32,
+    },
     /// Finite vertical cylinder wall around the axis through (axis.x, axis.z), spanning
     /// y0..y1; outward normal unless `inward`.
-    Cylinder { axis: Vec3, radius: f32, y0: f32, y1: f32, inward: bool },
+    Cylinder {
+        axis: Vec3,
+        radius: f32,
+        y0: f32,
+        y1: f32,
+        inward: bool,
+    },
     /// Horizontal annulus at height `axis.y`, radii r_in..r_out around the vertical axis
     /// through (axis.x, axis.z); normal +y if `up`, else −y.
-    Annulus { axis: Vec3, r_in: f32, r_out: f32, up: bool },
+    Annulus {
+        axis: Vec3,
+        r_in: f32,
+        r_out: f32,
+        up: bool,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -42,11 +42,7 @@ pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
 #[inline]
 pub fn offset_ray_origin_at_scale(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
     let s = p.abs().max_element().max(scale).max(MIN_SCALE);
-    let of_i = [
-        (INT_SCALE * n.x) as i32,
-        (INT_SCALE * n.y) as i32,
-        (INT_SCALE * n.z) as i32,
-    ];
+    let of_i = [(INT_SCALE * n.x) as i32, (INT_SCALE * n.y) as i32, (INT_SCALE * n.z) as i32];
     let mut out = p;
     for a in 0..3 {
         let pa = p[a];

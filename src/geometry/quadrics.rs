@@ -59,13 +59,7 @@ pub fn sphere_roots(center: Vec3, radius: f32, o: Vec3, d: Vec3) -> Option<(f32,
     }
     let f = o - center;
     let a = d.length_squared();
-    roots(
-        f.dot(d),
-        a,
-        |s| (f + d * s).length_squared(),
-        f.length_squared(),
-        radius * radius,
-    )
+    roots(f.dot(d), a, |s| (f + d * s).length_squared(), f.length_squared(), radius * radius)
 }
 
 /// Closest sphere hit in (0, t_max). Sphere radius must be positive and finite.
@@ -90,15 +84,7 @@ pub fn sphere_surface(center: Vec3, radius: f32, o: Vec3, d: Vec3, t: f32) -> (V
 /// axis through (axis.x, axis.z), for `y0 ≤ y ≤ y1`. Rays parallel to the axis miss (they
 /// could only graze the wall).
 #[inline]
-pub fn cylinder_t(
-    axis: Vec3,
-    radius: f32,
-    y0: f32,
-    y1: f32,
-    o: Vec3,
-    d: Vec3,
-    t_max: f32,
-) -> Option<f32> {
+pub fn cylinder_t(axis: Vec3, radius: f32, y0: f32, y1: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     let (t0, t1) = cylinder_roots(axis, radius, y0, y1, o, d)?;
     first_in_range(t0, t1, t_max, |t| cylinder_y_ok(y0, y1, o, d, t))
 }
@@ -106,14 +92,7 @@ pub fn cylinder_t(
 /// Both roots `t0 ≤ t1` of the infinite cylinder (before the height test, see
 /// [`cylinder_y_ok`]), or `None` when the ray's line misses it.
 #[inline]
-pub fn cylinder_roots(
-    axis: Vec3,
-    radius: f32,
-    y0: f32,
-    y1: f32,
-    o: Vec3,
-    d: Vec3,
-) -> Option<(f32, f32)> {
+pub fn cylinder_roots(axis: Vec3, radius: f32, y0: f32, y1: f32, o: Vec3, d: Vec3) -> Option<(f32, f32)> {
     if !(radius > 0.0 && radius.is_finite() && y0 <= y1) {
         return None;
     }
@@ -123,13 +102,7 @@ pub fn cylinder_roots(
     if !(a > 0.0) {
         return None;
     }
-    roots(
-        f.dot(d2),
-        a,
-        |s| (f + d2 * s).length_squared(),
-        f.length_squared(),
-        radius * radius,
-    )
+    roots(f.dot(d2), a, |s| (f + d2 * s).length_squared(), f.length_squared(), radius * radius)
 }
 
 /// Whether the root `t` of the infinite cylinder lies within the wall's height range.
@@ -141,16 +114,7 @@ pub fn cylinder_y_ok(y0: f32, y1: f32, o: Vec3, d: Vec3, t: f32) -> bool {
 
 /// Point (re-projected radially onto the wall, y clamped to the range), own unit normal
 /// (outward unless `inward`) and uv: `u` the azimuth, `v = (y − y0)/(y1 − y0)`.
-pub fn cylinder_surface(
-    axis: Vec3,
-    radius: f32,
-    y0: f32,
-    y1: f32,
-    inward: bool,
-    o: Vec3,
-    d: Vec3,
-    t: f32,
-) -> (Vec3, Vec3, Vec2) {
+pub fn cylinder_surface(axis: Vec3, radius: f32, y0: f32, y1: f32, inward: bool, o: Vec3, d: Vec3, t: f32) -> (Vec3, Vec3, Vec2) {
     let p = o + d * t;
     let radial = Vec2::new(p.x - axis.x, p.z - axis.z).normalize_or(Vec2::X);
     let y = p.y.clamp(y0, y1);
@@ -177,32 +141,16 @@ pub fn annulus_t(axis: Vec3, r_in: f32, r_out: f32, o: Vec3, d: Vec3, t_max: f32
         return None;
     }
     let rho2 = Vec2::new(o.x + d.x * t - axis.x, o.z + d.z * t - axis.z).length_squared();
-    if rho2 >= r_in * r_in && rho2 <= r_out * r_out {
-        Some(t)
-    } else {
-        None
-    }
+    if rho2 >= r_in * r_in && rho2 <= r_out * r_out { Some(t) } else { None }
 }
 
 /// Point (exactly in the plane), own normal (`±y`), and uv: `u` the azimuth,
 /// `v = (ρ − r_in)/(r_out − r_in)`.
-pub fn annulus_surface(
-    axis: Vec3,
-    r_in: f32,
-    r_out: f32,
-    up: bool,
-    o: Vec3,
-    d: Vec3,
-    t: f32,
-) -> (Vec3, Vec3, Vec2) {
+pub fn annulus_surface(axis: Vec3, r_in: f32, r_out: f32, up: bool, o: Vec3, d: Vec3, t: f32) -> (Vec3, Vec3, Vec2) {
     let p = Vec3::new(o.x + d.x * t, axis.y, o.z + d.z * t);
     let rel = Vec2::new(p.x - axis.x, p.z - axis.z);
     let w = r_out - r_in;
-    let v = if w > 0.0 {
-        ((rel.length() - r_in) / w).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let v = if w > 0.0 { ((rel.length() - r_in) / w).clamp(0.0, 1.0) } else { 0.0 };
     let n = if up { Vec3::Y } else { Vec3::NEG_Y };
     (p, n, Vec2::new(azimuth_u(rel.x, rel.y), v))
 }
@@ -219,10 +167,7 @@ mod tests {
         // From inside: the far root.
         assert_eq!(sphere_t(c, 2.0, c, Vec3::Z, f32::INFINITY), Some(2.0));
         assert_eq!(sphere_t(c, 2.0, o, -Vec3::Z, f32::INFINITY), None);
-        assert_eq!(
-            sphere_t(c, 2.0, o + Vec3::X * 2.5, Vec3::Z, f32::INFINITY),
-            None
-        );
+        assert_eq!(sphere_t(c, 2.0, o + Vec3::X * 2.5, Vec3::Z, f32::INFINITY), None);
         assert_eq!(sphere_t(c, 0.0, o, Vec3::Z, f32::INFINITY), None);
         assert_eq!(sphere_t(c, -1.0, o, Vec3::Z, f32::INFINITY), None);
         let (p, n, uv) = sphere_surface(c, 2.0, o, Vec3::Z, 3.0);
@@ -246,21 +191,12 @@ mod tests {
     fn cylinder_known_answers() {
         let axis = Vec3::new(2.0, 0.0, -1.0);
         let o = Vec3::new(2.0 - 5.0, 0.5, -1.0);
-        assert_eq!(
-            cylinder_t(axis, 1.0, 0.0, 1.0, o, Vec3::X, f32::INFINITY),
-            Some(4.0)
-        );
+        assert_eq!(cylinder_t(axis, 1.0, 0.0, 1.0, o, Vec3::X, f32::INFINITY), Some(4.0));
         // Above the wall.
         let hi = o + Vec3::Y;
-        assert_eq!(
-            cylinder_t(axis, 1.0, 0.0, 1.0, hi, Vec3::X, f32::INFINITY),
-            None
-        );
+        assert_eq!(cylinder_t(axis, 1.0, 0.0, 1.0, hi, Vec3::X, f32::INFINITY), None);
         // Vertical ray inside the tube never hits the wall.
-        assert_eq!(
-            cylinder_t(axis, 1.0, 0.0, 1.0, axis, Vec3::Y, f32::INFINITY),
-            None
-        );
+        assert_eq!(cylinder_t(axis, 1.0, 0.0, 1.0, axis, Vec3::Y, f32::INFINITY), None);
         // Enters below the bottom edge, then the far side is in range.
         let d = Vec3::new(1.0, 0.25, 0.0).normalize();
         let o2 = Vec3::new(axis.x - 1.5, -0.2, axis.z);
@@ -268,10 +204,7 @@ mod tests {
         assert!((o2.x + d.x * t - (axis.x + 1.0)).abs() < 1e-5);
         let (p, n, uv) = cylinder_surface(axis, 1.0, 0.0, 1.0, true, o, Vec3::X, 4.0);
         assert!(p.abs_diff_eq(Vec3::new(1.0, 0.5, -1.0), 1e-6));
-        assert!(
-            n.abs_diff_eq(Vec3::X, 1e-6),
-            "inward normal points to the axis"
-        );
+        assert!(n.abs_diff_eq(Vec3::X, 1e-6), "inward normal points to the axis");
         assert!((uv.x - 0.5).abs() < 1e-6 && (uv.y - 0.5).abs() < 1e-6);
     }
 
@@ -283,19 +216,8 @@ mod tests {
         assert_eq!(at(0.75), Some(2.0));
         assert_eq!(at(0.25), None);
         assert_eq!(at(1.25), None);
-        assert_eq!(
-            annulus_t(
-                axis,
-                0.5,
-                1.0,
-                Vec3::new(0.75, 3.0, 0.0),
-                Vec3::X,
-                f32::INFINITY
-            ),
-            None
-        );
-        let (p, n, uv) =
-            annulus_surface(axis, 0.5, 1.0, true, Vec3::new(0.75, 3.0, 0.0), down, 2.0);
+        assert_eq!(annulus_t(axis, 0.5, 1.0, Vec3::new(0.75, 3.0, 0.0), Vec3::X, f32::INFINITY), None);
+        let (p, n, uv) = annulus_surface(axis, 0.5, 1.0, true, Vec3::new(0.75, 3.0, 0.0), down, 2.0);
         assert_eq!(p, Vec3::new(0.75, 1.0, 0.0));
         assert_eq!(n, Vec3::Y);
         assert!((uv.y - 0.5).abs() < 1e-6 && uv.x == 0.0);

@@ -5,13 +5,8 @@
 //! [`intersect`] also builds the full [`Hit`] (done once per ray for the winner). Both run
 //! exactly the same arithmetic, so a BVH and a brute-force loop over [`intersect`] agree to
 //! the bit.
-use super::quadrics::{
-    annulus_surface, annulus_t, cylinder_roots, cylinder_surface, cylinder_t, cylinder_y_ok,
-    sphere_roots, sphere_surface, sphere_t,
-};
-use super::triangle::{
-    WatertightRay, interpolate, intersect_triangle, is_degenerate, triangle_area,
-};
+use super::quadrics::{annulus_surface, annulus_t, cylinder_roots, cylinder_surface, cylinder_t, cylinder_y_ok, sphere_roots, sphere_surface, sphere_t};
+use super::triangle::{WatertightRay, interpolate, intersect_triangle, is_degenerate, triangle_area};
 use super::{Aabb, Hit, Primitive, Ray, Shape};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -24,25 +19,15 @@ pub use super::triangle::triangle_normal;
 #[inline]
 pub fn hit_t(shape: &Shape, ray: &Ray, wt: &WatertightRay, t_max: f32) -> Option<f32> {
     match *shape {
-        Shape::Triangle {
-            ref p, two_sided, ..
-        } => {
+        Shape::Triangle { ref p, two_sided, .. } => {
             if is_degenerate(p) {
                 return None;
             }
             intersect_triangle(p, two_sided, wt, t_max).map(|h| h.t)
         }
         Shape::Sphere { center, radius } => sphere_t(center, radius, ray.o, ray.d, t_max),
-        Shape::Cylinder {
-            axis,
-            radius,
-            y0,
-            y1,
-            ..
-        } => cylinder_t(axis, radius, y0, y1, ray.o, ray.d, t_max),
-        Shape::Annulus {
-            axis, r_in, r_out, ..
-        } => annulus_t(axis, r_in, r_out, ray.o, ray.d, t_max),
+        Shape::Cylinder { axis, radius, y0, y1, .. } => cylinder_t(axis, radius, y0, y1, ray.o, ray.d, t_max),
+        Shape::Annulus { axis, r_in, r_out, .. } => annulus_t(axis, r_in, r_out, ray.o, ray.d, t_max),
     }
 }
 
@@ -58,19 +43,9 @@ pub fn intersect(prim: &Primitive, prim_index: u32, ray: &Ray, t_max: f32) -> Op
 
 /// [`intersect`] with the per-ray watertight constants already computed.
 #[inline]
-pub fn intersect_with(
-    prim: &Primitive,
-    prim_index: u32,
-    ray: &Ray,
-    wt: &WatertightRay,
-    t_max: f32,
-) -> Option<Hit> {
+pub fn intersect_with(prim: &Primitive, prim_index: u32, ray: &Ray, wt: &WatertightRay, t_max: f32) -> Option<Hit> {
     match prim.shape {
-        Shape::Triangle {
-            ref p,
-            ref uv,
-            two_sided,
-        } => {
+        Shape::Triangle { ref p, ref uv, two_sided } => {
             if is_degenerate(p) {
                 return None;
             }
@@ -80,15 +55,7 @@ pub fn intersect_with(
             // with one-sided culling even for grazing rays where `d · n` rounds to 0.
             let n = triangle_normal(p);
             let ng = if h.front { n } else { -n };
-            Some(Hit {
-                t: h.t,
-                p: pos,
-                ng,
-                front: h.front,
-                uv,
-                material: prim.material,
-                prim: prim_index,
-            })
+            Some(Hit { t: h.t, p: pos, ng, front: h.front, uv, material: prim.material, prim: prim_index })
         }
         _ => {
             let t = hit_t(&prim.shape, ray, wt, t_max)?;
@@ -101,45 +68,19 @@ pub fn intersect_with(
 fn quadric_hit(prim: &Primitive, prim_index: u32, ray: &Ray, t: f32) -> Hit {
     let (p, own_n, uv) = match prim.shape {
         Shape::Sphere { center, radius } => sphere_surface(center, radius, ray.o, ray.d, t),
-        Shape::Cylinder {
-            axis,
-            radius,
-            y0,
-            y1,
-            inward,
-        } => cylinder_surface(axis, radius, y0, y1, inward, ray.o, ray.d, t),
-        Shape::Annulus {
-            axis,
-            r_in,
-            r_out,
-            up,
-        } => annulus_surface(axis, r_in, r_out, up, ray.o, ray.d, t),
+        Shape::Cylinder { axis, radius, y0, y1, inward } => cylinder_surface(axis, radius, y0, y1, inward, ray.o, ray.d, t),
+        Shape::Annulus { axis, r_in, r_out, up } => annulus_surface(axis, r_in, r_out, up, ray.o, ray.d, t),
         Shape::Triangle { .. } => (ray.at(t), Vec3::Z, Vec2::ZERO), // not reached: triangles handled above
     };
     let front = own_n.dot(ray.d) < 0.0;
     let ng = if front { own_n } else { -own_n };
-    Hit {
-        t,
-        p,
-        ng,
-        front,
-        uv,
-        material: prim.material,
-        prim: prim_index,
-    }
+    Hit { t, p, ng, front, uv, material: prim.material, prim: prim_index }
 }
 
 /// Pushes onto `out` **every** intersection of `prim` with the ray for `t ∈ (0, t_max)`:
 /// up to two for a sphere or cylinder wall (entry and exit), one for a flat shape. Used by
 /// all-hits queries (shadow photons, antiphotons), where the exit point is a surface too.
-pub fn intersect_all(
-    prim: &Primitive,
-    prim_index: u32,
-    ray: &Ray,
-    wt: &WatertightRay,
-    t_max: f32,
-    out: &mut Vec<Hit>,
-) {
+pub fn intersect_all(prim: &Primitive, prim_index: u32, ray: &Ray, wt: &WatertightRay, t_max: f32, out: &mut Vec<Hit>) {
     let in_range = |t: f32| t > 0.0 && t < t_max;
     match prim.shape {
         Shape::Sphere { center, radius } => {
@@ -151,13 +92,7 @@ pub fn intersect_all(
                 }
             }
         }
-        Shape::Cylinder {
-            axis,
-            radius,
-            y0,
-            y1,
-            ..
-        } => {
+        Shape::Cylinder { axis, radius, y0, y1, .. } => {
             if let Some((t0, t1)) = cylinder_roots(axis, radius, y0, y1, ray.o, ray.d) {
                 for t in [t0, t1] {
                     if in_range(t) && cylinder_y_ok(y0, y1, ray.o, ray.d, t) {
@@ -175,28 +110,11 @@ pub fn intersect_all(
 pub fn is_degenerate_shape(shape: &Shape) -> bool {
     match *shape {
         Shape::Triangle { ref p, .. } => is_degenerate(p),
-        Shape::Sphere { center, radius } => {
-            !(center.is_finite() && radius > 0.0 && radius.is_finite())
+        Shape::Sphere { center, radius } => !(center.is_finite() && radius > 0.0 && radius.is_finite()),
+        Shape::Cylinder { axis, radius, y0, y1, .. } => {
+            !(axis.is_finite() && radius > 0.0 && radius.is_finite() && y0 <= y1 && y0.is_finite() && y1.is_finite())
         }
-        Shape::Cylinder {
-            axis,
-            radius,
-            y0,
-            y1,
-            ..
-        } => {
-            !(axis.is_finite()
-                && radius > 0.0
-                && radius.is_finite()
-                && y0 <= y1
-                && y0.is_finite()
-                && y1.is_finite())
-        }
-        Shape::Annulus {
-            axis, r_in, r_out, ..
-        } => {
-            !(axis.is_finite() && r_in >= 0.0 && r_in <= r_out && r_out > 0.0 && r_out.is_finite())
-        }
+        Shape::Annulus { axis, r_in, r_out, .. } => !(axis.is_finite() && r_in >= 0.0 && r_in <= r_out && r_out > 0.0 && r_out.is_finite()),
     }
 }
 
@@ -207,24 +125,13 @@ pub fn bounds(shape: &Shape) -> Aabb {
     }
     match *shape {
         Shape::Triangle { p, .. } => Aabb::from_point(p[0]).grow(p[1]).grow(p[2]),
-        Shape::Sphere { center, radius } => Aabb {
-            min: center - radius,
-            max: center + radius,
-        },
-        Shape::Cylinder {
-            axis,
-            radius,
-            y0,
-            y1,
-            ..
-        } => Aabb {
-            min: Vec3::new(axis.x - radius, y0, axis.z - radius),
-            max: Vec3::new(axis.x + radius, y1, axis.z + radius),
-        },
-        Shape::Annulus { axis, r_out, .. } => Aabb {
-            min: Vec3::new(axis.x - r_out, axis.y, axis.z - r_out),
-            max: Vec3::new(axis.x + r_out, axis.y, axis.z + r_out),
-        },
+        Shape::Sphere { center, radius } => Aabb { min: center - radius, max: center + radius },
+        Shape::Cylinder { axis, radius, y0, y1, .. } => {
+            Aabb { min: Vec3::new(axis.x - radius, y0, axis.z - radius), max: Vec3::new(axis.x + radius, y1, axis.z + radius) }
+        }
+        Shape::Annulus { axis, r_out, .. } => {
+            Aabb { min: Vec3::new(axis.x - r_out, axis.y, axis.z - r_out), max: Vec3::new(axis.x + r_out, axis.y, axis.z + r_out) }
+        }
     }
 }
 

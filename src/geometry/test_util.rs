@@ -40,44 +40,19 @@ impl Rng {
 pub fn random_prim(rng: &mut Rng, k: usize, center: Vec3, size: f32) -> Primitive {
     let shape = match k % 5 {
         0 | 1 => Shape::Triangle {
-            p: [
-                center + rng.cube() * size,
-                center + rng.cube() * size,
-                center + rng.cube() * size,
-            ],
-            uv: [
-                Vec2::new(0.0, 0.0),
-                Vec2::new(1.0, 0.0),
-                Vec2::new(0.0, 1.0),
-            ],
+            p: [center + rng.cube() * size, center + rng.cube() * size, center + rng.cube() * size],
+            uv: [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0)],
             two_sided: k % 5 == 1,
         },
-        2 => Shape::Sphere {
-            center,
-            radius: size * rng.range(0.2, 1.0),
-        },
+        2 => Shape::Sphere { center, radius: size * rng.range(0.2, 1.0) },
         3 => {
             let h = size * rng.range(0.1, 1.0);
-            Shape::Cylinder {
-                axis: center,
-                radius: size * rng.range(0.2, 1.0),
-                y0: center.y - h,
-                y1: center.y + h,
-                inward: rng.f() < 0.5,
-            }
+            Shape::Cylinder { axis: center, radius: size * rng.range(0.2, 1.0), y0: center.y - h, y1: center.y + h, inward: rng.f() < 0.5 }
         }
         _ => {
             let r_out = size * rng.range(0.3, 1.0);
-            Shape::Annulus {
-                axis: center,
-                r_in: r_out * rng.range(0.0, 0.9),
-                r_out,
-                up: rng.f() < 0.5,
-            }
+            Shape::Annulus { axis: center, r_in: r_out * rng.range(0.0, 0.9), r_out, up: rng.f() < 0.5 }
         }
     };
-    Primitive {
-        shape,
-        material: k as u32,
-    }
+    Primitive { shape, material: k as u32 }
 }

@@ -51,12 +51,7 @@ impl WatertightRay {
             v[k] = s;
             v
         };
-        WatertightRay {
-            o,
-            mx: e(kx, 1.0) + e(kz, -sx),
-            my: e(ky, 1.0) + e(kz, -sy),
-            mz: e(kz, sz),
-        }
+        WatertightRay { o, mx: e(kx, 1.0) + e(kz, -sx), my: e(ky, 1.0) + e(kz, -sy), mz: e(kz, sz) }
     }
 }
 
@@ -73,12 +68,7 @@ pub struct TriangleHit {
 /// missed by rays arriving from behind. Callers must skip degenerate triangles
 /// ([`is_degenerate`]); a NaN anywhere rejects the hit.
 #[inline(always)]
-pub fn intersect_triangle(
-    p: &[Vec3; 3],
-    two_sided: bool,
-    r: &WatertightRay,
-    t_max: f32,
-) -> Option<TriangleHit> {
+pub fn intersect_triangle(p: &[Vec3; 3], two_sided: bool, r: &WatertightRay, t_max: f32) -> Option<TriangleHit> {
     let a = p[0] - r.o;
     let b = p[1] - r.o;
     let c = p[2] - r.o;
@@ -89,9 +79,7 @@ pub fn intersect_triangle(
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
     if u == 0.0 || v == 0.0 || w == 0.0 {
-        let f = |px: f32, py: f32, qx: f32, qy: f32| {
-            (px as f64 * qy as f64 - py as f64 * qx as f64) as f32
-        };
+        let f = |px: f32, py: f32, qx: f32, qy: f32| (px as f64 * qy as f64 - py as f64 * qx as f64) as f32;
         u = f(cx, cy, bx, by);
         v = f(ax, ay, cx, cy);
         w = f(bx, by, ax, ay);
@@ -111,11 +99,7 @@ pub fn intersect_triangle(
     if !(t > 0.0 && t < t_max) {
         return None;
     }
-    Some(TriangleHit {
-        t,
-        b: [u * inv_det, v * inv_det, w * inv_det],
-        front: det > 0.0,
-    })
+    Some(TriangleHit { t, b: [u * inv_det, v * inv_det, w * inv_det], front: det > 0.0 })
 }
 
 /// Unnormalised geometric normal `(p1 − p0) × (p2 − p1)`, in f64 so that huge coordinates
@@ -157,10 +141,7 @@ pub fn triangle_area(p: &[Vec3; 3]) -> f32 {
 
 /// Hit point, interpolated from the vertices (more accurate than `o + t·d`), and uv.
 pub fn interpolate(p: &[Vec3; 3], uv: &[Vec2; 3], b: [f32; 3]) -> (Vec3, Vec2) {
-    (
-        p[0] * b[0] + p[1] * b[1] + p[2] * b[2],
-        uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2],
-    )
+    (p[0] * b[0] + p[1] * b[1] + p[2] * b[2], uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2])
 }
 
 #[cfg(test)]
@@ -218,10 +199,7 @@ mod tests {
                     continue;
                 }
                 assert!((h.t as f64 - t).abs() < 1e-4 * t.max(1.0));
-                assert!(
-                    (h.b[1] as f64 - bu).abs() < 1e-4 && (h.b[2] as f64 - bv).abs() < 1e-4,
-                    "{h:?} {bu} {bv} {p:?}"
-                );
+                assert!((h.b[1] as f64 - bu).abs() < 1e-4 && (h.b[2] as f64 - bv).abs() < 1e-4, "{h:?} {bu} {bv} {p:?}");
             } else if outside {
                 assert!(got.is_none());
             }
@@ -231,11 +209,7 @@ mod tests {
 
     #[test]
     fn one_sided_culls_back_faces() {
-        let p = [
-            Vec3::new(-1.0, -1.0, 0.0),
-            Vec3::new(1.0, -1.0, 0.0),
-            Vec3::new(0.0, 1.0, 0.0),
-        ];
+        let p = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
         // n = (p1-p0) x (p2-p1) = +z.
         assert!(triangle_normal(&p).abs_diff_eq(Vec3::Z, 1e-6));
         let from_front = WatertightRay::new(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
@@ -265,11 +239,7 @@ mod tests {
             let target = a + (b - a) * s;
             let o = target + rng.v().normalize_or(Vec3::Z) * 5.0;
             let d = (target - o).normalize();
-            let side = |c: Vec3| {
-                (c - a)
-                    .as_dvec3()
-                    .dot(d.as_dvec3().cross((b - a).as_dvec3()))
-            };
+            let side = |c: Vec3| (c - a).as_dvec3().dot(d.as_dvec3().cross((b - a).as_dvec3()));
             if side(c1) * side(c2) >= 0.0 {
                 continue;
             }
@@ -277,10 +247,7 @@ mod tests {
             let r = WatertightRay::new(o, d);
             let h1 = intersect_triangle(&t1, true, &r, f32::INFINITY);
             let h2 = intersect_triangle(&t2, true, &r, f32::INFINITY);
-            assert!(
-                h1.is_some() || h2.is_some(),
-                "ray slipped through the edge: o={o:?} d={d:?} s={s}"
-            );
+            assert!(h1.is_some() || h2.is_some(), "ray slipped through the edge: o={o:?} d={d:?} s={s}");
         }
         assert!(tested > 1000, "{tested}");
     }

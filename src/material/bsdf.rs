@@ -1,5 +1,5 @@
 //! The seed's BRDF at one point: Lambertian + mirror (or glossy Phong) lobes.
-use crate::sampling::{cosine_hemisphere, Frame};
+use crate::sampling::{Frame, cosine_hemisphere};
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 

@@ -1,7 +1,7 @@
 //! Image error metrics. relMSE follows Rousselle et al. 2011 (as used by most denoising
 //! and sampling papers): mean over pixels and channels of (x − r)² / (r² + ε) with ε = 0.01.
 use crate::film::Film;
-use anyhow::{bail, Result};
+use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -20,7 +20,13 @@ pub fn compare(img: &Film, reference: &Film) -> Result<ErrorMetrics> {
     } else if img.width > 0 && img.height > 0 && img.width <= reference.width && img.height <= reference.height {
         std::borrow::Cow::Owned(reference.resample(img.width, img.height))
     } else {
-        bail!("reference is {}x{}, the image {}x{}: the reference must be at least as large (it is box-filtered down)", reference.width, reference.height, img.width, img.height);
+        bail!(
+            "reference is {}x{}, the image {}x{}: the reference must be at least as large (it is box-filtered down)",
+            reference.width,
+            reference.height,
+            img.width,
+            img.height
+        );
     };
     let n = (img.pixels.len() * 3).max(1) as f64;
     let (mut se, mut rel) = (0.0f64, 0.0f64);

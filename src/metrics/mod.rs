@@ -2,4 +2,4 @@
 pub mod error;
 pub mod report;
 
-pub use error::{compare, ErrorMetrics};
+pub use error::{ErrorMetrics, compare};

@@ -88,7 +88,10 @@ impl Report {
             s.push_str(&format!("error vs {}: RMSE {:.5}  relMSE {:.5}\n", e.reference, e.rmse, e.relmse));
         }
         let m = self.image.mean_rgb;
-        s.push_str(&format!("image mean ({:.4}, {:.4}, {:.4}), NaN pixels {}, Inf pixels {}\n", m[0], m[1], m[2], self.image.nan_pixels, self.image.inf_pixels));
+        s.push_str(&format!(
+            "image mean ({:.4}, {:.4}, {:.4}), NaN pixels {}, Inf pixels {}\n",
+            m[0], m[1], m[2], self.image.nan_pixels, self.image.inf_pixels
+        ));
         s
     }
 }

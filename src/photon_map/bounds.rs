@@ -10,10 +10,7 @@ pub struct Bounds {
 
 impl Bounds {
     /// The empty box (min = +∞, max = −∞): the identity of [`Bounds::grow`].
-    pub const EMPTY: Bounds = Bounds {
-        min: Vec3::INFINITY,
-        max: Vec3::NEG_INFINITY,
-    };
+    pub const EMPTY: Bounds = Bounds { min: Vec3::INFINITY, max: Vec3::NEG_INFINITY };
 
     pub fn new(min: Vec3, max: Vec3) -> Bounds {
         Bounds { min, max }
@@ -26,10 +23,7 @@ impl Bounds {
 
     #[inline]
     pub fn grow(self, p: Vec3) -> Bounds {
-        Bounds {
-            min: self.min.min(p),
-            max: self.max.max(p),
-        }
+        Bounds { min: self.min.min(p), max: self.max.max(p) }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -38,11 +32,7 @@ impl Bounds {
 
     /// `max - min`, zero for an empty box.
     pub fn extent(&self) -> Vec3 {
-        if self.is_empty() {
-            Vec3::ZERO
-        } else {
-            self.max - self.min
-        }
+        if self.is_empty() { Vec3::ZERO } else { self.max - self.min }
     }
 
     /// The axis of largest extent (0 = x on ties).

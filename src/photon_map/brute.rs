@@ -20,20 +20,9 @@ pub fn within(photons: &[MapPhoton], q: Vec3, r2: f32) -> Vec<(u32, f32)> {
 
 /// The squared distances of the `k` nearest photons accepted by `filter` with
 /// `dist2 <= max_r2`, ascending.
-pub fn knn_dist2(
-    photons: &[MapPhoton],
-    q: Vec3,
-    k: usize,
-    max_r2: f32,
-    filter: &PhotonFilter,
-) -> Vec<f32> {
+pub fn knn_dist2(photons: &[MapPhoton], q: Vec3, k: usize, max_r2: f32, filter: &PhotonFilter) -> Vec<f32> {
     let q = q.to_array();
-    let mut d: Vec<f32> = photons
-        .iter()
-        .filter(|p| filter.accepts(p))
-        .map(|p| dist2(&p.pos, &q))
-        .filter(|&d2| d2 <= max_r2)
-        .collect();
+    let mut d: Vec<f32> = photons.iter().filter(|p| filter.accepts(p)).map(|p| dist2(&p.pos, &q)).filter(|&d2| d2 <= max_r2).collect();
     d.sort_by(f32::total_cmp);
     d.truncate(k);
     d

@@ -34,18 +34,12 @@ impl KdNode {
     /// Photons left of the plane have `pos[axis] <= split`, right `>= split`.
     pub fn interior(axis: usize, split: f32, right: usize) -> KdNode {
         debug_assert!(axis < 3 && right <= Self::MAX_INDEX);
-        KdNode {
-            a: split.to_bits(),
-            b: ((right as u32) << 2) | axis as u32,
-        }
+        KdNode { a: split.to_bits(), b: ((right as u32) << 2) | axis as u32 }
     }
 
     pub fn leaf(first: usize, count: usize) -> KdNode {
         debug_assert!(first <= u32::MAX as usize && count <= Self::MAX_INDEX);
-        KdNode {
-            a: first as u32,
-            b: ((count as u32) << 2) | 3,
-        }
+        KdNode { a: first as u32, b: ((count as u32) << 2) | 3 }
     }
 
     #[inline(always)]
@@ -84,21 +78,9 @@ impl BucketKdTree {
     /// Assembles a tree from a builder's output: `nodes[0]` is the root, photons are in
     /// tree order, `bounds` bounds them all. A builder must keep `depth <= MAX_DEPTH`;
     /// [`BucketKdTree::validate`] checks every invariant (tests call it).
-    pub fn from_parts(
-        name: &'static str,
-        photons: Vec<MapPhoton>,
-        nodes: Vec<KdNode>,
-        bounds: Bounds,
-        depth: usize,
-    ) -> BucketKdTree {
+    pub fn from_parts(name: &'static str, photons: Vec<MapPhoton>, nodes: Vec<KdNode>, bounds: Bounds, depth: usize) -> BucketKdTree {
         assert!(depth <= MAX_DEPTH, "kd-tree depth {depth} > {MAX_DEPTH}");
-        BucketKdTree {
-            name,
-            photons,
-            nodes,
-            bounds,
-            depth,
-        }
+        BucketKdTree { name, photons, nodes, bounds, depth }
     }
 
     pub fn nodes(&self) -> &[KdNode] {
@@ -126,23 +108,13 @@ impl BucketKdTree {
         Ok(())
     }
 
-    fn validate_node(
-        &self,
-        i: usize,
-        cell: Bounds,
-        depth: usize,
-        covered: &mut [u8],
-        max_depth: &mut usize,
-    ) -> Result<(), String> {
+    fn validate_node(&self, i: usize, cell: Bounds, depth: usize, covered: &mut [u8], max_depth: &mut usize) -> Result<(), String> {
         let n = *self.nodes.get(i).ok_or(format!("node {i} out of range"))?;
         *max_depth = (*max_depth).max(depth);
         if n.is_leaf() {
             let (first, count) = n.leaf_range();
             for j in first..first + count {
-                let p = self
-                    .photons
-                    .get(j)
-                    .ok_or(format!("leaf {i}: photon {j} out of range"))?;
+                let p = self.photons.get(j).ok_or(format!("leaf {i}: photon {j} out of range"))?;
                 let pos = p.position();
                 if pos.cmplt(cell.min).any() || pos.cmpgt(cell.max).any() {
                     return Err(format!("photon {j} at {pos} outside its cell {cell:?}"));
@@ -157,13 +129,7 @@ impl BucketKdTree {
     }
 
     #[inline(always)]
-    fn knn_impl<const FILTERED: bool>(
-        &self,
-        q: [f32; 3],
-        filter: &PhotonFilter,
-        heap: &mut KnnHeap,
-        stats: &mut QueryStats,
-    ) {
+    fn knn_impl<const FILTERED: bool>(&self, q: [f32; 3], filter: &PhotonFilter, heap: &mut KnnHeap, stats: &mut QueryStats) {
         let nodes = &self.nodes[..];
         let photons = &self.photons[..];
         let mut stack = [StackEntry::ROOT; MAX_DEPTH + 1];
@@ -191,20 +157,12 @@ impl BucketKdTree {
                 }
                 let axis = n.axis();
                 let diff = q[axis] - n.split();
-                let (near, far) = if diff <= 0.0 {
-                    (node + 1, n.right())
-                } else {
-                    (n.right(), node + 1)
-                };
+                let (near, far) = if diff <= 0.0 { (node + 1, n.right()) } else { (n.right(), node + 1) };
                 let mut far_off = off;
                 far_off[axis] = diff;
                 let far_rd = box_dist2(&far_off);
                 if far_rd <= heap.bound() {
-                    stack[top] = StackEntry {
-                        node: far,
-                        rd: far_rd,
-                        off: far_off,
-                    };
+                    stack[top] = StackEntry { node: far, rd: far_rd, off: far_off };
                     top += 1;
                 }
                 node = near;
@@ -243,13 +201,7 @@ impl PhotonTree for BucketKdTree {
         self.depth
     }
 
-    fn for_each_within(
-        &self,
-        q: Vec3,
-        r2: f32,
-        stats: &mut QueryStats,
-        f: &mut dyn FnMut(u32, f32),
-    ) {
+    fn for_each_within(&self, q: Vec3, r2: f32, stats: &mut QueryStats, f: &mut dyn FnMut(u32, f32)) {
         if self.nodes.is_empty() {
             return;
         }
@@ -277,20 +229,12 @@ impl PhotonTree for BucketKdTree {
                 }
                 let axis = n.axis();
                 let diff = q[axis] - n.split();
-                let (near, far) = if diff <= 0.0 {
-                    (node + 1, n.right())
-                } else {
-                    (n.right(), node + 1)
-                };
+                let (near, far) = if diff <= 0.0 { (node + 1, n.right()) } else { (n.right(), node + 1) };
                 let mut far_off = off;
                 far_off[axis] = diff;
                 let far_rd = box_dist2(&far_off);
                 if far_rd <= r2 {
-                    stack[top] = StackEntry {
-                        node: far,
-                        rd: far_rd,
-                        off: far_off,
-                    };
+                    stack[top] = StackEntry { node: far, rd: far_rd, off: far_off };
                     top += 1;
                 }
                 node = near;
@@ -298,15 +242,7 @@ impl PhotonTree for BucketKdTree {
         }
     }
 
-    fn knn(
-        &self,
-        q: Vec3,
-        k: usize,
-        max_r2: f32,
-        filter: &PhotonFilter,
-        heap: &mut KnnHeap,
-        stats: &mut QueryStats,
-    ) {
+    fn knn(&self, q: Vec3, k: usize, max_r2: f32, filter: &PhotonFilter, heap: &mut KnnHeap, stats: &mut QueryStats) {
         heap.reset(k, max_r2);
         if self.nodes.is_empty() || k == 0 {
             return;

@@ -10,10 +10,7 @@ pub fn distributions() -> Vec<(&'static str, Vec<MapPhoton>)> {
     vec![
         ("uniform", synthetic::uniform(5000, 1)),
         ("clustered", synthetic::clustered(5000, 4, 2)),
-        (
-            "coincident",
-            synthetic::coincident(10_000, Vec3::new(0.3, 0.3, 0.3)),
-        ),
+        ("coincident", synthetic::coincident(10_000, Vec3::new(0.3, 0.3, 0.3))),
         ("line", synthetic::on_line(3000, 3)),
         ("plane", synthetic::on_plane(3000, 4)),
         ("surfaces", synthetic::on_surfaces(5000, 5)),
@@ -73,12 +70,7 @@ pub fn check_knn(tree: &dyn PhotonTree, what: &str) {
                     let mut got: Vec<f32> = heap.as_slice().iter().map(|n| n.dist2).collect();
                     got.sort_by(f32::total_cmp);
                     let want = brute::knn_dist2(photons, q, k, max_r2, filter);
-                    assert_eq!(
-                        got,
-                        want,
-                        "{}/{what}: knn k={k} r2={max_r2} {filter:?} at {q}",
-                        tree.name()
-                    );
+                    assert_eq!(got, want, "{}/{what}: knn k={k} r2={max_r2} {filter:?} at {q}", tree.name());
                     for n in heap.as_slice() {
                         let p = &photons[n.index as usize];
                         assert!(filter.accepts(p));
@@ -100,27 +92,10 @@ pub fn check_all(tree: &dyn PhotonTree, what: &str) {
 pub fn check_prunes(tree: &dyn PhotonTree) {
     let mut heap = KnnHeap::new();
     let mut stats = QueryStats::default();
-    tree.knn(
-        Vec3::splat(0.5),
-        8,
-        f32::INFINITY,
-        &PhotonFilter::ALL,
-        &mut heap,
-        &mut stats,
-    );
+    tree.knn(Vec3::splat(0.5), 8, f32::INFINITY, &PhotonFilter::ALL, &mut heap, &mut stats);
     let n = tree.photons().len() as u64;
-    assert!(
-        stats.photons_tested * 20 < n,
-        "{}: tested {} of {n}",
-        tree.name(),
-        stats.photons_tested
-    );
+    assert!(stats.photons_tested * 20 < n, "{}: tested {} of {n}", tree.name(), stats.photons_tested);
     let mut stats = QueryStats::default();
     tree.for_each_within(Vec3::splat(0.5), 1e-4, &mut stats, &mut |_, _| {});
-    assert!(
-        stats.photons_tested * 20 < n,
-        "{}: tested {} of {n}",
-        tree.name(),
-        stats.photons_tested
-    );
+    assert!(stats.photons_tested * 20 < n, "{}: tested {} of {n}", tree.name(), stats.photons_tested);
 }

@@ -31,12 +31,7 @@ impl Default for PhotonFilter {
 
 impl PhotonFilter {
     /// Accepts every photon.
-    pub const ALL: PhotonFilter = PhotonFilter {
-        flags_mask: 0,
-        flags_value: 0,
-        light: None,
-        normal: None,
-    };
+    pub const ALL: PhotonFilter = PhotonFilter { flags_mask: 0, flags_value: 0, light: None, normal: None };
 
     /// The usual normal test threshold: photons whose normal is more than ~45° off are
     /// on another surface.
@@ -91,23 +86,11 @@ mod tests {
 
     #[test]
     fn each_criterion_rejects() {
-        let p = MapPhoton::new(
-            Vec3::ZERO,
-            -Vec3::Y,
-            Vec3::Y,
-            Vec3::ONE,
-            MapPhoton::FLAG_SHADOW,
-            3,
-            1,
-        );
+        let p = MapPhoton::new(Vec3::ZERO, -Vec3::Y, Vec3::Y, Vec3::ONE, MapPhoton::FLAG_SHADOW, 3, 1);
         assert!(PhotonFilter::ALL.accepts(&p));
         let shadow = PhotonFilter::ALL.with_flags(MapPhoton::FLAG_SHADOW, MapPhoton::FLAG_SHADOW);
         assert!(shadow.accepts(&p));
-        assert!(
-            !PhotonFilter::ALL
-                .with_flags(MapPhoton::FLAG_SHADOW, 0)
-                .accepts(&p)
-        );
+        assert!(!PhotonFilter::ALL.with_flags(MapPhoton::FLAG_SHADOW, 0).accepts(&p));
         assert!(shadow.with_light(3).accepts(&p));
         assert!(!shadow.with_light(2).accepts(&p));
         assert!(PhotonFilter::ALL.with_normal(Vec3::Y, 0.7).accepts(&p));

@@ -80,9 +80,7 @@ impl KnnHeap {
         if self.is_full() {
             self.items.first().map_or(f32::NEG_INFINITY, |n| n.dist2)
         } else {
-            self.items
-                .iter()
-                .fold(f32::NEG_INFINITY, |m, n| m.max(n.dist2))
+            self.items.iter().fold(f32::NEG_INFINITY, |m, n| m.max(n.dist2))
         }
     }
 
@@ -120,11 +118,7 @@ impl KnnHeap {
                 break;
             }
             let r = l + 1;
-            let c = if r < len && items[r].dist2 > items[l].dist2 {
-                r
-            } else {
-                l
-            };
+            let c = if r < len && items[r].dist2 > items[l].dist2 { r } else { l };
             if items[c].dist2 <= x.dist2 {
                 break;
             }

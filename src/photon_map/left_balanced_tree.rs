@@ -64,13 +64,7 @@ impl LeftBalancedTree {
     /// The shared traversal: `accept(index, dist2, photon, bound)` is called for every
     /// photon within `bound()` and may shrink the bound (kNN) or not (radius query).
     #[inline(always)]
-    fn traverse(
-        &self,
-        q: [f32; 3],
-        stats: &mut QueryStats,
-        mut bound: impl FnMut() -> f32,
-        mut accept: impl FnMut(u32, f32, &MapPhoton),
-    ) {
+    fn traverse(&self, q: [f32; 3], stats: &mut QueryStats, mut bound: impl FnMut() -> f32, mut accept: impl FnMut(u32, f32, &MapPhoton)) {
         let photons = &self.photons[..];
         let n = photons.len();
         if n == 0 {
@@ -107,11 +101,7 @@ impl LeftBalancedTree {
                     far_off[axis] = diff;
                     let far_rd = box_dist2(&far_off);
                     if far_rd <= bound() {
-                        stack[top] = StackEntry {
-                            node: far as u32,
-                            rd: far_rd,
-                            off: far_off,
-                        };
+                        stack[top] = StackEntry { node: far as u32, rd: far_rd, off: far_off };
                         top += 1;
                     }
                 }
@@ -158,25 +148,11 @@ impl PhotonTree for LeftBalancedTree {
         complete_tree_depth(self.photons.len())
     }
 
-    fn for_each_within(
-        &self,
-        q: Vec3,
-        r2: f32,
-        stats: &mut QueryStats,
-        f: &mut dyn FnMut(u32, f32),
-    ) {
+    fn for_each_within(&self, q: Vec3, r2: f32, stats: &mut QueryStats, f: &mut dyn FnMut(u32, f32)) {
         self.traverse(q.to_array(), stats, || r2, |i, d2, _| f(i, d2));
     }
 
-    fn knn(
-        &self,
-        q: Vec3,
-        k: usize,
-        max_r2: f32,
-        filter: &PhotonFilter,
-        heap: &mut KnnHeap,
-        stats: &mut QueryStats,
-    ) {
+    fn knn(&self, q: Vec3, k: usize, max_r2: f32, filter: &PhotonFilter, heap: &mut KnnHeap, stats: &mut QueryStats) {
         heap.reset(k, max_r2);
         if k == 0 {
             return;

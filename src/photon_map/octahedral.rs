@@ -13,10 +13,7 @@ use glam::{Vec2, Vec3};
 /// ±1 with +1 for 0, so the fold of the lower hemisphere is well defined on the axes.
 #[inline]
 fn sign_not_zero(v: Vec2) -> Vec2 {
-    Vec2::new(
-        if v.x >= 0.0 { 1.0 } else { -1.0 },
-        if v.y >= 0.0 { 1.0 } else { -1.0 },
-    )
+    Vec2::new(if v.x >= 0.0 { 1.0 } else { -1.0 }, if v.y >= 0.0 { 1.0 } else { -1.0 })
 }
 
 #[inline]
@@ -50,11 +47,7 @@ pub fn encode(v: Vec3) -> [u16; 2] {
 pub fn decode(e: [u16; 2]) -> Vec3 {
     let p = Vec2::new(from_snorm16(e[0]), from_snorm16(e[1]));
     let z = 1.0 - p.x.abs() - p.y.abs();
-    let xy = if z < 0.0 {
-        (Vec2::ONE - Vec2::new(p.y.abs(), p.x.abs())) * sign_not_zero(p)
-    } else {
-        p
-    };
+    let xy = if z < 0.0 { (Vec2::ONE - Vec2::new(p.y.abs(), p.x.abs())) * sign_not_zero(p) } else { p };
     Vec3::new(xy.x, xy.y, z).normalize()
 }
 
@@ -75,11 +68,7 @@ mod tests {
             worst = worst.max(v.distance(d));
         }
         // Quantisation step 2/65535 on the octahedron: well under 0.01°.
-        assert!(
-            worst.to_degrees() < 0.01,
-            "worst error {}°",
-            worst.to_degrees()
-        );
+        assert!(worst.to_degrees() < 0.01, "worst error {}°", worst.to_degrees());
     }
 
     #[test]

@@ -43,15 +43,7 @@ impl MapPhoton {
     /// `dir` is the direction the photon travelled in (towards the surface), `normal`
     /// the surface normal at `pos`; both are normalised by the encoding. Bits of
     /// `flags` outside [`Self::USER_FLAGS`] are ignored.
-    pub fn new(
-        pos: Vec3,
-        dir: Vec3,
-        normal: Vec3,
-        power: Vec3,
-        flags: u8,
-        light: u16,
-        bounce: u8,
-    ) -> MapPhoton {
+    pub fn new(pos: Vec3, dir: Vec3, normal: Vec3, power: Vec3, flags: u8, light: u16, bounce: u8) -> MapPhoton {
         MapPhoton {
             pos: pos.to_array(),
             power: power.to_array(),
@@ -129,15 +121,7 @@ mod tests {
     fn accessors_round_trip_and_keep_sign() {
         let n = Vec3::new(0.3, -0.9, 0.1).normalize();
         let d = Vec3::new(-1.0, -2.0, 0.5).normalize();
-        let mut p = MapPhoton::new(
-            Vec3::new(1.0, 2.0, 3.0),
-            d,
-            n,
-            Vec3::new(-0.5, 0.25, -1e-3),
-            MapPhoton::FLAG_ANTI | MapPhoton::FLAG_CAUSTIC | 0xC0,
-            513,
-            7,
-        );
+        let mut p = MapPhoton::new(Vec3::new(1.0, 2.0, 3.0), d, n, Vec3::new(-0.5, 0.25, -1e-3), MapPhoton::FLAG_ANTI | MapPhoton::FLAG_CAUSTIC | 0xC0, 513, 7);
         assert_eq!(p.position(), Vec3::new(1.0, 2.0, 3.0));
         assert_eq!(p.power(), Vec3::new(-0.5, 0.25, -1e-3));
         assert!(p.normal().distance(n) < 1e-4);

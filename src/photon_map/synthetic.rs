@@ -54,22 +54,11 @@ pub fn photon(pos: Vec3, n: Vec3, i: usize) -> MapPhoton {
         2 => MapPhoton::FLAG_DIRECT,
         _ => 0,
     };
-    MapPhoton::new(
-        pos,
-        -n,
-        n,
-        Vec3::splat(1.0 / (1 + i % 7) as f32),
-        flags,
-        (i % 5) as u16,
-        (i % 3) as u8,
-    )
+    MapPhoton::new(pos, -n, n, Vec3::splat(1.0 / (1 + i % 7) as f32), flags, (i % 5) as u16, (i % 3) as u8)
 }
 
 fn from_points(points: impl Iterator<Item = (Vec3, Vec3)>) -> Vec<MapPhoton> {
-    points
-        .enumerate()
-        .map(|(i, (p, n))| photon(p, n, i))
-        .collect()
+    points.enumerate().map(|(i, (p, n))| photon(p, n, i)).collect()
 }
 
 /// Uniform in the unit cube, random normals.
@@ -118,11 +107,7 @@ pub fn surface_point(rng: &mut Rng) -> (Vec3, Vec3) {
     }
     let face = rng.below(6);
     let (axis, sign) = (face / 2, if face % 2 == 0 { 1.0 } else { -1.0 });
-    let mut p = Vec3::new(
-        rng.f32() * 2.0 - 1.0,
-        rng.f32() * 2.0 - 1.0,
-        rng.f32() * 2.0 - 1.0,
-    );
+    let mut p = Vec3::new(rng.f32() * 2.0 - 1.0, rng.f32() * 2.0 - 1.0, rng.f32() * 2.0 - 1.0);
     p[axis] = sign;
     let mut n = Vec3::ZERO;
     n[axis] = -sign;

@@ -40,26 +40,12 @@ pub trait PhotonTree: Send + Sync {
 
     /// Calls `f(index, dist2)` for every photon with `|p - q|² <= r2`, in no particular
     /// order.
-    fn for_each_within(
-        &self,
-        q: Vec3,
-        r2: f32,
-        stats: &mut QueryStats,
-        f: &mut dyn FnMut(u32, f32),
-    );
+    fn for_each_within(&self, q: Vec3, r2: f32, stats: &mut QueryStats, f: &mut dyn FnMut(u32, f32));
 
     /// Leaves in `heap` (reset first) the `k` nearest photons accepted by `filter`
     /// with `dist2 <= max_r2`. Fewer than `k` if fewer qualify; among photons tied with
     /// the k-th distance, which are kept is unspecified.
-    fn knn(
-        &self,
-        q: Vec3,
-        k: usize,
-        max_r2: f32,
-        filter: &PhotonFilter,
-        heap: &mut KnnHeap,
-        stats: &mut QueryStats,
-    );
+    fn knn(&self, q: Vec3, k: usize, max_r2: f32, filter: &PhotonFilter, heap: &mut KnnHeap, stats: &mut QueryStats);
 
     /// The leaf cells as boxes (for the seed's Figure 1 debug picture).
     fn leaf_boxes(&self) -> Vec<Bounds>;
@@ -98,9 +84,5 @@ pub(crate) struct StackEntry {
 }
 
 impl StackEntry {
-    pub const ROOT: StackEntry = StackEntry {
-        node: 0,
-        rd: 0.0,
-        off: [0.0; 3],
-    };
+    pub const ROOT: StackEntry = StackEntry { node: 0, rd: 0.0, off: [0.0; 3] };
 }

@@ -1,8 +1,8 @@
 //! Direct illumination from the area lights by next-event estimation (shadow rays).
 use crate::ecs::RayCounters;
-use crate::geometry::{offset_ray_origin, Ray};
+use crate::geometry::{Ray, offset_ray_origin};
 use crate::material::{Bsdf, LightSample};
-use crate::sampling::{power_heuristic, Rng};
+use crate::sampling::{Rng, power_heuristic};
 use crate::scene::Scene;
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;

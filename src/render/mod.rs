@@ -7,4 +7,4 @@ pub mod photon_trace;
 pub mod pixel_loop;
 
 pub use direct_light::{direct_light, direct_light_mis};
-pub use pixel_loop::{camera_sample, shade_pixels, PixelSample};
+pub use pixel_loop::{PixelSample, camera_sample, shade_pixels};

@@ -1,6 +1,6 @@
 //! What photon-mapping shaders read at a diffuse point: the caustic map, the global map,
 //! and how to gather from them.
-use super::photon_maps::{flags, radiance_estimate, GatherRes, Kernel, PhotonMaps};
+use super::photon_maps::{GatherRes, Kernel, PhotonMaps, flags, radiance_estimate};
 use crate::ecs::RayCounters;
 use crate::photon_map::{GatherScratch, PhotonFilter};
 use glam::Vec3;

@@ -1,8 +1,8 @@
 //! Tracing one photon path from the lights (Jensen 2001, §5.1–5.2): emission by power,
 //! Russian roulette on the surface reflectance so stored power stays unbiased (§5.2.2).
 use crate::ecs::RayCounters;
-use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
-use crate::sampling::{cosine_hemisphere, Frame, Rng};
+use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
+use crate::sampling::{Frame, Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use glam::Vec3;
 use std::f32::consts::PI;

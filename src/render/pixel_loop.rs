@@ -1,7 +1,7 @@
 //! The per-pixel sample loop every shading variant shares: pixels in parallel by row,
 //! `spp` jittered camera samples each (sample 0 reuses the camera-hits stage's `Hit`),
 //! box-filtered into `Radiance`.
-use crate::ecs::{par_rows, Hit, Pixel, Radiance, RayCounters, RunSettings};
+use crate::ecs::{Hit, Pixel, Radiance, RayCounters, RunSettings, par_rows};
 use crate::geometry::{self, Ray};
 use crate::sampling::{Rng, StreamKey};
 use crate::scene::{Camera, Scene};

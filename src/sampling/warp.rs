@@ -36,11 +36,7 @@ pub fn concentric_disk(u: Vec2) -> Vec2 {
     if o.x == 0.0 && o.y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, PI / 4.0 * (o.y / o.x))
-    } else {
-        (o.y, PI / 2.0 - PI / 4.0 * (o.x / o.y))
-    };
+    let (r, theta) = if o.x.abs() > o.y.abs() { (o.x, PI / 4.0 * (o.y / o.x)) } else { (o.y, PI / 2.0 - PI / 4.0 * (o.x / o.y)) };
     Vec2::new(r * theta.cos(), r * theta.sin())
 }
 
@@ -83,7 +79,13 @@ pub fn uniform_sphere(u: Vec2) -> Vec3 {
 pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
     let a = pdf_a * pdf_a;
     let b = pdf_b * pdf_b;
-    if a + b > 0.0 && (a + b).is_finite() { a / (a + b) } else if pdf_a.is_infinite() { 1.0 } else { 0.0 }
+    if a + b > 0.0 && (a + b).is_finite() {
+        a / (a + b)
+    } else if pdf_a.is_infinite() {
+        1.0
+    } else {
+        0.0
+    }
 }
 
 #[cfg(test)]

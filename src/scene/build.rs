@@ -2,7 +2,7 @@
 //! camera, backdrop, and what features the scene has (for the schedule builder).
 use super::desc::{Albedo, MaterialDesc, SceneDesc, Texture};
 use crate::geometry::{Bvh, Hit, Primitive, Shape};
-use crate::material::{phong_exponent, Bsdf, Lights};
+use crate::material::{Bsdf, Lights, phong_exponent};
 use glam::{Vec2, Vec3};
 use serde::Serialize;
 
@@ -72,7 +72,18 @@ impl Scene {
             has_textures: used(&|m| matches!(m.diffuse, Albedo::Texture(_))),
         };
         let exponents = materials.iter().map(|m| phong_exponent(m.roughness)).collect();
-        Scene { name: desc.name, bvh, materials, exponents, textures: desc.textures, camera: desc.camera, background: desc.background, lights, features, warnings }
+        Scene {
+            name: desc.name,
+            bvh,
+            materials,
+            exponents,
+            textures: desc.textures,
+            camera: desc.camera,
+            background: desc.background,
+            lights,
+            features,
+            warnings,
+        }
     }
 
     /// The BSDF at a hit (texture looked up at its uv).

@@ -33,13 +33,7 @@ pub struct MaterialDesc {
 
 impl Default for MaterialDesc {
     fn default() -> Self {
-        MaterialDesc {
-            name: String::new(),
-            diffuse: Albedo::Constant(Vec3::splat(0.5)),
-            reflective: Vec3::ZERO,
-            roughness: 0.0,
-            emitted: Vec3::ZERO,
-        }
+        MaterialDesc { name: String::new(), diffuse: Albedo::Constant(Vec3::splat(0.5)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::ZERO }
     }
 }
 
@@ -65,10 +59,7 @@ impl Texture {
         // Non-finite uv (should not happen) falls back to texel 0 instead of panicking.
         let x = if fx.is_finite() { (fx as i64).rem_euclid(w) } else { 0 };
         let y = if fy.is_finite() { (fy as i64).rem_euclid(h) } else { 0 };
-        self.texels
-            .get((y * w + x) as usize)
-            .copied()
-            .unwrap_or(Vec3::ZERO)
+        self.texels.get((y * w + x) as usize).copied().unwrap_or(Vec3::ZERO)
     }
 }
 
@@ -123,12 +114,7 @@ pub struct CameraDesc {
 
 impl Default for CameraDesc {
     fn default() -> Self {
-        CameraDesc {
-            position: Vec3::new(0.0, 0.0, 5.0),
-            look_at: Vec3::ZERO,
-            up: Vec3::Y,
-            projection: Projection::Perspective { fov_deg: 30.0 },
-        }
+        CameraDesc { position: Vec3::new(0.0, 0.0, 5.0), look_at: Vec3::ZERO, up: Vec3::Y, projection: Projection::Perspective { fov_deg: 30.0 } }
     }
 }
 
@@ -158,10 +144,7 @@ impl TriangleDesc {
     pub fn is_degenerate(&self) -> bool {
         let [a, b, c] = self.p;
         let n = (b - a).cross(c - b);
-        let longest = (b - a)
-            .length_squared()
-            .max((c - b).length_squared())
-            .max((a - c).length_squared());
+        let longest = (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
         let len = n.length();
         !len.is_finite() || !longest.is_finite() || longest == 0.0 || len <= 1e-7 * longest
     }
@@ -187,10 +170,7 @@ impl MaterialDesc {
                 }
             }
             Albedo::Texture(t) => {
-                let max = textures
-                    .get(*t as usize)
-                    .map(|t| t.texels.iter().fold(Vec3::ZERO, |m, &x| m.max(x)))
-                    .unwrap_or(Vec3::ZERO);
+                let max = textures.get(*t as usize).map(|t| t.texels.iter().fold(Vec3::ZERO, |m, &x| m.max(x))).unwrap_or(Vec3::ZERO);
                 self.reflective = self.reflective.min((Vec3::ONE - max).max(Vec3::ZERO));
             }
         }

@@ -43,25 +43,15 @@ pub fn load_scene(path: &Path) -> Result<SceneDesc> {
 
 /// Chooses the loader for `text` read from `path`.
 pub fn detect_format(path: &Path, text: &str) -> SceneFormat {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if ext.as_deref() == Some("ron") {
         return SceneFormat::Ron;
     }
-    let first_significant = text
-        .lines()
-        .map(str::trim_start)
-        .find(|l| !l.is_empty() && !l.starts_with('#') && !l.starts_with("//"));
+    let first_significant = text.lines().map(str::trim_start).find(|l| !l.is_empty() && !l.starts_with('#') && !l.starts_with("//"));
     if first_significant.is_some_and(|l| l.starts_with('(')) {
         return SceneFormat::Ron;
     }
-    if text.lines().any(is_seed_line) {
-        SceneFormat::Seed
-    } else {
-        SceneFormat::Obj
-    }
+    if text.lines().any(is_seed_line) { SceneFormat::Seed } else { SceneFormat::Obj }
 }
 
 /// Whether a line can only come from the seed dialect.
@@ -69,8 +59,7 @@ fn is_seed_line(line: &str) -> bool {
     let mut words = line.split_whitespace();
     let Some(kw) = words.next() else { return false };
     match kw {
-        "material" | "diffuse" | "texture_file" | "reflective" | "roughness" | "emitted" | "m"
-        | "f3" | "r" | "background_color" => true,
+        "material" | "diffuse" | "texture_file" | "reflective" | "roughness" | "emitted" | "m" | "f3" | "r" | "background_color" => true,
         "s" => words.count() == 4,
         _ => kw.starts_with("PerspectiveCamera") || kw.starts_with("OrthographicCamera"),
     }
@@ -79,20 +68,14 @@ fn is_seed_line(line: &str) -> bool {
 /// Reads a scene file as UTF-8 text; invalid UTF-8 is a [`ParseError`] at the first bad
 /// byte.
 pub fn read_scene_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path)
-        .with_context(|| format!("cannot read scene file {}", path.display()))?;
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
     String::from_utf8(bytes).map_err(|e| {
         let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         // The prefix is valid UTF-8 by construction.
         let prefix = std::str::from_utf8(valid).unwrap_or("");
         let line = prefix.matches('\n').count() + 1;
         let col = prefix.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-        anyhow::Error::new(ParseError::new(
-            path,
-            line,
-            col,
-            "invalid UTF-8 in a scene file",
-        ))
+        anyhow::Error::new(ParseError::new(path, line, col, "invalid UTF-8 in a scene file"))
     })
 }
 
@@ -109,20 +92,11 @@ mod tests {
     fn formats_are_detected() {
         let p = Path::new("x.obj");
         assert_eq!(detect_format(p, "v 0 0 0\nf3 1 1 1\n"), SceneFormat::Seed);
-        assert_eq!(
-            detect_format(p, "mtllib a.mtl\nv 0 0 0\ns off\ns 1\nf 1 2 3\n"),
-            SceneFormat::Obj
-        );
+        assert_eq!(detect_format(p, "mtllib a.mtl\nv 0 0 0\ns off\ns 1\nf 1 2 3\n"), SceneFormat::Obj);
         assert_eq!(detect_format(p, "s 0 0 0 1\n"), SceneFormat::Seed);
-        assert_eq!(
-            detect_format(p, "PerspectiveCamera {\n}\n"),
-            SceneFormat::Seed
-        );
+        assert_eq!(detect_format(p, "PerspectiveCamera {\n}\n"), SceneFormat::Seed);
         assert_eq!(detect_format(Path::new("x.RON"), ""), SceneFormat::Ron);
-        assert_eq!(
-            detect_format(Path::new("x.scene"), "// c\n(\n shapes: [])"),
-            SceneFormat::Ron
-        );
+        assert_eq!(detect_format(Path::new("x.scene"), "// c\n(\n shapes: [])"), SceneFormat::Ron);
     }
 
     #[test]
@@ -132,16 +106,12 @@ mod tests {
             let path = entry.unwrap().path();
             let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
             if ext == "obj" || ext == "ron" {
-                let scene =
-                    load_scene(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+                let scene = load_scene(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
                 assert!(!scene.triangles.is_empty(), "{}", path.display());
                 n += 1;
             }
         }
-        assert!(
-            n >= 6,
-            "expected the five seed scenes and the RON Cornell box, found {n}"
-        );
+        assert!(n >= 6, "expected the five seed scenes and the RON Cornell box, found {n}");
     }
 
     #[test]

@@ -36,11 +36,7 @@ pub struct ObjOptions {
 
 impl Default for ObjOptions {
     fn default() -> Self {
-        ObjOptions {
-            transform: Affine3A::IDENTITY,
-            material_override: None,
-            two_sided: true,
-        }
+        ObjOptions { transform: Affine3A::IDENTITY, material_override: None, two_sided: true }
     }
 }
 
@@ -49,44 +45,21 @@ impl Default for ObjOptions {
 /// sphere, and the seed's white backdrop. A mesh without emitters gets a warning (see
 /// [`super::load`]).
 pub fn load_obj_scene(path: &Path) -> Result<SceneDesc> {
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let mut scene = SceneDesc {
-        name,
-        background: Vec3::ONE,
-        ..SceneDesc::default()
-    };
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut scene = SceneDesc { name, background: Vec3::ONE, ..SceneDesc::default() };
     load_obj_into(&mut scene, path, &ObjOptions::default())?;
     scene.camera = framing_camera(&scene.triangles);
-    scene.warnings.push(format!(
-        "{}: plain OBJ: camera placed to frame the mesh",
-        path.display()
-    ));
-    let lit = scene.triangles.iter().any(|t| {
-        scene
-            .materials
-            .get(t.material as usize)
-            .is_some_and(|m| m.emitted.max_element() > 0.0)
-    });
+    scene.warnings.push(format!("{}: plain OBJ: camera placed to frame the mesh", path.display()));
+    let lit = scene.triangles.iter().any(|t| scene.materials.get(t.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0));
     if !lit {
-        scene.warnings.push(format!(
-            "{}: no material has `Ke` emission: the scene is unlit",
-            path.display()
-        ));
+        scene.warnings.push(format!("{}: no material has `Ke` emission: the scene is unlit", path.display()));
     }
     Ok(scene)
 }
 
 /// A camera on the +z side of the mesh's bounding sphere, looking at its centre (30° fov).
 fn framing_camera(tris: &[TriangleDesc]) -> CameraDesc {
-    let (lo, hi) = tris
-        .iter()
-        .flat_map(|t| t.p)
-        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(p), hi.max(p))
-        });
+    let (lo, hi) = tris.iter().flat_map(|t| t.p).fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
     if !lo.is_finite() || !hi.is_finite() {
         return CameraDesc::default();
     }
@@ -95,12 +68,7 @@ fn framing_camera(tris: &[TriangleDesc]) -> CameraDesc {
     let radius = ((hi - lo).length() * 0.5).max(1e-3);
     // The bounding sphere just fits the half-angle: distance = r / sin(fov/2), plus 10%.
     let distance = 1.1 * radius / (fov_deg.to_radians() * 0.5).sin();
-    CameraDesc {
-        position: center + Vec3::Z * distance,
-        look_at: center,
-        up: Vec3::Y,
-        projection: Projection::Perspective { fov_deg },
-    }
+    CameraDesc { position: center + Vec3::Z * distance, look_at: center, up: Vec3::Y, projection: Projection::Perspective { fov_deg } }
 }
 
 /// Appends the triangles of the OBJ at `path` (and, without an override, its MTL
@@ -113,37 +81,24 @@ pub fn load_obj_into(scene: &mut SceneDesc, path: &Path, opts: &ObjOptions) -> R
         return Err(ParseError::new(path, line, col, msg).into());
     }
     let base_dir = path.parent().unwrap_or(Path::new("."));
-    let load_opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
-    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &load_opts, |p| {
-        tobj::load_mtl(base_dir.join(p))
-    });
+    let load_opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &load_opts, |p| tobj::load_mtl(base_dir.join(p)));
     let (models, mtl) = match loaded {
         Ok(x) => x,
         Err(e) => {
-            let (line, col, msg) =
-                find_obj_problem(&text).unwrap_or((1, 1, "cannot parse the OBJ".to_string()));
+            let (line, col, msg) = find_obj_problem(&text).unwrap_or((1, 1, "cannot parse the OBJ".to_string()));
             return Err(ParseError::new(path, line, col, format!("{msg} (tobj: {e})")).into());
         }
     };
 
     // Scene material for each MTL material, created on first use.
     let mtl = mtl.unwrap_or_else(|e| {
-        scene.warnings.push(format!(
-            "{}: materials not loaded ({e}): using a default material",
-            path.display()
-        ));
+        scene.warnings.push(format!("{}: materials not loaded ({e}): using a default material", path.display()));
         Vec::new()
     });
     let mut scene_material: Vec<Option<u32>> = vec![None; mtl.len()];
     let mut default_material: Option<u32> = None;
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
 
     let flip = opts.transform.matrix3.determinant() < 0.0;
     let (mut added, mut degenerate) = (0usize, 0usize);
@@ -160,60 +115,31 @@ pub fn load_obj_into(scene: &mut SceneDesc, path: &Path, opts: &ObjOptions) -> R
                 }
             },
             (None, _) => *default_material.get_or_insert_with(|| {
-                scene.warnings.push(format!(
-                    "{}: faces without a material: using a grey diffuse",
-                    path.display()
-                ));
-                scene.materials.push(MaterialDesc {
-                    name: format!("{stem}/default"),
-                    ..MaterialDesc::default()
-                });
+                scene.warnings.push(format!("{}: faces without a material: using a grey diffuse", path.display()));
+                scene.materials.push(MaterialDesc { name: format!("{stem}/default"), ..MaterialDesc::default() });
                 scene.materials.len() as u32 - 1
             }),
         };
         let positions = &mesh.positions;
         if positions.iter().any(|x| !x.is_finite()) {
-            let (line, col, msg) = find_obj_problem(&text).unwrap_or((
-                1,
-                1,
-                "non-finite vertex coordinate".to_string(),
-            ));
+            let (line, col, msg) = find_obj_problem(&text).unwrap_or((1, 1, "non-finite vertex coordinate".to_string()));
             return Err(ParseError::new(path, line, col, msg).into());
         }
         let has_uv = mesh.texcoords.len() / 2 == positions.len() / 3 && !mesh.texcoords.is_empty();
         let vertex = |i: u32| -> Option<(Vec3, Vec2)> {
             let i = i as usize;
-            let p = Vec3::new(
-                *positions.get(3 * i)?,
-                *positions.get(3 * i + 1)?,
-                *positions.get(3 * i + 2)?,
-            );
-            let uv = if has_uv {
-                Vec2::new(mesh.texcoords[2 * i], mesh.texcoords[2 * i + 1])
-            } else {
-                Vec2::ZERO
-            };
+            let p = Vec3::new(*positions.get(3 * i)?, *positions.get(3 * i + 1)?, *positions.get(3 * i + 2)?);
+            let uv = if has_uv { Vec2::new(mesh.texcoords[2 * i], mesh.texcoords[2 * i + 1]) } else { Vec2::ZERO };
             Some((opts.transform.transform_point3(p), uv))
         };
         scene.triangles.reserve(mesh.indices.len() / 3);
         for f in mesh.indices.chunks_exact(3) {
-            let order = if flip {
-                [f[0], f[2], f[1]]
-            } else {
-                [f[0], f[1], f[2]]
-            };
-            let (Some(a), Some(b), Some(c)) =
-                (vertex(order[0]), vertex(order[1]), vertex(order[2]))
-            else {
+            let order = if flip { [f[0], f[2], f[1]] } else { [f[0], f[1], f[2]] };
+            let (Some(a), Some(b), Some(c)) = (vertex(order[0]), vertex(order[1]), vertex(order[2])) else {
                 degenerate += 1;
                 continue;
             };
-            let tri = TriangleDesc {
-                p: [a.0, b.0, c.0],
-                uv: [a.1, b.1, c.1],
-                material,
-                two_sided: opts.two_sided,
-            };
+            let tri = TriangleDesc { p: [a.0, b.0, c.0], uv: [a.1, b.1, c.1], material, two_sided: opts.two_sided };
             if tri.is_degenerate() {
                 degenerate += 1;
             } else {
@@ -223,55 +149,27 @@ pub fn load_obj_into(scene: &mut SceneDesc, path: &Path, opts: &ObjOptions) -> R
         }
     }
     if degenerate > 0 {
-        scene.warnings.push(format!(
-            "{}: skipped {degenerate} degenerate triangle(s)",
-            path.display()
-        ));
+        scene.warnings.push(format!("{}: skipped {degenerate} degenerate triangle(s)", path.display()));
     }
     Ok(added)
 }
 
 /// Converts one MTL material, loading its `map_Kd` texture, and appends it to `scene`.
-fn add_mtl_material(
-    scene: &mut SceneDesc,
-    m: &tobj::Material,
-    stem: &str,
-    base_dir: &Path,
-    obj_path: &Path,
-    obj_text: &str,
-) -> Result<u32> {
+fn add_mtl_material(scene: &mut SceneDesc, m: &tobj::Material, stem: &str, base_dir: &Path, obj_path: &Path, obj_text: &str) -> Result<u32> {
     let rgb = |c: Option<[f32; 3]>| c.map_or(Vec3::ZERO, Vec3::from_array).max(Vec3::ZERO);
-    let diffuse = match m
-        .diffuse_texture
-        .as_deref()
-        .and_then(|t| t.split_whitespace().last())
-    {
+    let diffuse = match m.diffuse_texture.as_deref().and_then(|t| t.split_whitespace().last()) {
         Some(tex) => {
             let texture = load_texture(&base_dir.join(tex), tex).map_err(|e| {
                 // tobj keeps no positions: point at the OBJ line that selects the material.
-                let line = obj_text
-                    .lines()
-                    .position(|l| l.split_whitespace().eq(["usemtl", m.name.as_str()]))
-                    .map_or(1, |i| i + 1);
-                ParseError::new(
-                    obj_path,
-                    line,
-                    1,
-                    format!("material `{}`: map_Kd: {e:#}", m.name),
-                )
+                let line = obj_text.lines().position(|l| l.split_whitespace().eq(["usemtl", m.name.as_str()])).map_or(1, |i| i + 1);
+                ParseError::new(obj_path, line, 1, format!("material `{}`: map_Kd: {e:#}", m.name))
             })?;
             scene.textures.push(texture);
             Albedo::Texture(scene.textures.len() as u32 - 1)
         }
         None => Albedo::Constant(rgb(m.diffuse).min(Vec3::ONE)),
     };
-    let mut desc = MaterialDesc {
-        name: format!("{stem}/{}", m.name),
-        diffuse,
-        reflective: rgb(m.specular),
-        roughness: 0.0,
-        emitted: rgb(m.emissive),
-    };
+    let mut desc = MaterialDesc { name: format!("{stem}/{}", m.name), diffuse, reflective: rgb(m.specular), roughness: 0.0, emitted: rgb(m.emissive) };
     if let Some(w) = desc.conserve_energy(&scene.textures) {
         scene.warnings.push(w);
     }
@@ -295,28 +193,13 @@ pub fn find_obj_problem(text: &str) -> Option<(usize, usize, String)> {
         let fields: Vec<(usize, &str)> = fields.collect();
         let numbers = |need: usize| -> Option<(usize, usize, String)> {
             if fields.len() < need {
-                return Some((
-                    line_no,
-                    1,
-                    format!("`{kw}` needs {need} numbers, found {}", fields.len()),
-                ));
+                return Some((line_no, 1, format!("`{kw}` needs {need} numbers, found {}", fields.len())));
             }
-            fields
-                .iter()
-                .take(need.max(3).min(fields.len()))
-                .find_map(|&(col, f)| match f.parse::<f32>() {
-                    Ok(x) if x.is_finite() => None,
-                    Ok(_) => Some((
-                        line_no,
-                        col,
-                        format!("`{kw}`: `{f}` is not a finite number"),
-                    )),
-                    Err(_) => Some((
-                        line_no,
-                        col,
-                        format!("`{kw}`: expected a number, found `{f}`"),
-                    )),
-                })
+            fields.iter().take(need.max(3).min(fields.len())).find_map(|&(col, f)| match f.parse::<f32>() {
+                Ok(x) if x.is_finite() => None,
+                Ok(_) => Some((line_no, col, format!("`{kw}`: `{f}` is not a finite number"))),
+                Err(_) => Some((line_no, col, format!("`{kw}`: expected a number, found `{f}`"))),
+            })
         };
         match kw {
             "v" => {
@@ -339,29 +222,17 @@ pub fn find_obj_problem(text: &str) -> Option<(usize, usize, String)> {
             }
             "f" => {
                 if fields.len() < 3 {
-                    return Some((
-                        line_no,
-                        1,
-                        format!("face with {} vertices (at least 3)", fields.len()),
-                    ));
+                    return Some((line_no, 1, format!("face with {} vertices (at least 3)", fields.len())));
                 }
                 for &(col, f) in &fields {
                     for (k, (part, n)) in f.split('/').zip([nv, nvt, nvn]).enumerate() {
                         if part.is_empty() && k > 0 {
                             continue;
                         }
-                        let ok = part
-                            .parse::<i64>()
-                            .is_ok_and(|x| x != 0 && x.unsigned_abs() as usize <= n);
+                        let ok = part.parse::<i64>().is_ok_and(|x| x != 0 && x.unsigned_abs() as usize <= n);
                         if !ok {
                             let what = ["vertex", "texture coordinate", "normal"][k];
-                            return Some((
-                                line_no,
-                                col,
-                                format!(
-                                    "{what} reference `{part}` out of range or malformed ({n} read so far)"
-                                ),
-                            ));
+                            return Some((line_no, col, format!("{what} reference `{part}` out of range or malformed ({n} read so far)")));
                         }
                     }
                 }

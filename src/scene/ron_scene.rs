@@ -35,9 +35,7 @@ use ron::value::RawValue;
 use serde::Deserialize;
 use serde::de::{MapAccess, Visitor};
 
-use super::desc::{
-    Albedo, CameraDesc, MaterialDesc, Projection, RingDesc, SceneDesc, SphereDesc, TriangleDesc,
-};
+use super::desc::{Albedo, CameraDesc, MaterialDesc, Projection, RingDesc, SceneDesc, SphereDesc, TriangleDesc};
 use super::obj::{ObjOptions, load_obj_into};
 use super::texture_io::load_texture;
 use crate::error::ParseError;
@@ -90,9 +88,7 @@ impl<'de: 'a, 'a> Deserialize<'de> for MaterialTable<'a> {
                 let mut out: Vec<(String, &'a RawValue)> = Vec::new();
                 while let Some(name) = map.next_key::<String>()? {
                     if out.iter().any(|(n, _)| *n == name) {
-                        return Err(serde::de::Error::custom(format!(
-                            "material `{name}` defined twice"
-                        )));
+                        return Err(serde::de::Error::custom(format!("material `{name}` defined twice")));
                     }
                     let value: &'a RawValue = map.next_value()?;
                     out.push((name, value));
@@ -150,11 +146,7 @@ impl Source<'_> {
         ron_options().from_str(raw.get_ron()).map_err(|e| {
             let (bl, bc) = self.line_col(self.offset_of(raw.get_ron()).unwrap_or(0));
             let p = e.span.start;
-            let (line, col) = if p.line <= 1 {
-                (bl, bc + p.col.saturating_sub(1))
-            } else {
-                (bl + p.line - 1, p.col)
-            };
+            let (line, col) = if p.line <= 1 { (bl, bc + p.col.saturating_sub(1)) } else { (bl + p.line - 1, p.col) };
             ParseError::new(self.file, line, col, e.code.to_string())
         })
     }
@@ -177,39 +169,21 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
         let p = e.span.start;
         ParseError::new(file, p.line.max(1), p.col.max(1), e.code.to_string())
     })?;
-    let name = file
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let mut scene = SceneDesc {
-        name,
-        background: Vec3::ONE,
-        ..SceneDesc::default()
-    };
+    let name = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut scene = SceneDesc { name, background: Vec3::ONE, ..SceneDesc::default() };
 
     match top.camera {
         Some(raw) => {
             let spec: CameraSpec = src.parse(raw)?;
-            scene.camera = spec
-                .to_desc()
-                .map_err(|(field, msg)| src.error_at(raw.get_ron(), field, msg))?;
+            scene.camera = spec.to_desc().map_err(|(field, msg)| src.error_at(raw.get_ron(), field, msg))?;
         }
-        None => scene.warnings.push(format!(
-            "{}: no camera: using the default camera",
-            file.display()
-        )),
+        None => scene.warnings.push(format!("{}: no camera: using the default camera", file.display())),
     }
     if let Some(bg) = top.background {
         if !bg.is_finite() || bg.min_element() < 0.0 {
             let at = text.find("background").unwrap_or(0);
             let raw = &text[at..];
-            return Err(src
-                .error_at(
-                    raw,
-                    "",
-                    format!("background must be finite and >= 0, found {bg:?}"),
-                )
-                .into());
+            return Err(src.error_at(raw, "", format!("background must be finite and >= 0, found {bg:?}")).into());
         }
         scene.background = bg;
     }
@@ -220,8 +194,7 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
     for (name, raw) in &top.materials.0 {
         let spec: MaterialSpec = src.parse(raw)?;
         let r = raw.get_ron();
-        let fail =
-            |field: &str, msg: String| src.error_at(r, field, format!("material `{name}`: {msg}"));
+        let fail = |field: &str, msg: String| src.error_at(r, field, format!("material `{name}`: {msg}"));
         spec.check().map_err(|(field, msg)| fail(field, msg))?;
         let diffuse = match &spec.texture {
             Some(tex) => {
@@ -229,8 +202,7 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
                 let k = match textures.get(&path) {
                     Some(&k) => k,
                     None => {
-                        let t = load_texture(&path, tex)
-                            .map_err(|e| fail("texture", format!("{e:#}")))?;
+                        let t = load_texture(&path, tex).map_err(|e| fail("texture", format!("{e:#}")))?;
                         scene.textures.push(t);
                         let k = scene.textures.len() as u32 - 1;
                         textures.insert(path, k);
@@ -241,13 +213,7 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
             }
             None => Albedo::Constant(spec.diffuse.unwrap_or(Vec3::ZERO)),
         };
-        let mut m = MaterialDesc {
-            name: name.clone(),
-            diffuse,
-            reflective: spec.reflective,
-            roughness: spec.roughness,
-            emitted: spec.emitted,
-        };
+        let mut m = MaterialDesc { name: name.clone(), diffuse, reflective: spec.reflective, roughness: spec.roughness, emitted: spec.emitted };
         if let Some(w) = m.conserve_energy(&scene.textures) {
             scene.warnings.push(format!("{}: {w}", file.display()));
         }
@@ -257,10 +223,7 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
     let lookup = |raw: &str, name: &str| -> Result<u32, ParseError> {
         index.get(name).copied().ok_or_else(|| {
             let defined: Vec<&str> = top.materials.0.iter().map(|(n, _)| n.as_str()).collect();
-            let msg = format!(
-                "unknown material `{name}` (defined: {})",
-                defined.join(", ")
-            );
+            let msg = format!("unknown material `{name}` (defined: {})", defined.join(", "));
             src.error_at(raw, &format!("\"{name}\""), msg)
         })
     };
@@ -268,23 +231,13 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
     for raw in &top.shapes {
         let r = raw.get_ron();
         let shape: ShapeSpec = src.parse(raw)?;
-        shape
-            .check()
-            .map_err(|(field, msg)| src.error_at(r, field, msg))?;
+        shape.check().map_err(|(field, msg)| src.error_at(r, field, msg))?;
         add_shape(&mut scene, shape, r, base_dir, &src, &lookup)?;
     }
 
-    let lit = scene.triangles.iter().any(|t| {
-        scene
-            .materials
-            .get(t.material as usize)
-            .is_some_and(|m| m.emitted.max_element() > 0.0)
-    });
+    let lit = scene.triangles.iter().any(|t| scene.materials.get(t.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0));
     if !lit {
-        scene.warnings.push(format!(
-            "{}: no face uses an emitting material: the scene is unlit",
-            file.display()
-        ));
+        scene.warnings.push(format!("{}: no face uses an emitting material: the scene is unlit", file.display()));
     }
     Ok(scene)
 }
@@ -298,96 +251,35 @@ fn add_shape(
     lookup: &dyn Fn(&str, &str) -> Result<u32, ParseError>,
 ) -> Result<()> {
     match shape {
-        ShapeSpec::Sphere {
-            center,
-            radius,
-            material,
-        } => {
+        ShapeSpec::Sphere { center, radius, material } => {
             let material = lookup(raw, &material)?;
-            scene.spheres.push(SphereDesc {
-                center,
-                radius,
-                material,
-            });
+            scene.spheres.push(SphereDesc { center, radius, material });
         }
-        ShapeSpec::Ring {
-            center,
-            height,
-            r_in,
-            r_out,
-            material,
-        } => {
+        ShapeSpec::Ring { center, height, r_in, r_out, material } => {
             let material = lookup(raw, &material)?;
-            scene.rings.push(RingDesc {
-                center,
-                height,
-                r_in,
-                r_out,
-                material,
-            });
+            scene.rings.push(RingDesc { center, height, r_in, r_out, material });
         }
-        ShapeSpec::Quad {
-            corner,
-            u,
-            v,
-            material,
-            two_sided,
-            transform,
-        } => {
+        ShapeSpec::Quad { corner, u, v, material, two_sided, transform } => {
             let material = lookup(raw, &material)?;
             let xf = transform.to_affine();
-            let p =
-                [corner, corner + u, corner + u + v, corner + v].map(|p| xf.transform_point3(p));
+            let p = [corner, corner + u, corner + u + v, corner + v].map(|p| xf.transform_point3(p));
             let uv = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
             // Split (A,B,C), (A,C,D) like the seed's `f`; a mirroring transform reverses
             // the order so the front side stays the front side.
-            let tris = if xf.matrix3.determinant() < 0.0 {
-                [[0, 2, 1], [0, 3, 2]]
-            } else {
-                [[0, 1, 2], [0, 2, 3]]
-            };
+            let tris = if xf.matrix3.determinant() < 0.0 { [[0, 2, 1], [0, 3, 2]] } else { [[0, 1, 2], [0, 2, 3]] };
             for t in tris {
-                let tri = TriangleDesc {
-                    p: t.map(|i| p[i]),
-                    uv: t.map(|i| uv[i]),
-                    material,
-                    two_sided,
-                };
+                let tri = TriangleDesc { p: t.map(|i| p[i]), uv: t.map(|i| uv[i]), material, two_sided };
                 push_triangle(scene, tri, src, raw);
             }
         }
-        ShapeSpec::Triangle {
-            p,
-            uv,
-            material,
-            two_sided,
-        } => {
+        ShapeSpec::Triangle { p, uv, material, two_sided } => {
             let material = lookup(raw, &material)?;
             let uv = uv.map_or([Vec2::ZERO; 3], |uv| [uv[0], uv[1], uv[2]]);
-            push_triangle(
-                scene,
-                TriangleDesc {
-                    p: [p[0], p[1], p[2]],
-                    uv,
-                    material,
-                    two_sided,
-                },
-                src,
-                raw,
-            );
+            push_triangle(scene, TriangleDesc { p: [p[0], p[1], p[2]], uv, material, two_sided }, src, raw);
         }
-        ShapeSpec::Mesh {
-            obj,
-            material,
-            transform,
-            two_sided,
-        } => {
+        ShapeSpec::Mesh { obj, material, transform, two_sided } => {
             let material_override = material.map(|m| lookup(raw, &m)).transpose()?;
-            let opts = ObjOptions {
-                transform: transform.to_affine(),
-                material_override,
-                two_sided,
-            };
+            let opts = ObjOptions { transform: transform.to_affine(), material_override, two_sided };
             let path = base_dir.join(&obj);
             load_obj_into(scene, &path, &opts).map_err(|e| {
                 let at = src.error_at(raw, "obj", format!("mesh `{obj}`"));
@@ -401,11 +293,7 @@ fn add_shape(
 fn push_triangle(scene: &mut SceneDesc, tri: TriangleDesc, src: &Source, raw: &str) {
     if tri.is_degenerate() {
         let at = src.error_at(raw, "", "");
-        scene.warnings.push(format!(
-            "{}:{}: skipped a degenerate (zero-area) triangle",
-            at.file.display(),
-            at.line
-        ));
+        scene.warnings.push(format!("{}:{}: skipped a degenerate (zero-area) triangle", at.file.display(), at.line));
     } else {
         scene.triangles.push(tri);
     }
@@ -421,41 +309,21 @@ impl CameraSpec {
         if dir.length_squared() == 0.0 {
             return Err(("look_at", "look_at equals position".into()));
         }
-        if dir.cross(self.up).length_squared()
-            <= 1e-12 * dir.length_squared() * self.up.length_squared()
-        {
-            return Err((
-                "up",
-                "`up` is zero or parallel to the viewing direction".into(),
-            ));
+        if dir.cross(self.up).length_squared() <= 1e-12 * dir.length_squared() * self.up.length_squared() {
+            return Err(("up", "`up` is zero or parallel to the viewing direction".into()));
         }
         let projection = match (self.fov, self.size) {
-            (Some(fov), None) if fov > 0.0 && fov < 180.0 => {
-                Projection::Perspective { fov_deg: fov }
-            }
+            (Some(fov), None) if fov > 0.0 && fov < 180.0 => Projection::Perspective { fov_deg: fov },
             (Some(fov), None) => {
-                return Err((
-                    "fov",
-                    format!("fov must be in (0, 180) degrees, found {fov}"),
-                ));
+                return Err(("fov", format!("fov must be in (0, 180) degrees, found {fov}")));
             }
-            (None, Some(size)) if size > 0.0 && size.is_finite() => {
-                Projection::Orthographic { size }
-            }
+            (None, Some(size)) if size > 0.0 && size.is_finite() => Projection::Orthographic { size },
             (None, Some(size)) => return Err(("size", format!("size must be > 0, found {size}"))),
             _ => {
-                return Err((
-                    "",
-                    "give exactly one of `fov` (perspective) and `size` (orthographic)".into(),
-                ));
+                return Err(("", "give exactly one of `fov` (perspective) and `size` (orthographic)".into()));
             }
         };
-        Ok(CameraDesc {
-            position: self.position,
-            look_at: self.look_at,
-            up: self.up,
-            projection,
-        })
+        Ok(CameraDesc { position: self.position, look_at: self.look_at, up: self.up, projection })
     }
 }
 

@@ -18,9 +18,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use glam::{Vec2, Vec3};
 
-use super::desc::{
-    Albedo, CameraDesc, MaterialDesc, RingDesc, SceneDesc, SphereDesc, TriangleDesc,
-};
+use super::desc::{Albedo, CameraDesc, MaterialDesc, RingDesc, SceneDesc, SphereDesc, TriangleDesc};
 use super::texture_io::{load_texture, srgb_to_linear_rgb};
 use crate::error::ParseError;
 pub(crate) use lexer::{Tok, number, tokenize};
@@ -78,18 +76,11 @@ struct Parser<'a> {
 
 impl<'a> Parser<'a> {
     fn new(file: &'a Path, base_dir: &'a Path) -> Self {
-        let name = file
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let name = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         Parser {
             file,
             base_dir,
-            scene: SceneDesc {
-                name,
-                background: Vec3::ONE,
-                ..SceneDesc::default()
-            },
+            scene: SceneDesc { name, background: Vec3::ONE, ..SceneDesc::default() },
             states: Vec::new(),
             positions: Vec::new(),
             uvs: Vec::new(),
@@ -118,9 +109,7 @@ impl<'a> Parser<'a> {
         while i < lines.len() {
             tokenize(lines[i], i + 1, false, &mut toks);
             if let Some(kw) = toks.first() {
-                if kw.text.starts_with("PerspectiveCamera")
-                    || kw.text.starts_with("OrthographicCamera")
-                {
+                if kw.text.starts_with("PerspectiveCamera") || kw.text.starts_with("OrthographicCamera") {
                     i = self.camera_block(&lines, i)?;
                     continue;
                 }
@@ -132,12 +121,7 @@ impl<'a> Parser<'a> {
     }
 
     /// Checks that `toks` (keyword first) has exactly `n` fields.
-    fn fields<'t>(
-        &self,
-        toks: &'t [Tok<'t>],
-        n: usize,
-        what: &str,
-    ) -> Result<&'t [Tok<'t>], ParseError> {
+    fn fields<'t>(&self, toks: &'t [Tok<'t>], n: usize, what: &str) -> Result<&'t [Tok<'t>], ParseError> {
         let kw = &toks[0];
         let got = toks.len() - 1;
         if got == n {
@@ -155,11 +139,7 @@ impl<'a> Parser<'a> {
 
     fn vec3(&self, toks: &[Tok], what: &str) -> Result<Vec3, ParseError> {
         let f = self.fields(toks, 3, what)?;
-        Ok(Vec3::new(
-            number(self.file, &f[0], what)?,
-            number(self.file, &f[1], what)?,
-            number(self.file, &f[2], what)?,
-        ))
+        Ok(Vec3::new(number(self.file, &f[0], what)?, number(self.file, &f[1], what)?, number(self.file, &f[2], what)?))
     }
 
     /// A non-negative linear colour.
@@ -168,10 +148,7 @@ impl<'a> Parser<'a> {
         let c = self.vec3(toks, what)?;
         for (k, t) in toks[1..].iter().enumerate() {
             if c[k] < 0.0 {
-                return Err(self.err(
-                    t,
-                    format!("`{}`: negative colour component {}", toks[0].text, c[k]),
-                ));
+                return Err(self.err(t, format!("`{}`: negative colour component {}", toks[0].text, c[k])));
             }
         }
         Ok(c)
@@ -183,18 +160,8 @@ impl<'a> Parser<'a> {
             "material" => {
                 self.fields(toks, 0, "none")?;
                 let index = self.scene.materials.len();
-                self.scene.materials.push(MaterialDesc {
-                    name: format!("material {index}"),
-                    diffuse: Albedo::Constant(Vec3::ZERO),
-                    ..MaterialDesc::default()
-                });
-                self.states.push(MaterialState {
-                    line: kw.line,
-                    albedo_line: None,
-                    reflective_line: None,
-                    roughness_line: None,
-                    emitted_line: None,
-                });
+                self.scene.materials.push(MaterialDesc { name: format!("material {index}"), diffuse: Albedo::Constant(Vec3::ZERO), ..MaterialDesc::default() });
+                self.states.push(MaterialState { line: kw.line, albedo_line: None, reflective_line: None, roughness_line: None, emitted_line: None });
             }
             "diffuse" => {
                 let c = self.color(toks)?;
@@ -207,8 +174,7 @@ impl<'a> Parser<'a> {
             }
             "reflective" => {
                 let c = self.color(toks)?;
-                self.material_field(&kw, |s| &mut s.reflective_line)?
-                    .reflective = c;
+                self.material_field(&kw, |s| &mut s.reflective_line)?.reflective = c;
             }
             "emitted" => {
                 let c = self.color(toks)?;
@@ -220,8 +186,7 @@ impl<'a> Parser<'a> {
                 if x < 0.0 {
                     return Err(self.err(&f[0], format!("roughness must be >= 0, found {x}")));
                 }
-                self.material_field(&kw, |s| &mut s.roughness_line)?
-                    .roughness = x;
+                self.material_field(&kw, |s| &mut s.roughness_line)?.roughness = x;
             }
             "m" => {
                 let f = self.fields(toks, 1, "material index")?;
@@ -232,18 +197,10 @@ impl<'a> Parser<'a> {
                 match f[0].text.parse::<usize>() {
                     Ok(k) if k < n => self.current = Some(k as u32),
                     Ok(k) => {
-                        return Err(self.err(
-                            &f[0],
-                            format!(
-                                "material {k} does not exist ({n} defined so far, numbered from 0)"
-                            ),
-                        ));
+                        return Err(self.err(&f[0], format!("material {k} does not exist ({n} defined so far, numbered from 0)")));
                     }
                     Err(_) => {
-                        return Err(self.err(
-                            &f[0],
-                            format!("expected a material index, found `{}`", f[0].text),
-                        ));
+                        return Err(self.err(&f[0], format!("expected a material index, found `{}`", f[0].text)));
                     }
                 }
             }
@@ -254,17 +211,11 @@ impl<'a> Parser<'a> {
             }
             "vt" => {
                 let f = self.fields(toks, 2, "S T")?;
-                let uv = Vec2::new(
-                    number(self.file, &f[0], "S")?,
-                    number(self.file, &f[1], "T")?,
-                );
+                let uv = Vec2::new(number(self.file, &f[0], "S")?, number(self.file, &f[1], "T")?);
                 match self.uvs.last_mut() {
                     Some(last) => *last = uv,
                     None => {
-                        return Err(self.err(
-                            &kw,
-                            "`vt` before any `v` (it sets the uv of the latest vertex)",
-                        ));
+                        return Err(self.err(&kw, "`vt` before any `v` (it sets the uv of the latest vertex)"));
                     }
                 }
             }
@@ -276,17 +227,9 @@ impl<'a> Parser<'a> {
                     idx[k] = self.vertex_index(t)?;
                 }
                 let material = self.material_for(&kw)?;
-                self.faces.push(PendingTri {
-                    v: [idx[0], idx[1], idx[2]],
-                    material,
-                    line: kw.line,
-                });
+                self.faces.push(PendingTri { v: [idx[0], idx[1], idx[2]], material, line: kw.line });
                 if n == 4 {
-                    self.faces.push(PendingTri {
-                        v: [idx[0], idx[2], idx[3]],
-                        material,
-                        line: kw.line,
-                    });
+                    self.faces.push(PendingTri { v: [idx[0], idx[2], idx[3]], material, line: kw.line });
                 }
             }
             "s" => {
@@ -294,16 +237,10 @@ impl<'a> Parser<'a> {
                 let center = self.vec3(&toks[..4], "X Y Z")?;
                 let radius = number(self.file, &f[3], "radius")?;
                 if radius <= 0.0 {
-                    return Err(
-                        self.err(&f[3], format!("sphere radius must be > 0, found {radius}"))
-                    );
+                    return Err(self.err(&f[3], format!("sphere radius must be > 0, found {radius}")));
                 }
                 let material = self.material_for(&kw)?;
-                self.scene.spheres.push(SphereDesc {
-                    center,
-                    radius,
-                    material,
-                });
+                self.scene.spheres.push(SphereDesc { center, radius, material });
             }
             "r" => {
                 let f = self.fields(toks, 6, "X Y Z H RIN ROUT")?;
@@ -315,33 +252,18 @@ impl<'a> Parser<'a> {
                     return Err(self.err(&f[3], format!("ring height must be > 0, found {height}")));
                 }
                 if r_in < 0.0 {
-                    return Err(self.err(
-                        &f[4],
-                        format!("ring inner radius must be >= 0, found {r_in}"),
-                    ));
+                    return Err(self.err(&f[4], format!("ring inner radius must be >= 0, found {r_in}")));
                 }
                 if r_out <= r_in {
-                    return Err(self.err(
-                        &f[5],
-                        format!("ring outer radius {r_out} must exceed the inner radius {r_in}"),
-                    ));
+                    return Err(self.err(&f[5], format!("ring outer radius {r_out} must exceed the inner radius {r_in}")));
                 }
                 let material = self.material_for(&kw)?;
-                self.scene.rings.push(RingDesc {
-                    center,
-                    height,
-                    r_in,
-                    r_out,
-                    material,
-                });
+                self.scene.rings.push(RingDesc { center, height, r_in, r_out, material });
             }
             "background_color" => {
                 let c = self.color(toks)?;
                 if let Some(prev) = self.background_line {
-                    return Err(self.err(
-                        &kw,
-                        format!("second `background_color` (first at line {prev})"),
-                    ));
+                    return Err(self.err(&kw, format!("second `background_color` (first at line {prev})")));
                 }
                 self.background_line = Some(kw.line);
                 self.scene.background = srgb_to_linear_rgb(c);
@@ -353,27 +275,15 @@ impl<'a> Parser<'a> {
 
     /// The current material for a property keyword, recording the keyword's line and
     /// refusing duplicates.
-    fn material_field(
-        &mut self,
-        kw: &Tok,
-        slot: impl Fn(&mut MaterialState) -> &mut Option<usize>,
-    ) -> Result<&mut MaterialDesc, ParseError> {
+    fn material_field(&mut self, kw: &Tok, slot: impl Fn(&mut MaterialState) -> &mut Option<usize>) -> Result<&mut MaterialDesc, ParseError> {
         let file = self.file;
         let Some(state) = self.states.last_mut() else {
-            return Err(ParseError::new(
-                file,
-                kw.line,
-                kw.col,
-                format!("`{}` outside a `material` block", kw.text),
-            ));
+            return Err(ParseError::new(file, kw.line, kw.col, format!("`{}` outside a `material` block", kw.text)));
         };
         let block_line = state.line;
         let seen = slot(state);
         if let Some(prev) = *seen {
-            let msg = format!(
-                "`{}` given twice for the material at line {block_line} (first at line {prev})",
-                kw.text
-            );
+            let msg = format!("`{}` given twice for the material at line {block_line} (first at line {prev})", kw.text);
             return Err(ParseError::new(file, kw.line, kw.col, msg));
         }
         *seen = Some(kw.line);
@@ -400,14 +310,8 @@ impl<'a> Parser<'a> {
         let n = self.positions.len();
         match t.text.parse::<usize>() {
             Ok(k) if (1..=n).contains(&k) => Ok(k - 1),
-            Ok(k) => Err(self.err(
-                t,
-                format!("vertex index {k} out of range (1..={n}: {n} vertices read so far)"),
-            )),
-            Err(_) => Err(self.err(
-                t,
-                format!("expected a vertex index (1-based), found `{}`", t.text),
-            )),
+            Ok(k) => Err(self.err(t, format!("vertex index {k} out of range (1..={n}: {n} vertices read so far)"))),
+            Err(_) => Err(self.err(t, format!("expected a vertex index (1-based), found `{}`", t.text))),
         }
     }
 
@@ -416,8 +320,7 @@ impl<'a> Parser<'a> {
         if let Some(&k) = self.textures_by_path.get(&path) {
             return Ok(k);
         }
-        let tex =
-            load_texture(&path, t.text).map_err(|e| self.err(t, format!("texture_file: {e:#}")))?;
+        let tex = load_texture(&path, t.text).map_err(|e| self.err(t, format!("texture_file: {e:#}")))?;
         let k = self.scene.textures.len() as u32;
         self.scene.textures.push(tex);
         self.textures_by_path.insert(path, k);
@@ -427,12 +330,7 @@ impl<'a> Parser<'a> {
     fn camera_block(&mut self, lines: &[&str], start: usize) -> Result<usize, ParseError> {
         let (camera, next) = camera::parse_block(self.file, lines, start)?;
         if let Some(prev) = self.camera_line {
-            return Err(ParseError::new(
-                self.file,
-                start + 1,
-                1,
-                format!("second camera block (first at line {prev})"),
-            ));
+            return Err(ParseError::new(self.file, start + 1, 1, format!("second camera block (first at line {prev})")));
         }
         self.camera_line = Some(start + 1);
         self.scene.camera = camera;
@@ -443,12 +341,7 @@ impl<'a> Parser<'a> {
         for k in 0..self.scene.materials.len() {
             let line = self.states[k].line;
             if self.states[k].albedo_line.is_none() {
-                self.warn(
-                    line,
-                    format_args!(
-                        "material {k} has neither `diffuse` nor `texture_file`: black diffuse"
-                    ),
-                );
+                self.warn(line, format_args!("material {k} has neither `diffuse` nor `texture_file`: black diffuse"));
             }
             let textures = &self.scene.textures;
             if let Some(w) = self.scene.materials[k].conserve_energy(textures) {
@@ -458,12 +351,7 @@ impl<'a> Parser<'a> {
         let mut triangles = Vec::with_capacity(self.faces.len());
         let mut skipped = Vec::new();
         for f in &self.faces {
-            let tri = TriangleDesc {
-                p: f.v.map(|i| self.positions[i]),
-                uv: f.v.map(|i| self.uvs[i]),
-                material: f.material,
-                two_sided: false,
-            };
+            let tri = TriangleDesc { p: f.v.map(|i| self.positions[i]), uv: f.v.map(|i| self.uvs[i]), material: f.material, two_sided: false };
             let repeated = f.v[0] == f.v[1] || f.v[1] == f.v[2] || f.v[0] == f.v[2];
             if repeated || tri.is_degenerate() {
                 skipped.push((f.line, repeated));
@@ -472,35 +360,17 @@ impl<'a> Parser<'a> {
             }
         }
         for (line, repeated) in skipped {
-            let why = if repeated {
-                "repeats a vertex"
-            } else {
-                "has zero area"
-            };
-            self.warn(
-                line,
-                format_args!("skipped a degenerate triangle: it {why}"),
-            );
+            let why = if repeated { "repeats a vertex" } else { "has zero area" };
+            self.warn(line, format_args!("skipped a degenerate triangle: it {why}"));
         }
         self.scene.triangles = triangles;
         if self.camera_line.is_none() {
             let c = CameraDesc::default();
-            self.scene.warnings.push(format!(
-                "{}: no camera block: using the default camera {c:?}",
-                self.file.display()
-            ));
+            self.scene.warnings.push(format!("{}: no camera block: using the default camera {c:?}", self.file.display()));
         }
-        let emits = self.scene.triangles.iter().any(|t| {
-            self.scene
-                .materials
-                .get(t.material as usize)
-                .is_some_and(|m| m.emitted.max_element() > 0.0)
-        });
+        let emits = self.scene.triangles.iter().any(|t| self.scene.materials.get(t.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0));
         if !emits {
-            self.scene.warnings.push(format!(
-                "{}: no face uses an emitting material: the scene is unlit",
-                self.file.display()
-            ));
+            self.scene.warnings.push(format!("{}: no face uses an emitting material: the scene is unlit", self.file.display()));
         }
         self.scene
     }

@@ -20,20 +20,12 @@ use super::desc::Texture;
 /// `C_linear`). Values above 1 take the power branch, so over-range colours stay
 /// monotone.
 pub fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
 /// [`srgb_to_linear`] per channel.
 pub fn srgb_to_linear_rgb(c: Vec3) -> Vec3 {
-    Vec3::new(
-        srgb_to_linear(c.x),
-        srgb_to_linear(c.y),
-        srgb_to_linear(c.z),
-    )
+    Vec3::new(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z))
 }
 
 /// Largest texture accepted, in texels: far above any scene texture, small enough that a
@@ -43,13 +35,8 @@ const MAX_TEXELS: u64 = 1 << 28;
 /// Loads an sRGB-encoded image file as a linear-RGB texture named `name`. `.ppm` files use
 /// [`parse_ppm`]; anything else goes through the `image` crate.
 pub fn load_texture(path: &Path, name: &str) -> Result<Texture> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("cannot read texture {}", path.display()))?;
-    let is_ppm = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("ppm"))
-        || bytes.starts_with(b"P6");
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read texture {}", path.display()))?;
+    let is_ppm = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("ppm")) || bytes.starts_with(b"P6");
     if is_ppm {
         parse_ppm(&bytes, name).with_context(|| format!("texture {}", path.display()))
     } else {
@@ -63,10 +50,7 @@ pub fn parse_ppm(bytes: &[u8], name: &str) -> Result<Texture> {
     let mut pos = 0usize;
     let magic = header_token(bytes, &mut pos).context("empty file")?;
     if magic != b"P6" {
-        bail!(
-            "not a binary PPM: magic number {:?}, expected \"P6\"",
-            String::from_utf8_lossy(magic)
-        );
+        bail!("not a binary PPM: magic number {:?}, expected \"P6\"", String::from_utf8_lossy(magic));
     }
     let width = header_number(bytes, &mut pos, "width")?;
     let height = header_number(bytes, &mut pos, "height")?;
@@ -90,21 +74,12 @@ pub fn parse_ppm(bytes: &[u8], name: &str) -> Result<Texture> {
     let need = texels as usize * 3 * bytes_per_sample;
     let raster = bytes.get(pos..).unwrap_or(&[]);
     if raster.len() < need {
-        bail!(
-            "truncated raster: {} bytes, expected {need} for {width} x {height}",
-            raster.len()
-        );
+        bail!("truncated raster: {} bytes, expected {need} for {width} x {height}", raster.len());
     }
     // A lookup table makes the decode one load per sample for the common 8-bit case.
-    let lut: Vec<f32> = (0..=maxval)
-        .map(|v| srgb_to_linear(v as f32 / maxval as f32))
-        .collect();
+    let lut: Vec<f32> = (0..=maxval).map(|v| srgb_to_linear(v as f32 / maxval as f32)).collect();
     let sample = |i: usize| -> f32 {
-        let v = if bytes_per_sample == 1 {
-            raster[i] as usize
-        } else {
-            ((raster[2 * i] as usize) << 8) | raster[2 * i + 1] as usize
-        };
+        let v = if bytes_per_sample == 1 { raster[i] as usize } else { ((raster[2 * i] as usize) << 8) | raster[2 * i + 1] as usize };
         lut[v.min(maxval as usize)]
     };
     let (w, h) = (width as usize, height as usize);
@@ -116,12 +91,7 @@ pub fn parse_ppm(bytes: &[u8], name: &str) -> Result<Texture> {
             *texel = Vec3::new(sample(i), sample(i + 1), sample(i + 2));
         }
     }
-    Ok(Texture {
-        name: name.to_string(),
-        width,
-        height,
-        texels: out,
-    })
+    Ok(Texture { name: name.to_string(), width, height, texels: out })
 }
 
 /// Skips whitespace and `#` comments, then returns the next header token.
@@ -139,10 +109,7 @@ fn header_token<'a>(bytes: &'a [u8], pos: &mut usize) -> Option<&'a [u8]> {
         }
     }
     let start = *pos;
-    while bytes
-        .get(*pos)
-        .is_some_and(|b| !b.is_ascii_whitespace() && *b != b'#')
-    {
+    while bytes.get(*pos).is_some_and(|b| !b.is_ascii_whitespace() && *b != b'#') {
         *pos += 1;
     }
     Some(&bytes[start..*pos])
@@ -150,10 +117,7 @@ fn header_token<'a>(bytes: &'a [u8], pos: &mut usize) -> Option<&'a [u8]> {
 
 fn header_number(bytes: &[u8], pos: &mut usize, what: &str) -> Result<u32> {
     let tok = header_token(bytes, pos).with_context(|| format!("truncated header: no {what}"))?;
-    std::str::from_utf8(tok)
-        .ok()
-        .and_then(|s| s.parse::<u32>().ok())
-        .with_context(|| format!("bad {what} {:?} in header", String::from_utf8_lossy(tok)))
+    std::str::from_utf8(tok).ok().and_then(|s| s.parse::<u32>().ok()).with_context(|| format!("bad {what} {:?} in header", String::from_utf8_lossy(tok)))
 }
 
 /// Non-PPM images (PNG, EXR...) via the `image` crate. EXR is already linear; everything
@@ -173,19 +137,10 @@ fn decode_with_image(bytes: &[u8], name: &str) -> Result<Texture> {
         let dst_row = h - 1 - y;
         for (x, px) in row.chunks_exact(3).enumerate() {
             let c = Vec3::new(px[0], px[1], px[2]);
-            out[dst_row * w + x] = if linear_input {
-                c
-            } else {
-                srgb_to_linear_rgb(c)
-            };
+            out[dst_row * w + x] = if linear_input { c } else { srgb_to_linear_rgb(c) };
         }
     }
-    Ok(Texture {
-        name: name.to_string(),
-        width,
-        height,
-        texels: out,
-    })
+    Ok(Texture { name: name.to_string(), width, height, texels: out })
 }
 
 #[cfg(test)]
@@ -226,12 +181,7 @@ mod tests {
         // t = 0 is the last row of the file.
         assert_eq!(t.lookup(glam::Vec2::new(0.25, 0.25)), Vec3::ZERO);
         let g = srgb_to_linear(128.0 / 255.0);
-        assert!(
-            (t.lookup(glam::Vec2::new(0.75, 0.25)) - Vec3::splat(g))
-                .abs()
-                .max_element()
-                < 1e-6
-        );
+        assert!((t.lookup(glam::Vec2::new(0.75, 0.25)) - Vec3::splat(g)).abs().max_element() < 1e-6);
         assert_eq!(t.lookup(glam::Vec2::new(0.25, 0.75)), Vec3::X);
         assert_eq!(t.lookup(glam::Vec2::new(0.75, 0.75)), Vec3::ONE);
     }

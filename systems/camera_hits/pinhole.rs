@@ -3,7 +3,7 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{par_rows, Counters, Hit, Pixel, RunSettings, SceneRes, Stage, StageSystem};
+use crate::ecs::{Counters, Hit, Pixel, RunSettings, SceneRes, Stage, StageSystem, par_rows};
 use crate::geometry::TraversalStats;
 use crate::render::camera_sample;
 use crate::scene::Camera;

@@ -20,10 +20,7 @@ pub struct Params {
 
 impl Default for Params {
     fn default() -> Self {
-        Params {
-            k: 50,
-            max_radius: 1.0,
-        }
+        Params { k: 50, max_radius: 1.0 }
     }
 }
 
@@ -38,15 +35,8 @@ pub fn gather<'s>(
     let max_r2 = params.max_radius.max(0.0).powi(2);
     let heap = &mut scratch.heap;
     tree.knn(q, params.k, max_r2, filter, heap, stats);
-    let r2 = if params.k > 0 && heap.is_full() {
-        heap.max_dist2()
-    } else {
-        max_r2
-    };
-    Gathered {
-        photons: heap.as_slice(),
-        r2,
-    }
+    let r2 = if params.k > 0 && heap.is_full() { heap.max_dist2() } else { max_r2 };
+    Gathered { photons: heap.as_slice(), r2 }
 }
 
 #[cfg(test)]
@@ -58,17 +48,12 @@ mod tests {
     #[test]
     fn matches_brute_force_and_reports_kth_radius() {
         let photons = synthetic::on_surfaces(20_000, 3);
-        let trees: Vec<Box<dyn PhotonTree>> = vec![
-            Box::new(median::build(photons.clone(), &Default::default())),
-            Box::new(left_balanced::build(photons, &Default::default())),
-        ];
+        let trees: Vec<Box<dyn PhotonTree>> =
+            vec![Box::new(median::build(photons.clone(), &Default::default())), Box::new(left_balanced::build(photons, &Default::default()))];
         let mut scratch = GatherScratch::new();
         let mut stats = QueryStats::default();
         let mut rng = synthetic::Rng::new(4);
-        let params = Params {
-            k: 50,
-            max_radius: 0.15,
-        };
+        let params = Params { k: 50, max_radius: 0.15 };
         let mut partial = 0;
         for tree in &trees {
             for _ in 0..200 {
@@ -87,10 +72,7 @@ mod tests {
                 }
             }
         }
-        assert!(
-            partial > 0 && partial < 400,
-            "both cases exercised: {partial}"
-        );
+        assert!(partial > 0 && partial < 400, "both cases exercised: {partial}");
     }
 }
 

@@ -25,11 +25,7 @@ pub struct Params {
 
 impl Default for Params {
     fn default() -> Self {
-        Params {
-            k: 50,
-            radius: 0.05,
-            max_radius: 1.0,
-        }
+        Params { k: 50, radius: 0.05, max_radius: 1.0 }
     }
 }
 
@@ -51,9 +47,7 @@ pub fn gather<'s>(
     loop {
         found.clear();
         if filter.is_all() {
-            tree.for_each_within(q, r * r, stats, &mut |index, dist2| {
-                found.push(Neighbor { dist2, index })
-            });
+            tree.for_each_within(q, r * r, stats, &mut |index, dist2| found.push(Neighbor { dist2, index }));
         } else {
             tree.for_each_within(q, r * r, stats, &mut |index, dist2| {
                 if filter.accepts(&photons[index as usize]) {
@@ -64,16 +58,9 @@ pub fn gather<'s>(
         if found.len() >= params.k || r >= max_r {
             break;
         }
-        r = if r > 0.0 {
-            (r * GROWTH).min(max_r)
-        } else {
-            max_r
-        };
+        r = if r > 0.0 { (r * GROWTH).min(max_r) } else { max_r };
     }
-    Gathered {
-        photons: found,
-        r2: r * r,
-    }
+    Gathered { photons: found, r2: r * r }
 }
 
 #[cfg(test)]
@@ -85,11 +72,7 @@ mod tests {
     #[test]
     fn finds_at_least_k_when_enough_exist() {
         let tree = median::build(synthetic::on_surfaces(20_000, 1), &Default::default());
-        let params = Params {
-            k: 50,
-            radius: 0.001,
-            max_radius: 2.0,
-        };
+        let params = Params { k: 50, radius: 0.001, max_radius: 2.0 };
         let mut scratch = GatherScratch::new();
         let mut stats = QueryStats::default();
         let mut rng = synthetic::Rng::new(2);
@@ -99,18 +82,12 @@ mod tests {
                 let g = gather(&tree, q, &filter, &params, &mut scratch, &mut stats);
                 assert!(g.len() >= 50, "{} photons at {q}", g.len());
                 // Exactly the accepted photons within the final radius.
-                let want = brute::within(tree.photons(), q, g.r2)
-                    .into_iter()
-                    .filter(|&(i, _)| filter.accepts(&tree.photons()[i as usize]))
-                    .count();
+                let want = brute::within(tree.photons(), q, g.r2).into_iter().filter(|&(i, _)| filter.accepts(&tree.photons()[i as usize])).count();
                 assert_eq!(g.len(), want);
                 // The radius before the last growth step held fewer than k.
                 let prev = (g.r2.sqrt() / GROWTH).powi(2);
                 if g.r2.sqrt() > params.radius * 1.0001 {
-                    let n_prev = brute::within(tree.photons(), q, prev)
-                        .into_iter()
-                        .filter(|&(i, _)| filter.accepts(&tree.photons()[i as usize]))
-                        .count();
+                    let n_prev = brute::within(tree.photons(), q, prev).into_iter().filter(|&(i, _)| filter.accepts(&tree.photons()[i as usize])).count();
                     assert!(n_prev < 50 + 2, "{n_prev} already inside r/1.5");
                 }
                 for p in g.photons {
@@ -125,20 +102,9 @@ mod tests {
         let tree = median::build(synthetic::uniform(100, 1), &Default::default());
         let mut scratch = GatherScratch::new();
         let mut stats = QueryStats::default();
-        let params = Params {
-            k: 1000,
-            radius: 0.0,
-            max_radius: 0.3,
-        };
+        let params = Params { k: 1000, radius: 0.0, max_radius: 0.3 };
         let filter = PhotonFilter::ALL.with_flags(MapPhoton::FLAG_CAUSTIC, MapPhoton::FLAG_CAUSTIC);
-        let g = gather(
-            &tree,
-            Vec3::splat(0.5),
-            &filter,
-            &params,
-            &mut scratch,
-            &mut stats,
-        );
+        let g = gather(&tree, Vec3::splat(0.5), &filter, &params, &mut scratch, &mut stats);
         assert_eq!(g.r2, 0.3 * 0.3);
         assert!(g.len() < 100 && g.photons.iter().all(|p| p.dist2 <= g.r2));
     }

@@ -38,10 +38,7 @@ const PARALLEL_MIN: usize = 32 * 1024;
 /// [`drop_non_finite`]).
 pub fn build(mut photons: Vec<MapPhoton>, _params: &Params) -> LeftBalancedTree {
     drop_non_finite(&mut photons);
-    assert!(
-        photons.len() < u32::MAX as usize / 2,
-        "too many photons for u32 heap indices"
-    );
+    assert!(photons.len() < u32::MAX as usize / 2, "too many photons for u32 heap indices");
     balance(&mut photons);
     let mut heap = photons.clone();
     scatter(&photons, &mut heap, 0);
@@ -68,8 +65,7 @@ fn balance(photons: &mut [MapPhoton]) {
     }
     let axis = Bounds::of_points(photons.iter().map(MapPhoton::position)).longest_axis();
     let l = left_size(n);
-    let (lo, root, hi) =
-        photons.select_nth_unstable_by(l, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
+    let (lo, root, hi) = photons.select_nth_unstable_by(l, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
     root.set_tree_axis(axis);
     if n >= PARALLEL_MIN {
         rayon::join(|| balance(lo), || balance(hi));
@@ -130,11 +126,7 @@ mod tests {
         assert_eq!(a.depth(), complete_tree_depth(100_000));
         assert_eq!(a.depth(), 17); // ⌊log2 1e5⌋ + 1
         a.validate().unwrap();
-        let b = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap()
-            .install(|| build(photons, &Params::default()));
+        let b = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| build(photons, &Params::default()));
         assert_eq!(a.photons(), b.photons());
         assert_eq!(a.leaf_boxes().len(), 100_000 - 100_000 / 2);
     }

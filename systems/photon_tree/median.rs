@@ -66,11 +66,7 @@ fn node_count_pair(m: usize, leaf: usize) -> (usize, usize) {
     let (a, b) = node_count_pair(h, leaf);
     let f = |x: usize| if x == h { a } else { b };
     let count = |x: usize| {
-        if x <= leaf {
-            1
-        } else {
-            1 + f(x / 2) + f(x - x / 2)
-        }
+        if x <= leaf { 1 } else { 1 + f(x / 2) + f(x - x / 2) }
     };
     (count(m), count(m + 1))
 }
@@ -87,13 +83,7 @@ pub fn depth(n: usize, leaf: usize) -> usize {
 
 /// Builds the cell over `photons` (tree positions `first..`) into `nodes`, whose first
 /// element has global index `base`.
-fn build_cell(
-    photons: &mut [MapPhoton],
-    first: usize,
-    nodes: &mut [KdNode],
-    base: usize,
-    leaf: usize,
-) {
+fn build_cell(photons: &mut [MapPhoton], first: usize, nodes: &mut [KdNode], base: usize, leaf: usize) {
     let n = photons.len();
     if n <= leaf {
         nodes[0] = KdNode::leaf(first, n);
@@ -101,8 +91,7 @@ fn build_cell(
     }
     let axis = Bounds::of_points(photons.iter().map(MapPhoton::position)).longest_axis();
     let mid = n / 2;
-    let (lo, median, _) =
-        photons.select_nth_unstable_by(mid, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
+    let (lo, median, _) = photons.select_nth_unstable_by(mid, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
     // Between the two medians: the largest coordinate left and the smallest right.
     let hi_min = median.pos[axis];
     let lo_max = lo.iter().fold(f32::NEG_INFINITY, |m, p| m.max(p.pos[axis]));
@@ -115,10 +104,7 @@ fn build_cell(
     let (lp, rp) = photons.split_at_mut(mid);
     let (ln, rn) = nodes[1..].split_at_mut(left_nodes);
     if n >= PARALLEL_MIN {
-        rayon::join(
-            || build_cell(lp, first, ln, base + 1, leaf),
-            || build_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf),
-        );
+        rayon::join(|| build_cell(lp, first, ln, base + 1, leaf), || build_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf));
     } else {
         build_cell(lp, first, ln, base + 1, leaf);
         build_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf);
@@ -133,11 +119,7 @@ mod tests {
     #[test]
     fn node_count_matches_direct_recursion() {
         fn direct(n: usize, leaf: usize) -> usize {
-            if n <= leaf {
-                1
-            } else {
-                1 + direct(n / 2, leaf) + direct(n - n / 2, leaf)
-            }
+            if n <= leaf { 1 } else { 1 + direct(n / 2, leaf) + direct(n - n / 2, leaf) }
         }
         for leaf in [1, 2, 3, 8, 12] {
             for n in 0..2000 {
@@ -161,25 +143,13 @@ mod tests {
     #[test]
     fn depth_is_logarithmic_even_when_degenerate() {
         let leaf = Params::default().leaf_size;
-        for photons in [
-            synthetic::coincident(10_000, glam::Vec3::ZERO),
-            synthetic::clustered(100_000, 3, 1),
-            synthetic::on_line(40_000, 2),
-        ] {
+        for photons in [synthetic::coincident(10_000, glam::Vec3::ZERO), synthetic::clustered(100_000, 3, 1), synthetic::on_line(40_000, 2)] {
             let n = photons.len();
             let tree = build(photons, &Params::default());
             tree.validate().unwrap();
             let bound = (n as f64 / leaf as f64).log2().ceil() as usize + 2;
-            assert!(
-                tree.depth() <= bound,
-                "depth {} > {bound} for n={n}",
-                tree.depth()
-            );
-            assert!(
-                tree.bytes_per_photon() <= 40.0,
-                "{}",
-                tree.bytes_per_photon()
-            );
+            assert!(tree.depth() <= bound, "depth {} > {bound} for n={n}", tree.depth());
+            assert!(tree.bytes_per_photon() <= 40.0, "{}", tree.bytes_per_photon());
         }
     }
 
@@ -188,11 +158,7 @@ mod tests {
         let photons = synthetic::on_surfaces(200_000, 4);
         let a = build(photons.clone(), &Params::default());
         a.validate().unwrap();
-        let b = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap()
-            .install(|| build(photons, &Params::default()));
+        let b = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| build(photons, &Params::default()));
         assert_eq!(a.nodes(), b.nodes());
         assert_eq!(a.photons(), b.photons());
     }

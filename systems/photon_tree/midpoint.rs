@@ -44,11 +44,7 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
         return BucketKdTree::from_parts("midpoint", photons, Vec::new(), Bounds::EMPTY, 0);
     }
     let bounds = Bounds::of_points(photons.iter().map(MapPhoton::position));
-    let mut b = Builder {
-        leaf,
-        nodes: Vec::with_capacity(2 * photons.len() / leaf + 1),
-        depth: 0,
-    };
+    let mut b = Builder { leaf, nodes: Vec::with_capacity(2 * photons.len() / leaf + 1), depth: 0 };
     b.cell(&mut photons, 0, bounds, 1);
     let Builder { nodes, depth, .. } = b;
     BucketKdTree::from_parts("midpoint", photons, nodes, bounds, depth)
@@ -96,9 +92,7 @@ impl Builder {
 }
 
 fn all_coincident(photons: &[MapPhoton]) -> bool {
-    photons
-        .split_first()
-        .is_none_or(|(a, rest)| rest.iter().all(|p| p.pos == a.pos))
+    photons.split_first().is_none_or(|(a, rest)| rest.iter().all(|p| p.pos == a.pos))
 }
 
 #[cfg(test)]
@@ -122,10 +116,7 @@ mod tests {
     #[test]
     fn terminates_on_coincident_and_duplicated_photons() {
         // All at one point: one leaf.
-        let tree = build(
-            synthetic::coincident(10_000, Vec3::splat(0.3)),
-            &Params::default(),
-        );
+        let tree = build(synthetic::coincident(10_000, Vec3::splat(0.3)), &Params::default());
         assert_eq!((tree.depth(), tree.nodes().len()), (1, 1));
         // A duplicated point at the origin (tiny floats: the worst case for halving)
         // inside a spread of other photons: bounded depth, still correct.
@@ -144,12 +135,7 @@ mod tests {
         let mid = build(photons.clone(), &Params::default());
         let med = crate::systems::photon_tree::median::build(photons, &Default::default());
         mid.validate().unwrap();
-        assert!(
-            mid.depth() > med.depth(),
-            "midpoint {} vs median {}",
-            mid.depth(),
-            med.depth()
-        );
+        assert!(mid.depth() > med.depth(), "midpoint {} vs median {}", mid.depth(), med.depth());
         assert!(mid.depth() <= MAX_DEPTH);
     }
 }

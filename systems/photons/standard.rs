@@ -7,7 +7,7 @@ use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ecs::{Caustic, Counters, Direct, Global, LightId, MemoryUsage, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem};
-use crate::render::photon_trace::{cast_pass, Landing, PassKind};
+use crate::render::photon_trace::{Landing, PassKind, cast_pass};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
@@ -98,7 +98,11 @@ pub fn cast_photons(world: &mut World) {
     }
     let keep_caustic_paths = p.caustic_count == 0;
     let (global, cg) = cast_pass(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct, keep_caustic_paths }, p.max_bounces);
-    let (caustic, cc) = if p.caustic_count > 0 { cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces) } else { (Vec::new(), Default::default()) };
+    let (caustic, cc) = if p.caustic_count > 0 {
+        cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces)
+    } else {
+        (Vec::new(), Default::default())
+    };
     let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
     let (direct, indirect): (Vec<&Landing>, Vec<&Landing>) = global.iter().partition(|l| l.bounce == 0);
     world.spawn_batch(direct.iter().map(|l| (comp(l), Global, Direct, LightId(l.light))).collect::<Vec<_>>());

@@ -6,8 +6,8 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{progress_bar, Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem};
-use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
+use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
 use crate::material::Lobe;
 use crate::render::{direct_light, shade_pixels};
 use crate::sampling::Rng;
@@ -37,7 +37,13 @@ impl StageSystem for Params {
     }
 }
 
-fn shade_direct(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: Res<SceneRes>, settings: Res<RunSettings>, params: Res<Params>, mut counters: ResMut<Counters>) {
+fn shade_direct(
+    q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    scene: Res<SceneRes>,
+    settings: Res<RunSettings>,
+    params: Res<Params>,
+    mut counters: ResMut<Counters>,
+) {
     let scene = &scene.0;
     let pb = progress_bar(settings.progress, settings.height as u64, "shade");
     let c = shade_pixels(q, scene, &settings, params.spp, pb.as_ref(), |s, rng, c| radiance(scene, &params, s.ray, s.hit.copied(), rng, c));

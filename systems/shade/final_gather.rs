@@ -7,13 +7,13 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{progress_bar, Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem};
-use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
+use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
 use crate::photon_map::GatherScratch;
 use crate::render::photon_lookup::PhotonLookup;
 use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
 use crate::render::{direct_light, shade_pixels};
-use crate::sampling::{cosine_hemisphere, Frame, Rng};
+use crate::sampling::{Frame, Rng, cosine_hemisphere};
 use crate::scene::Scene;
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
@@ -46,8 +46,17 @@ impl StageSystem for Params {
     }
 }
 
-fn shade(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: Res<SceneRes>, settings: Res<RunSettings>, params: Res<Params>, maps: Option<Res<PhotonMaps>>, gather: Option<Res<GatherRes>>, mut counters: ResMut<Counters>) {
-    let global_has_direct = maps.as_ref().and_then(|m| m.global.as_ref()).is_some_and(|t| t.photons().iter().any(|p| p.flags() & crate::render::photon_maps::flags::DIRECT != 0));
+fn shade(
+    q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    scene: Res<SceneRes>,
+    settings: Res<RunSettings>,
+    params: Res<Params>,
+    maps: Option<Res<PhotonMaps>>,
+    gather: Option<Res<GatherRes>>,
+    mut counters: ResMut<Counters>,
+) {
+    let global_has_direct =
+        maps.as_ref().and_then(|m| m.global.as_ref()).is_some_and(|t| t.photons().iter().any(|p| p.flags() & crate::render::photon_maps::flags::DIRECT != 0));
     let lookup = PhotonLookup { maps: maps.as_deref(), gather: gather.as_deref(), kernel: params.kernel, global_has_direct };
     let scene = &scene.0;
     let pb = progress_bar(settings.progress, settings.height as u64, "shade");
@@ -99,7 +108,16 @@ fn gathered(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray,
 }
 
 #[allow(clippy::too_many_arguments)]
-pub fn radiance(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray, mut hit: Option<crate::geometry::Hit>, rng: &mut Rng, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+pub fn radiance(
+    scene: &Scene,
+    params: &Params,
+    lookup: &PhotonLookup,
+    mut ray: Ray,
+    mut hit: Option<crate::geometry::Hit>,
+    rng: &mut Rng,
+    scratch: &mut GatherScratch,
+    c: &mut RayCounters,
+) -> Vec3 {
     let mut l = Vec3::ZERO;
     let mut beta = Vec3::ONE;
     for depth in 0..=params.max_depth {

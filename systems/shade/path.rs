@@ -7,11 +7,11 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{progress_bar, Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem};
-use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
+use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
 use crate::material::Lobe;
 use crate::render::{direct_light_mis, shade_pixels};
-use crate::sampling::{power_heuristic, Rng};
+use crate::sampling::{Rng, power_heuristic};
 use crate::scene::Scene;
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]

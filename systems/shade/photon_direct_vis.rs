@@ -7,8 +7,8 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{progress_bar, Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem};
-use crate::geometry::{offset_ray_origin, Ray, TraversalStats};
+use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
 use crate::photon_map::GatherScratch;
 use crate::render::photon_lookup::PhotonLookup;
 use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
@@ -42,7 +42,15 @@ impl StageSystem for Params {
     }
 }
 
-fn shade(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: Res<SceneRes>, settings: Res<RunSettings>, params: Res<Params>, maps: Option<Res<PhotonMaps>>, gather: Option<Res<GatherRes>>, mut counters: ResMut<Counters>) {
+fn shade(
+    q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    scene: Res<SceneRes>,
+    settings: Res<RunSettings>,
+    params: Res<Params>,
+    maps: Option<Res<PhotonMaps>>,
+    gather: Option<Res<GatherRes>>,
+    mut counters: ResMut<Counters>,
+) {
     let lookup = PhotonLookup { maps: maps.as_deref(), gather: gather.as_deref(), kernel: params.kernel, global_has_direct: false };
     run(q, &scene.0, &settings, &params, &lookup, &mut counters);
 }
@@ -57,7 +65,16 @@ fn run(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: &Scene, settings: &RunSet
 }
 
 #[allow(clippy::too_many_arguments)]
-pub fn radiance(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray, mut hit: Option<crate::geometry::Hit>, rng: &mut Rng, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+pub fn radiance(
+    scene: &Scene,
+    params: &Params,
+    lookup: &PhotonLookup,
+    mut ray: Ray,
+    mut hit: Option<crate::geometry::Hit>,
+    rng: &mut Rng,
+    scratch: &mut GatherScratch,
+    c: &mut RayCounters,
+) -> Vec3 {
     let mut l = Vec3::ZERO;
     let mut beta = Vec3::ONE;
     for depth in 0..=params.max_depth {

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 use glam::{Vec2, Vec3};
 use photonlab::experiment::Experiment;
-use photonlab::run::{execute, load_scene, RunOptions, RunOutcome};
+use photonlab::run::{RunOptions, RunOutcome, execute, load_scene};
 use photonlab::scene::{Albedo, CameraDesc, MaterialDesc, Projection, Scene, SceneDesc, TriangleDesc};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -35,16 +35,43 @@ pub fn reference(name: &str) -> photonlab::film::Film {
 pub fn icosphere_inward(r: f32, levels: u32, material: u32) -> Vec<TriangleDesc> {
     let t = (1.0 + 5f32.sqrt()) / 2.0;
     let mut v: Vec<Vec3> = [
-        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
-        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
-        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
     ]
     .iter()
     .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
     .collect();
     let mut f: Vec<[usize; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..levels {
         let mut nf = Vec::new();
@@ -73,7 +100,13 @@ pub fn icosphere_inward(r: f32, levels: u32, material: u32) -> Vec<TriangleDesc>
 pub fn furnace(rho: f32, le: f32) -> SceneDesc {
     SceneDesc {
         name: "furnace".into(),
-        materials: vec![MaterialDesc { name: "wall".into(), diffuse: Albedo::Constant(Vec3::splat(rho)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::splat(le) }],
+        materials: vec![MaterialDesc {
+            name: "wall".into(),
+            diffuse: Albedo::Constant(Vec3::splat(rho)),
+            reflective: Vec3::ZERO,
+            roughness: 0.0,
+            emitted: Vec3::splat(le),
+        }],
         triangles: icosphere_inward(1.0, 2, 0),
         camera: CameraDesc { position: Vec3::ZERO, look_at: Vec3::new(0.3, 0.2, 1.0), up: Vec3::Y, projection: Projection::Perspective { fov_deg: 90.0 } },
         background: Vec3::new(100.0, 0.0, 0.0),

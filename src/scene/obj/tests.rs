@@ -27,21 +27,10 @@ fn obj_with_mtl_loads_as_a_scene() {
     std::fs::write(dir.join("box.obj"), OBJ).unwrap();
     let s = load_scene(&dir.join("box.obj")).unwrap();
     assert_eq!(s.triangles.len(), 4, "the quad is triangulated");
-    assert!(
-        s.triangles.iter().all(|t| t.two_sided),
-        "OBJ meshes are two-sided by default"
-    );
-    let by_name = |n: &str| {
-        s.materials
-            .iter()
-            .position(|m| m.name == format!("box/{n}"))
-            .unwrap()
-    };
+    assert!(s.triangles.iter().all(|t| t.two_sided), "OBJ meshes are two-sided by default");
+    let by_name = |n: &str| s.materials.iter().position(|m| m.name == format!("box/{n}")).unwrap();
     let lamp = &s.materials[by_name("lamp")];
-    assert_eq!(
-        (lamp.diffuse.clone(), lamp.emitted),
-        (Albedo::Constant(Vec3::splat(0.2)), Vec3::new(5.0, 4.0, 3.0))
-    );
+    assert_eq!((lamp.diffuse.clone(), lamp.emitted), (Albedo::Constant(Vec3::splat(0.2)), Vec3::new(5.0, 4.0, 3.0)));
     // Kd 0.8 + Ks 0.5 > 1: clamped to the sum 1, keeping the ratio, with a warning.
     let shiny = &s.materials[by_name("shiny")];
     assert!(shiny.reflective.abs_diff_eq(Vec3::splat(0.5 / 1.3), 1e-6));
@@ -50,11 +39,7 @@ fn obj_with_mtl_loads_as_a_scene() {
     assert_eq!(tex.diffuse, Albedo::Texture(0));
     assert_eq!(s.textures[0].width, 1);
     // uv of the lamp quad's vertices come through the single index.
-    let lamp_tris: Vec<_> = s
-        .triangles
-        .iter()
-        .filter(|t| t.material as usize == by_name("lamp"))
-        .collect();
+    let lamp_tris: Vec<_> = s.triangles.iter().filter(|t| t.material as usize == by_name("lamp")).collect();
     assert_eq!(lamp_tris.len(), 2);
     assert_eq!(lamp_tris[0].uv[1], glam::Vec2::new(1.0, 0.0));
     // The camera looks at the centre of the bounds from +z, far enough to see it all.
@@ -62,11 +47,7 @@ fn obj_with_mtl_loads_as_a_scene() {
     assert_eq!(c.look_at, Vec3::ONE);
     let radius = Vec3::splat(2.0).length() / 2.0;
     let half = 15f32.to_radians();
-    assert!(
-        (c.position - c.look_at)
-            .normalize()
-            .abs_diff_eq(Vec3::Z, 1e-6)
-    );
+    assert!((c.position - c.look_at).normalize().abs_diff_eq(Vec3::Z, 1e-6));
     assert!(radius / (c.position - c.look_at).length() <= half.sin());
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -74,11 +55,7 @@ fn obj_with_mtl_loads_as_a_scene() {
 #[test]
 fn obj_without_mtl_or_light_warns() {
     let dir = temp_dir("plain");
-    std::fs::write(
-        dir.join("p.obj"),
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 2 0\nf 1 2 3\nf 1 3 4\n",
-    )
-    .unwrap();
+    std::fs::write(dir.join("p.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 2 0\nf 1 2 3\nf 1 3 4\n").unwrap();
     let s = load_scene(&dir.join("p.obj")).unwrap();
     assert_eq!(s.triangles.len(), 1, "the collinear face is skipped");
     assert_eq!(s.materials.len(), 1);
@@ -87,23 +64,11 @@ fn obj_without_mtl_or_light_warns() {
     // An override and a mirror through z = 0: the +z-facing face becomes the mirror
     // image of itself, facing -z (without the reversed order it would still face +z).
     let mut scene = SceneDesc::default();
-    let opts = ObjOptions {
-        transform: Affine3A::from_scale(Vec3::new(1.0, 1.0, -1.0)),
-        material_override: Some(7),
-        two_sided: false,
-    };
-    assert_eq!(
-        load_obj_into(&mut scene, &dir.join("p.obj"), &opts).unwrap(),
-        1
-    );
+    let opts = ObjOptions { transform: Affine3A::from_scale(Vec3::new(1.0, 1.0, -1.0)), material_override: Some(7), two_sided: false };
+    assert_eq!(load_obj_into(&mut scene, &dir.join("p.obj"), &opts).unwrap(), 1);
     let t = &scene.triangles[0];
     assert_eq!((t.material, t.two_sided), (7, false));
-    assert!(
-        (t.p[1] - t.p[0])
-            .cross(t.p[2] - t.p[1])
-            .normalize()
-            .abs_diff_eq(-Vec3::Z, 1e-6)
-    );
+    assert!((t.p[1] - t.p[0]).cross(t.p[2] - t.p[1]).normalize().abs_diff_eq(-Vec3::Z, 1e-6));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -120,9 +85,7 @@ fn bad_objs_name_file_and_line() {
         let path = dir.join(format!("bad{k}.obj"));
         std::fs::write(&path, text).unwrap();
         let err = load_scene(&path).unwrap_err();
-        let pe = err
-            .downcast_ref::<ParseError>()
-            .unwrap_or_else(|| panic!("{text}: {err:#}"));
+        let pe = err.downcast_ref::<ParseError>().unwrap_or_else(|| panic!("{text}: {err:#}"));
         assert_eq!((pe.line, pe.column), (line, col), "{text}: {err:#}");
         assert!(pe.message.contains(needle) && pe.file == path, "{err:#}");
     }
@@ -141,12 +104,6 @@ fn bad_objs_name_file_and_line() {
 #[test]
 fn problem_finder_accepts_valid_obj() {
     assert_eq!(find_obj_problem(OBJ), None);
-    assert_eq!(
-        find_obj_problem("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf -3//1 -2//1 -1//1\n"),
-        None
-    );
-    assert!(
-        find_obj_problem("v 0 0 0\nf 1/2 1 1\n")
-            .is_some_and(|p| p.0 == 2 && p.2.contains("texture"))
-    );
+    assert_eq!(find_obj_problem("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf -3//1 -2//1 -1//1\n"), None);
+    assert!(find_obj_problem("v 0 0 0\nf 1/2 1 1\n").is_some_and(|p| p.0 == 2 && p.2.contains("texture")));
 }

@@ -59,24 +59,14 @@ impl MaterialSpec {
         if self.diffuse.is_some() && self.texture.is_some() {
             return Err(("texture", "give `diffuse` or `texture`, not both".into()));
         }
-        let colors = [
-            ("diffuse", self.diffuse.unwrap_or(Vec3::ZERO)),
-            ("reflective", self.reflective),
-            ("emitted", self.emitted),
-        ];
+        let colors = [("diffuse", self.diffuse.unwrap_or(Vec3::ZERO)), ("reflective", self.reflective), ("emitted", self.emitted)];
         for (field, c) in colors {
             if !c.is_finite() || c.min_element() < 0.0 {
-                return Err((
-                    field,
-                    format!("`{field}` must be finite and >= 0, found {c:?}"),
-                ));
+                return Err((field, format!("`{field}` must be finite and >= 0, found {c:?}")));
             }
         }
         if !(self.roughness.is_finite() && self.roughness >= 0.0) {
-            return Err((
-                "roughness",
-                format!("roughness must be >= 0, found {}", self.roughness),
-            ));
+            return Err(("roughness", format!("roughness must be >= 0, found {}", self.roughness)));
         }
         Ok(())
     }
@@ -88,20 +78,10 @@ impl MaterialSpec {
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ShapeSpec {
     /// A two-sided sphere (never emits).
-    Sphere {
-        center: Vec3,
-        radius: f32,
-        material: String,
-    },
+    Sphere { center: Vec3, radius: f32, material: String },
     /// The seed's closed thin-walled ring around the vertical axis through
     /// (center.x, center.z), spanning center.y ± height/2, walls at `r_in` and `r_out`.
-    Ring {
-        center: Vec3,
-        height: f32,
-        r_in: f32,
-        r_out: f32,
-        material: String,
-    },
+    Ring { center: Vec3, height: f32, r_in: f32, r_out: f32, material: String },
     /// The parallelogram `corner`, `corner+u`, `corner+u+v`, `corner+v`, split into two
     /// triangles like the seed's `f`. Its front side (and the side it emits from) is
     /// `u × v`. uv runs 0..1 along `u` and `v`.
@@ -152,29 +132,16 @@ impl ShapeSpec {
     /// Range and finiteness checks; errors name the offending field.
     pub(super) fn check(&self) -> Result<(), (&'static str, String)> {
         let finite = |field: &'static str, ok: bool| {
-            if ok {
-                Ok(())
-            } else {
-                Err((field, format!("`{field}` must be finite")))
-            }
+            if ok { Ok(()) } else { Err((field, format!("`{field}` must be finite"))) }
         };
         match self {
             ShapeSpec::Sphere { center, radius, .. } => {
                 finite("center", center.is_finite())?;
                 if !(radius.is_finite() && *radius > 0.0) {
-                    return Err((
-                        "radius",
-                        format!("sphere radius must be > 0, found {radius}"),
-                    ));
+                    return Err(("radius", format!("sphere radius must be > 0, found {radius}")));
                 }
             }
-            ShapeSpec::Ring {
-                center,
-                height,
-                r_in,
-                r_out,
-                ..
-            } => {
+            ShapeSpec::Ring { center, height, r_in, r_out, .. } => {
                 finite("center", center.is_finite())?;
                 if !(height.is_finite() && *height > 0.0) {
                     return Err(("height", format!("ring height must be > 0, found {height}")));
@@ -183,19 +150,10 @@ impl ShapeSpec {
                     return Err(("r_in", format!("ring r_in must be >= 0, found {r_in}")));
                 }
                 if !(r_out.is_finite() && r_out > r_in) {
-                    return Err((
-                        "r_out",
-                        format!("ring r_out {r_out} must exceed r_in {r_in}"),
-                    ));
+                    return Err(("r_out", format!("ring r_out {r_out} must exceed r_in {r_in}")));
                 }
             }
-            ShapeSpec::Quad {
-                corner,
-                u,
-                v,
-                transform,
-                ..
-            } => {
+            ShapeSpec::Quad { corner, u, v, transform, .. } => {
                 finite("corner", corner.is_finite())?;
                 finite("u", u.is_finite())?;
                 finite("v", v.is_finite())?;
@@ -239,13 +197,7 @@ pub struct TransformSpec {
 
 impl Default for TransformSpec {
     fn default() -> Self {
-        TransformSpec {
-            translate: Vec3::ZERO,
-            scale: ScaleSpec::Uniform(1.0),
-            rotate_x_deg: 0.0,
-            rotate_y_deg: 0.0,
-            rotate_z_deg: 0.0,
-        }
+        TransformSpec { translate: Vec3::ZERO, scale: ScaleSpec::Uniform(1.0), rotate_x_deg: 0.0, rotate_y_deg: 0.0, rotate_z_deg: 0.0 }
     }
 }
 
@@ -256,10 +208,7 @@ impl TransformSpec {
             ScaleSpec::PerAxis(s) => s,
         };
         if !s.is_finite() || s.x * s.y * s.z == 0.0 {
-            return Err((
-                "scale",
-                format!("scale factors must be finite and non-zero, found {s:?}"),
-            ));
+            return Err(("scale", format!("scale factors must be finite and non-zero, found {s:?}")));
         }
         let angles = [self.rotate_x_deg, self.rotate_y_deg, self.rotate_z_deg];
         if !self.translate.is_finite() || angles.iter().any(|a| !a.is_finite()) {

@@ -23,12 +23,7 @@ impl Tok<'_> {
 /// Splits one line into tokens after removing a `#` comment. Fields are separated by
 /// spaces or tabs; inside camera blocks (`camera_mode`) commas and angle brackets are
 /// separators too and braces are tokens of their own.
-pub(crate) fn tokenize<'a>(
-    line: &'a str,
-    line_no: usize,
-    camera_mode: bool,
-    out: &mut Vec<Tok<'a>>,
-) {
+pub(crate) fn tokenize<'a>(line: &'a str, line_no: usize, camera_mode: bool, out: &mut Vec<Tok<'a>>) {
     out.clear();
     let line = line.split('#').next().unwrap_or("");
     let is_sep = |c: char| c.is_whitespace() || (camera_mode && matches!(c, ',' | '<' | '>'));
@@ -39,29 +34,17 @@ pub(crate) fn tokenize<'a>(
         let brace = camera_mode && matches!(c, '{' | '}');
         if is_sep(c) || brace {
             if let Some((b, cl)) = start.take() {
-                out.push(Tok {
-                    text: &line[b..byte],
-                    line: line_no,
-                    col: cl,
-                });
+                out.push(Tok { text: &line[b..byte], line: line_no, col: cl });
             }
             if brace {
-                out.push(Tok {
-                    text: &line[byte..byte + 1],
-                    line: line_no,
-                    col,
-                });
+                out.push(Tok { text: &line[byte..byte + 1], line: line_no, col });
             }
         } else if start.is_none() {
             start = Some((byte, col));
         }
     }
     if let Some((b, cl)) = start {
-        out.push(Tok {
-            text: &line[b..],
-            line: line_no,
-            col: cl,
-        });
+        out.push(Tok { text: &line[b..], line: line_no, col: cl });
     }
 }
 
@@ -69,17 +52,7 @@ pub(crate) fn tokenize<'a>(
 pub(crate) fn number(file: &Path, t: &Tok, what: &str) -> Result<f32, ParseError> {
     match t.text.parse::<f32>() {
         Ok(x) if x.is_finite() => Ok(x),
-        Ok(_) => Err(ParseError::new(
-            file,
-            t.line,
-            t.col,
-            format!("{what}: `{}` is not a finite number", t.text),
-        )),
-        Err(_) => Err(ParseError::new(
-            file,
-            t.line,
-            t.col,
-            format!("{what}: expected a number, found `{}`", t.text),
-        )),
+        Ok(_) => Err(ParseError::new(file, t.line, t.col, format!("{what}: `{}` is not a finite number", t.text))),
+        Err(_) => Err(ParseError::new(file, t.line, t.col, format!("{what}: expected a number, found `{}`", t.text))),
     }
 }
