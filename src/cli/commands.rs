@@ -103,6 +103,7 @@ fn render_experiment(scene: &Path) -> Result<Experiment> {
         memory_budget_mib: None,
         stages: Stages::default(),
         output: Default::default(),
+        sweep: None,
     })
 }
 

@@ -89,6 +89,37 @@ pub struct Experiment {
     pub stages: Stages,
     #[serde(default)]
     pub output: OutputOptions,
+    /// Optional sweep: several runs of this experiment with overrides (see [`Sweep`]).
+    #[serde(default)]
+    pub sweep: Option<Sweep>,
+}
+
+/// A sweep: the base experiment run several times, each run with its own `--set`
+/// overrides. Runs are the explicit `runs` followed by every combination of `grid`
+/// (the grid crossed with each explicit run when both are given).
+///
+/// ```ron
+/// sweep: (
+///     runs: [(name: "full", set: ["shadow_test=full"]), (name: "off", set: ["shadow_test=off"])],
+///     grid: [("photons.count", ["10000", "100000"]), ("photon_tree", ["midpoint", "median"])],
+/// )
+/// ```
+/// Paths set in a sweep (`scene=...`, `reference=...`) are relative to the experiment file.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sweep {
+    pub runs: Vec<SweepRun>,
+    /// (override path, values as RON text) pairs, crossed.
+    pub grid: Vec<(String, Vec<String>)>,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SweepRun {
+    /// Sub-directory name (default: made from the overrides).
+    pub name: Option<String>,
+    /// `PATH=VALUE` overrides, as for `--set`.
+    pub set: Vec<String>,
 }
 
 impl Experiment {
