@@ -27,11 +27,32 @@ pub struct Params {
     pub max_depth: u32,
     /// Density-estimation kernel.
     pub kernel: Kernel,
+    /// Which terms to render: `all`, or one of them alone (`emitted`, `direct`,
+    /// `caustic`, `global`) to look at a map by itself.
+    pub terms: Terms,
+}
+
+/// The terms of the photon-mapping estimate, to render one alone.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Terms {
+    #[default]
+    All,
+    Emitted,
+    Direct,
+    Caustic,
+    Global,
+}
+
+impl Terms {
+    fn has(self, t: Terms) -> bool {
+        self == Terms::All || self == t
+    }
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { spp: 4, shadow_samples: 4, max_depth: 16, kernel: Kernel::Box }
+        Params { spp: 4, shadow_samples: 4, max_depth: 16, kernel: Kernel::Box, terms: Terms::All }
     }
 }
 
@@ -78,16 +99,27 @@ pub fn radiance(
     let mut l = Vec3::ZERO;
     let mut beta = Vec3::ONE;
     for depth in 0..=params.max_depth {
+        let t = params.terms;
         let Some(h) = hit else {
-            l += beta * scene.background;
+            if t.has(Terms::Emitted) {
+                l += beta * scene.background;
+            }
             break;
         };
-        l += beta * scene.emitted(&h);
+        if t.has(Terms::Emitted) {
+            l += beta * scene.emitted(&h);
+        }
         let bsdf = scene.bsdf(&h);
         if bsdf.has_diffuse() {
-            l += beta * direct_light(scene, h.p, h.ng, &bsdf, params.shadow_samples, rng, c);
-            l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
-            l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
+            if t.has(Terms::Direct) {
+                l += beta * direct_light(scene, h.p, h.ng, &bsdf, params.shadow_samples, rng, c);
+            }
+            if t.has(Terms::Caustic) {
+                l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
+            }
+            if t.has(Terms::Global) {
+                l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
+            }
         }
         if !bsdf.has_specular() || depth == params.max_depth {
             break;

@@ -121,3 +121,38 @@ pub fn seed_scene(name: &str) -> String {
 pub fn exists(p: &Path) -> bool {
     p.exists()
 }
+
+/// Two triangles of a quad, wound so their normal points toward `inside`.
+pub fn quad_facing(p: [Vec3; 4], inside: Vec3, material: u32) -> Vec<TriangleDesc> {
+    let n = (p[1] - p[0]).cross(p[2] - p[1]);
+    let q = if n.dot(inside - p[0]) >= 0.0 { p } else { [p[0], p[3], p[2], p[1]] };
+    vec![
+        TriangleDesc { p: [q[0], q[1], q[2]], uv: [Vec2::ZERO; 3], material, two_sided: false },
+        TriangleDesc { p: [q[0], q[2], q[3]], uv: [Vec2::ZERO; 3], material, two_sided: false },
+    ]
+}
+
+/// A closed cube [-1, 1]³ of one Lambertian albedo, faces pointing in; the ceiling
+/// (y = 1) also emits `le`. Camera inside looking at the floor corner.
+pub fn closed_box(albedo: f32, le: f32) -> SceneDesc {
+    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+    let faces = [
+        [c(-1., -1., -1.), c(1., -1., -1.), c(1., -1., 1.), c(-1., -1., 1.)],
+        [c(-1., -1., -1.), c(-1., 1., -1.), c(-1., 1., 1.), c(-1., -1., 1.)],
+        [c(1., -1., -1.), c(1., 1., -1.), c(1., 1., 1.), c(1., -1., 1.)],
+        [c(-1., -1., -1.), c(1., -1., -1.), c(1., 1., -1.), c(-1., 1., -1.)],
+        [c(-1., -1., 1.), c(1., -1., 1.), c(1., 1., 1.), c(-1., 1., 1.)],
+    ];
+    let mut tris: Vec<TriangleDesc> = faces.iter().flat_map(|f| quad_facing(*f, Vec3::ZERO, 0)).collect();
+    tris.extend(quad_facing([c(-1., 1., -1.), c(1., 1., -1.), c(1., 1., 1.), c(-1., 1., 1.)], Vec3::ZERO, 1));
+    let wall = MaterialDesc { name: "wall".into(), diffuse: Albedo::Constant(Vec3::splat(albedo)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::ZERO };
+    let light = MaterialDesc { emitted: Vec3::splat(le), name: "light".into(), ..wall.clone() };
+    SceneDesc {
+        name: "closed_box".into(),
+        materials: vec![wall, light],
+        triangles: tris,
+        camera: CameraDesc { position: c(0.0, 0.0, 0.9), look_at: c(0.0, -0.5, -1.0), up: Vec3::Y, projection: Projection::Perspective { fov_deg: 80.0 } },
+        background: Vec3::ZERO,
+        ..Default::default()
+    }
+}
