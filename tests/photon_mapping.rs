@@ -23,7 +23,7 @@ fn stored_power_is_light_power_times_albedo() {
     // Area 4 light, Le = 2: Φ = π·4·2.
     assert!((phi.x - std::f32::consts::PI * 8.0).abs() < 1e-3, "{phi}");
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let (landings, _) = pool.install(|| cast_pass(&scene, 3, 0, 200_000, PassKind::Global { store_direct: true, keep_caustic_paths: true }, 16));
+    let (landings, _) = pool.install(|| cast_pass(&scene, 3, 0, 200_000, PassKind::Global { store_direct: true }, 16));
     let direct = sum_by_bounce(&landings, 0);
     let once = sum_by_bounce(&landings, 1);
     assert!(((direct.x - phi.x) / phi.x).abs() < 1e-3, "direct {direct} vs Φ {phi}");

@@ -47,6 +47,12 @@ pub struct Global;
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct Caustic;
 
+/// Marker: a global-map photon whose path was purely specular before it landed
+/// (L S+ D): the caustic map holds the same light more densely, so estimates at the first
+/// hit skip these, while gather rays read them.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct CausticPath;
+
 /// Marker: the photon arrived straight from a light (bounce 0).
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct Direct;

@@ -16,18 +16,24 @@ pub struct PhotonLookup<'a> {
 }
 
 impl PhotonLookup<'_> {
-    /// Caustic radiance (L S+ D paths) reflected by the diffuse lobe `kd` at `p`.
+    /// Caustic radiance (L S+ D paths) reflected by the diffuse lobe `kd` at `p`: from the
+    /// caustic map, or, when none was made, from the global map's specular-path photons.
     pub fn caustic(&self, p: Vec3, n: Vec3, kd: Vec3, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
-        match (self.maps.and_then(|m| m.caustic.as_ref()), self.gather) {
-            (Some(t), Some(g)) => radiance_estimate(t.as_ref(), g.0.as_ref(), p, n, kd, PhotonFilter::ALL, self.kernel, scratch, c),
+        let Some(g) = self.gather else { return Vec3::ZERO };
+        match self.maps.map(|m| (&m.caustic, &m.global)) {
+            Some((Some(t), _)) => radiance_estimate(t.as_ref(), g.0.as_ref(), p, n, kd, PhotonFilter::ALL, self.kernel, scratch, c),
+            Some((None, Some(t))) => {
+                radiance_estimate(t.as_ref(), g.0.as_ref(), p, n, kd, PhotonFilter::ALL.with_flags(flags::CAUSTIC, flags::CAUSTIC), self.kernel, scratch, c)
+            }
             _ => Vec3::ZERO,
         }
     }
 
-    /// Global-map radiance. `with_direct = false` leaves out photons that came straight
-    /// from a light (when direct light is computed with shadow rays instead).
-    pub fn global(&self, p: Vec3, n: Vec3, kd: Vec3, with_direct: bool, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
-        let filter = if with_direct { PhotonFilter::ALL } else { PhotonFilter::ALL.with_flags(flags::DIRECT, 0) };
+    /// Global-map radiance: all of it (what a gather ray sees), or with `first_hit` only
+    /// the part that shadow rays and [`Self::caustic`] do not already give: photons that
+    /// came straight from a light and specular-path (L S+ D) photons are left out.
+    pub fn global(&self, p: Vec3, n: Vec3, kd: Vec3, first_hit: bool, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+        let filter = if first_hit { PhotonFilter::ALL.with_flags(flags::DIRECT | flags::CAUSTIC, 0) } else { PhotonFilter::ALL };
         match (self.maps.and_then(|m| m.global.as_ref()), self.gather) {
             (Some(t), Some(g)) => radiance_estimate(t.as_ref(), g.0.as_ref(), p, n, kd, filter, self.kernel, scratch, c),
             _ => Vec3::ZERO,

@@ -3,7 +3,7 @@
 //! The photon-tree stage turns the `Photon` entities of each map into a compact tree
 //! (a [`PhotonTree`] in tree order); the shading stage reads the trees through a
 //! [`Gatherer`] chosen by the `gather` slot.
-use crate::ecs::{Caustic, Counters, Direct, Global, LightId, MemoryUsage, Photon, RayCounters, ShadowPhoton};
+use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Photon, RayCounters, ShadowPhoton};
 use crate::photon_map::{GatherScratch, Gathered, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
 use bevy_ecs::prelude::*;
 use glam::Vec3;
@@ -150,10 +150,13 @@ pub fn build_photon_maps(world: &mut World) {
 }
 
 fn collect<M: Component>(world: &mut World, extra: u8) -> Vec<MapPhoton> {
-    let mut q = world.query_filtered::<(&Photon, Option<&LightId>, Has<Direct>, Has<ShadowPhoton>), With<M>>();
+    let mut q = world.query_filtered::<(&Photon, Option<&LightId>, Has<Direct>, Has<ShadowPhoton>, Has<CausticPath>), With<M>>();
     q.iter(world)
-        .map(|(p, l, direct, shadow)| {
+        .map(|(p, l, direct, shadow, caustic_path)| {
             let mut f = extra;
+            if caustic_path {
+                f |= flags::CAUSTIC;
+            }
             if direct {
                 f |= flags::DIRECT;
             }

@@ -10,10 +10,11 @@ use std::f32::consts::PI;
 /// Which photons a pass keeps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PassKind {
-    /// The global map: photons that made at least one diffuse bounce (and, if asked,
-    /// direct photons). Pure specular paths (L S+ D) are kept too when no caustic map is
-    /// made, so their light is not lost.
-    Global { store_direct: bool, keep_caustic_paths: bool },
+    /// The global map: every photon landing on a diffuse surface after at least one
+    /// bounce, and, if asked, direct photons. Pure specular paths (L S+ D) are kept and
+    /// flagged (`Landing::specular_path`): Jensen's global map holds all light, and the
+    /// first-hit estimate leaves them to the caustic map.
+    Global { store_direct: bool },
     /// The caustic map: L S+ D paths only, ending at their first diffuse surface.
     Caustic,
 }
@@ -78,9 +79,8 @@ pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounc
                         store(landing);
                     }
                 }
-                PassKind::Global { store_direct, keep_caustic_paths } => {
-                    let keep = if bounce == 0 { store_direct } else { !specular_path || keep_caustic_paths };
-                    if keep {
+                PassKind::Global { store_direct } => {
+                    if bounce > 0 || store_direct {
                         store(landing);
                     }
                 }

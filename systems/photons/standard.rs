@@ -6,7 +6,7 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Caustic, Counters, Direct, Global, LightId, MemoryUsage, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem};
+use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem};
 use crate::render::photon_trace::{Landing, PassKind, cast_pass};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
@@ -14,8 +14,8 @@ use crate::render::photon_trace::{Landing, PassKind, cast_pass};
 pub struct Params {
     /// Photons emitted for the global map.
     pub count: u64,
-    /// Photons emitted for the caustic map (0: no caustic map; its paths then go to the
-    /// global map so no light is lost).
+    /// Photons emitted for the caustic map (0: no caustic map; caustics are then read
+    /// from the global map's specular-path photons).
     pub caustic_count: u64,
     /// Bounces after which a photon path is cut (Russian roulette ends most earlier).
     pub max_bounces: u32,
@@ -96,8 +96,7 @@ pub fn cast_photons(world: &mut World) {
         ));
         return;
     }
-    let keep_caustic_paths = p.caustic_count == 0;
-    let (global, cg) = cast_pass(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct, keep_caustic_paths }, p.max_bounces);
+    let (global, cg) = cast_pass(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct }, p.max_bounces);
     let (caustic, cc) = if p.caustic_count > 0 {
         cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces)
     } else {
@@ -105,8 +104,10 @@ pub fn cast_photons(world: &mut World) {
     };
     let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
     let (direct, indirect): (Vec<&Landing>, Vec<&Landing>) = global.iter().partition(|l| l.bounce == 0);
+    let (specular, diffuse): (Vec<&Landing>, Vec<&Landing>) = indirect.into_iter().partition(|l| l.specular_path);
     world.spawn_batch(direct.iter().map(|l| (comp(l), Global, Direct, LightId(l.light))).collect::<Vec<_>>());
-    world.spawn_batch(indirect.iter().map(|l| (comp(l), Global, LightId(l.light))).collect::<Vec<_>>());
+    world.spawn_batch(diffuse.iter().map(|l| (comp(l), Global, LightId(l.light))).collect::<Vec<_>>());
+    world.spawn_batch(specular.iter().map(|l| (comp(l), Global, CausticPath, LightId(l.light))).collect::<Vec<_>>());
     world.spawn_batch(caustic.iter().map(|l| (comp(l), Caustic, LightId(l.light))).collect::<Vec<_>>());
     let mut counters = world.resource_mut::<Counters>();
     counters.add("photons_emitted_global", p.count);
@@ -117,7 +118,7 @@ pub fn cast_photons(world: &mut World) {
     counters.add("bvh_nodes_visited", cg.bvh_nodes_visited + cc.bvh_nodes_visited);
     let entity_bytes = std::mem::size_of::<Photon>() + std::mem::size_of::<LightId>() + std::mem::size_of::<Entity>();
     world.resource_mut::<MemoryUsage>().set("photon_entities", ((global.len() + caustic.len()) * entity_bytes) as u64);
-    if keep_caustic_paths && scene.features.has_specular {
-        world.resource_mut::<Notes>().0.push("no caustic map: specular-path photons were stored in the global map".into());
+    if p.caustic_count == 0 && scene.features.has_specular {
+        world.resource_mut::<Notes>().0.push("no caustic map: caustics come from the global map's specular-path photons".into());
     }
 }

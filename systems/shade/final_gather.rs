@@ -87,8 +87,9 @@ fn gathered(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray,
         let Some(h) = trace(scene, &ray, c) else { break };
         let bsdf = scene.bsdf(&h);
         if bsdf.has_diffuse() {
-            l += beta * lookup.global(h.p, h.ng, bsdf.kd, true, scratch, c);
-            l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
+            // The global map holds all light that landed here, caustic paths included
+            // (one lookup per gather ray, as in Jensen 2001 §9.3).
+            l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
             if !lookup.global_has_direct {
                 l += beta * direct_light(scene, h.p, h.ng, &bsdf, 1, rng, c);
             }
@@ -148,7 +149,7 @@ pub fn radiance(
                 }
                 l += beta * bsdf.kd * sum / n as f32;
             } else {
-                l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
+                l += beta * lookup.global(h.p, h.ng, bsdf.kd, true, scratch, c);
             }
         }
         if !bsdf.has_specular() || depth == params.max_depth {

@@ -118,7 +118,7 @@ pub fn radiance(
                 l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
             }
             if t.has(Terms::Global) {
-                l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
+                l += beta * lookup.global(h.p, h.ng, bsdf.kd, true, scratch, c);
             }
         }
         if !bsdf.has_specular() || depth == params.max_depth {
