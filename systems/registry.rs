@@ -6,6 +6,7 @@ crate::define_stages! {
     /// Photon casting into the global and caustic maps.
     photons: PhotonsVariant in Photons = standard {
         standard => photons::standard::Params,
+        antiphoton => photons::antiphoton::Params,
         off => crate::ecs::Off,
     },
     /// The kd-tree each photon map is stored in for shading.

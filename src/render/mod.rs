@@ -1,5 +1,6 @@
 //! Light-transport building blocks shared by the shading variants: camera samples,
 //! next-event estimation, the per-pixel sample loop.
+pub mod antiphoton_trace;
 pub mod direct_light;
 pub mod photon_lookup;
 pub mod photon_maps;

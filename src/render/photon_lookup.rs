@@ -1,30 +1,50 @@
 //! What photon-mapping shaders read at a diffuse point: the caustic map, the global map,
 //! and how to gather from them.
-use super::photon_maps::{GatherRes, Kernel, PhotonMaps, flags, radiance_estimate};
+use super::photon_maps::{flags, radiance_estimate, GatherRes, Gatherer, Kernel, PhotonMaps};
 use crate::ecs::RayCounters;
-use crate::photon_map::{GatherScratch, PhotonFilter};
+use crate::photon_map::{GatherScratch, PhotonFilter, PhotonTree};
 use glam::Vec3;
+use std::sync::Arc;
 
-/// Borrowed view of the maps for one shading pass.
-pub struct PhotonLookup<'a> {
-    /// `None` when the photon stages were left out (the estimates are then zero).
-    pub maps: Option<&'a PhotonMaps>,
-    pub gather: Option<&'a GatherRes>,
+/// A map with the gatherer resolved for its density.
+struct MapView {
+    tree: Arc<dyn PhotonTree>,
+    gather: Arc<dyn Gatherer>,
+}
+
+/// The maps of one shading pass.
+pub struct PhotonLookup {
+    global: Option<MapView>,
+    caustic: Option<MapView>,
+    global_has_caustic_paths: bool,
     pub kernel: Kernel,
     /// Does the global map hold photons that came straight from a light?
     pub global_has_direct: bool,
 }
 
-impl PhotonLookup<'_> {
+impl PhotonLookup {
+    /// `maps`/`gather` are `None` when the photon stages were left out (every estimate is
+    /// then zero).
+    pub fn new(maps: Option<&PhotonMaps>, gather: Option<&GatherRes>, kernel: Kernel) -> PhotonLookup {
+        let view = |t: &Option<Arc<dyn PhotonTree>>, density: f64| -> Option<MapView> {
+            Some(MapView { tree: t.clone()?, gather: gather?.0.resolved(density) })
+        };
+        let global = maps.and_then(|m| view(&m.global, m.global_density));
+        let caustic = maps.and_then(|m| view(&m.caustic, m.caustic_density));
+        let global_has_direct = global.as_ref().is_some_and(|g| g.tree.photons().iter().any(|p| p.flags() & flags::DIRECT != 0));
+        PhotonLookup { global, caustic, global_has_caustic_paths: maps.is_some_and(|m| m.global_has_caustic_paths), kernel, global_has_direct }
+    }
+
+    fn estimate(&self, v: &MapView, p: Vec3, n: Vec3, kd: Vec3, filter: PhotonFilter, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+        radiance_estimate(v.tree.as_ref(), v.gather.as_ref(), p, n, kd, filter, self.kernel, scratch, c)
+    }
+
     /// Caustic radiance (L S+ D paths) reflected by the diffuse lobe `kd` at `p`: from the
     /// caustic map, or, when none was made, from the global map's specular-path photons.
     pub fn caustic(&self, p: Vec3, n: Vec3, kd: Vec3, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
-        let Some(g) = self.gather else { return Vec3::ZERO };
-        match self.maps.map(|m| (&m.caustic, &m.global)) {
-            Some((Some(t), _)) => radiance_estimate(t.as_ref(), g.0.as_ref(), p, n, kd, PhotonFilter::ALL, self.kernel, scratch, c),
-            Some((None, Some(t))) => {
-                radiance_estimate(t.as_ref(), g.0.as_ref(), p, n, kd, PhotonFilter::ALL.with_flags(flags::CAUSTIC, flags::CAUSTIC), self.kernel, scratch, c)
-            }
+        match (&self.caustic, &self.global) {
+            (Some(v), _) => self.estimate(v, p, n, kd, PhotonFilter::ALL, scratch, c),
+            (None, Some(g)) if self.global_has_caustic_paths => self.estimate(g, p, n, kd, PhotonFilter::ALL.with_flags(flags::CAUSTIC, flags::CAUSTIC), scratch, c),
             _ => Vec3::ZERO,
         }
     }
@@ -33,10 +53,8 @@ impl PhotonLookup<'_> {
     /// the part that shadow rays and [`Self::caustic`] do not already give: photons that
     /// came straight from a light and specular-path (L S+ D) photons are left out.
     pub fn global(&self, p: Vec3, n: Vec3, kd: Vec3, first_hit: bool, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+        let Some(g) = &self.global else { return Vec3::ZERO };
         let filter = if first_hit { PhotonFilter::ALL.with_flags(flags::DIRECT | flags::CAUSTIC, 0) } else { PhotonFilter::ALL };
-        match (self.maps.and_then(|m| m.global.as_ref()), self.gather) {
-            (Some(t), Some(g)) => radiance_estimate(t.as_ref(), g.0.as_ref(), p, n, kd, filter, self.kernel, scratch, c),
-            _ => Vec3::ZERO,
-        }
+        self.estimate(g, p, n, kd, filter, scratch, c)
     }
 }

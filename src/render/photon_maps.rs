@@ -14,6 +14,17 @@ use std::sync::Arc;
 /// A photon-gathering method (the `gather` slot's variants implement it).
 pub trait Gatherer: Send + Sync {
     fn gather<'s>(&self, tree: &dyn PhotonTree, q: Vec3, filter: &PhotonFilter, scratch: &'s mut GatherScratch, stats: &mut QueryStats) -> Gathered<'s>;
+    /// This gatherer with its automatic radii (parameters given as 0) fixed for a map of
+    /// `density` photons per unit area.
+    fn resolved(&self, density: f64) -> Arc<dyn Gatherer>;
+}
+
+/// The radius of a disc holding `k` photons at `density` photons per unit area; automatic
+/// search limits are a multiple of it, so they scale with the scene and the photon count
+/// (a fixed default in scene units is either too small or, when a filter rejects most
+/// photons, makes a query visit the whole map).
+pub fn k_radius(k: usize, density: f64) -> f32 {
+    if density > 0.0 { ((k.max(1) as f64 / (std::f64::consts::PI * density)).sqrt() as f32).max(f32::MIN_POSITIVE) } else { f32::MAX }
 }
 
 /// The gather method of this run.
@@ -32,6 +43,11 @@ pub struct PhotonMaps {
     /// Number of photons emitted for each map (the estimate's powers already include 1/N).
     pub global_emitted: u64,
     pub caustic_emitted: u64,
+    /// Photons per unit of scene surface area, per map (for automatic gather radii).
+    pub global_density: f64,
+    pub caustic_density: f64,
+    /// Does the global map hold specular-path (L S+ D) photons?
+    pub global_has_caustic_paths: bool,
 }
 
 /// Smoothing kernel of the density estimate.
@@ -131,6 +147,10 @@ pub fn build_photon_maps(world: &mut World) {
         mem += t.memory_bytes() as u64;
         Some(t)
     };
+    let area = world.resource::<crate::ecs::SceneRes>().0.features.surface_area.max(1e-30);
+    maps.global_density = ng as f64 / area;
+    maps.caustic_density = nc as f64 / area;
+    maps.global_has_caustic_paths = global.iter().any(|p| p.flags() & flags::CAUSTIC != 0);
     maps.global = build(global, "global");
     maps.caustic = build(caustic, "caustic");
     let (gm, cm) = (maps.global.as_ref().map_or(0, |t| t.memory_bytes()), maps.caustic.as_ref().map_or(0, |t| t.memory_bytes()));

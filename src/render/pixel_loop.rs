@@ -64,10 +64,15 @@ where
                 };
                 let l = f(&PixelSample { pixel: **pixel, ray, hit: h, sample: s }, &mut rng, c);
                 // A non-finite sample would poison the pixel: it is dropped (and counted).
-                if l.is_finite() {
-                    sum += l;
-                } else {
+                // Signed estimates (antiphotons) may come out negative: they are clamped to
+                // 0 here, at the very end of the sample, and counted.
+                if !l.is_finite() {
                     c.nonfinite_samples += 1;
+                } else if l.min_element() < 0.0 {
+                    c.clamped_estimates += 1;
+                    sum += l.max(Vec3::ZERO);
+                } else {
+                    sum += l;
                 }
             }
             radiance.0 = sum / spp as f32;

@@ -17,6 +17,8 @@ pub struct SceneFeatures {
     /// Some non-emissive surface has a diffuse lobe (photons can be stored).
     pub has_diffuse: bool,
     pub has_textures: bool,
+    /// Total area of all surfaces (for photon densities).
+    pub surface_area: f64,
 }
 
 pub struct Scene {
@@ -70,6 +72,7 @@ impl Scene {
             has_specular: used(&|m| m.reflective.max_element() > 0.0),
             has_diffuse: used(&|m| m.emitted.max_element() <= 0.0 && albedo_nonzero(&m.diffuse, &desc.textures)),
             has_textures: used(&|m| matches!(m.diffuse, Albedo::Texture(_))),
+            surface_area: bvh.prims().iter().map(|p| crate::geometry::shapes::area(&p.shape) as f64).filter(|a| a.is_finite()).sum(),
         };
         let exponents = materials.iter().map(|m| phong_exponent(m.roughness)).collect();
         Scene {

@@ -14,13 +14,14 @@ use crate::photon_map::{GatherScratch, Gathered, PhotonFilter, PhotonTree, Query
 pub struct Params {
     /// Photons wanted (seed: 50).
     pub k: usize,
-    /// Search radius limit, scene units.
+    /// Search radius limit, scene units; 0 = automatic: 4× the radius of a disc holding
+    /// `k` photons at the map's mean density.
     pub max_radius: f32,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { k: 50, max_radius: 1.0 }
+        Params { k: 50, max_radius: 0.0 }
     }
 }
 
@@ -79,6 +80,13 @@ mod tests {
 impl crate::render::photon_maps::Gatherer for Params {
     fn gather<'s>(&self, tree: &dyn PhotonTree, q: Vec3, filter: &PhotonFilter, scratch: &'s mut GatherScratch, stats: &mut QueryStats) -> Gathered<'s> {
         gather(tree, q, filter, self, scratch, stats)
+    }
+    fn resolved(&self, density: f64) -> std::sync::Arc<dyn crate::render::photon_maps::Gatherer> {
+        let mut p = self.clone();
+        if !(p.max_radius > 0.0) {
+            p.max_radius = 4.0 * crate::render::photon_maps::k_radius(p.k, density);
+        }
+        std::sync::Arc::new(p)
     }
 }
 

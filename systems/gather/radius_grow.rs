@@ -16,16 +16,16 @@ use crate::photon_map::{GatherScratch, Gathered, Neighbor, PhotonFilter, PhotonT
 pub struct Params {
     /// Photons wanted (seed: 50).
     pub k: usize,
-    /// Initial search radius, scene units. A radius of 0 jumps straight to `max_radius`
-    /// when growing.
+    /// Initial search radius, scene units; 0 = automatic: half the radius of a disc
+    /// holding `k` photons at the map's mean density.
     pub radius: f32,
-    /// The radius never grows past this.
+    /// The radius never grows past this; 0 = automatic: 4× that disc's radius.
     pub max_radius: f32,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { k: 50, radius: 0.05, max_radius: 1.0 }
+        Params { k: 50, radius: 0.0, max_radius: 0.0 }
     }
 }
 
@@ -113,6 +113,17 @@ mod tests {
 impl crate::render::photon_maps::Gatherer for Params {
     fn gather<'s>(&self, tree: &dyn PhotonTree, q: Vec3, filter: &PhotonFilter, scratch: &'s mut GatherScratch, stats: &mut QueryStats) -> Gathered<'s> {
         gather(tree, q, filter, self, scratch, stats)
+    }
+    fn resolved(&self, density: f64) -> std::sync::Arc<dyn crate::render::photon_maps::Gatherer> {
+        let mut p = self.clone();
+        let rk = crate::render::photon_maps::k_radius(p.k, density);
+        if !(p.max_radius > 0.0) {
+            p.max_radius = 4.0 * rk;
+        }
+        if !(p.radius > 0.0) {
+            p.radius = (0.5 * rk).min(p.max_radius);
+        }
+        std::sync::Arc::new(p)
     }
 }
 

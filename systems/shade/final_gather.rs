@@ -55,9 +55,7 @@ fn shade(
     gather: Option<Res<GatherRes>>,
     mut counters: ResMut<Counters>,
 ) {
-    let global_has_direct =
-        maps.as_ref().and_then(|m| m.global.as_ref()).is_some_and(|t| t.photons().iter().any(|p| p.flags() & crate::render::photon_maps::flags::DIRECT != 0));
-    let lookup = PhotonLookup { maps: maps.as_deref(), gather: gather.as_deref(), kernel: params.kernel, global_has_direct };
+    let lookup = PhotonLookup::new(maps.as_deref(), gather.as_deref(), params.kernel);
     let scene = &scene.0;
     let pb = progress_bar(settings.progress, settings.height as u64, "shade");
     let c = shade_pixels(q, scene, &settings, params.spp, pb.as_ref(), |s, rng, c| {

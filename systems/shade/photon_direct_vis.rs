@@ -72,7 +72,7 @@ fn shade(
     gather: Option<Res<GatherRes>>,
     mut counters: ResMut<Counters>,
 ) {
-    let lookup = PhotonLookup { maps: maps.as_deref(), gather: gather.as_deref(), kernel: params.kernel, global_has_direct: false };
+    let lookup = PhotonLookup::new(maps.as_deref(), gather.as_deref(), params.kernel);
     run(q, &scene.0, &settings, &params, &lookup, &mut counters);
 }
 

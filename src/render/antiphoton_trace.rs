@@ -1,0 +1,104 @@
+//! Visibility-free photon casting with antiphotons (after Dachsbacher et al. 2007,
+//! "Implicit Visibility and Antiradiance for Interactive Global Illumination"; the seed
+//! paper's §3.5, planned and never built).
+//!
+//! A light ray is intersected with every surface it crosses (the BVH's `all_hits`: every
+//! leaf the ray reaches is tested on its own, with no closest-hit pruning). Every diffuse
+//! surface crossed receives a photon of +Φ, and every one but the first also an antiphoton
+//! of −Φ, so light that "went through" an occluder cancels exactly, and each surface's
+//! deposits are independent of the others. The first hit is found by sorting the hits of
+//! this one ray (no global visibility query). Paths continue from the first hit only (the
+//! other continuations would cancel exactly and are not traced).
+use super::photon_trace::{emit, Emission, Landing};
+use crate::ecs::RayCounters;
+use crate::geometry::{offset_ray_origin, Hit, Ray, TraversalStats};
+use crate::sampling::{cosine_hemisphere, Frame, Rng};
+use crate::scene::Scene;
+use glam::Vec3;
+
+/// A deposit: a landing and whether it is an antiphoton (negative power).
+pub type Deposit = (Landing, bool);
+
+/// Traces one photon path, depositing photons and antiphotons through `store`.
+pub fn trace_antiphoton(scene: &Scene, emission: Emission, store_direct: bool, max_bounces: u32, hits: &mut Vec<Hit>, rng: &mut Rng, c: &mut RayCounters, store: &mut impl FnMut(Deposit)) {
+    let Emission { mut ray, mut power, light } = emission;
+    let mut specular_path = true;
+    for bounce in 0..=max_bounces {
+        let mut st = TraversalStats::default();
+        scene.bvh.all_hits(&ray, f32::INFINITY, &mut st, hits);
+        c.secondary_rays += 1;
+        c.bvh_nodes_visited += st.nodes_visited;
+        c.prim_tests += st.prim_tests;
+        let Some(first) = hits.first().copied() else { return };
+        let keep = bounce > 0 || store_direct;
+        if keep {
+            for (i, h) in hits.iter().enumerate() {
+                if !scene.bsdf(h).has_diffuse() {
+                    continue;
+                }
+                let landing = Landing { position: h.p, direction: ray.d, power, normal: h.ng, bounce: bounce.min(255) as u8, light, specular_path };
+                store((landing, false));
+                if i > 0 {
+                    store((Landing { power: -power, ..landing }, true));
+                }
+            }
+        }
+        if bounce == max_bounces {
+            return;
+        }
+        // Continue from the first hit with the same Russian roulette as standard casting.
+        let h = first;
+        let bsdf = scene.bsdf(&h);
+        let pd = bsdf.kd.element_sum() / 3.0;
+        let ps = bsdf.ks.element_sum() / 3.0;
+        let total = pd + ps;
+        let (pd, ps) = if total > 1.0 { (pd / total, ps / total) } else { (pd, ps) };
+        let u = rng.f32();
+        let scattered = if u < pd {
+            specular_path = false;
+            let wi = Frame::from_normal(h.ng).to_world(cosine_hemisphere(rng.vec2())).normalize_or(h.ng);
+            Some((wi, bsdf.kd / pd))
+        } else if u < pd + ps {
+            let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
+            spec.sample(-ray.d, h.ng, 0.5, rng.vec2()).map(|s| (s.wi, s.weight / ps))
+        } else {
+            None
+        };
+        let Some((wi, scale)) = scattered else { return };
+        power *= scale;
+        if !(power.max_element() > 0.0) || !power.is_finite() {
+            return;
+        }
+        ray = Ray::new(offset_ray_origin(h.p, h.ng), wi);
+    }
+}
+
+/// Casts `n` photons with antiphotons in parallel (photon `i` has its own random stream;
+/// deposits come back in photon order, independent of the thread count).
+pub fn cast_antiphoton_pass(scene: &Scene, seed: u64, n: u64, store_direct: bool, max_bounces: u32) -> (Vec<Deposit>, RayCounters) {
+    use rayon::prelude::*;
+    const CHUNK: u64 = 8192;
+    let parts: Vec<(Vec<Deposit>, RayCounters)> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|ci| {
+            let _span = tracing::info_span!("antiphoton_chunk", chunk = ci).entered();
+            let (mut out, mut c, mut hits) = (Vec::with_capacity(CHUNK as usize * 3), RayCounters::default(), Vec::with_capacity(16));
+            for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
+                // The same streams as standard casting's global pass, so the two variants
+                // emit the very same light rays.
+                let mut rng = Rng::new(seed, crate::sampling::StreamKey::Photon { map: 0, pass: 0, index: i });
+                if let Some(e) = emit(scene, n, &mut rng) {
+                    trace_antiphoton(scene, e, store_direct, max_bounces, &mut hits, &mut rng, &mut c, &mut |d| out.push(d));
+                }
+            }
+            (out, c)
+        })
+        .collect();
+    let mut all = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+    let mut counters = RayCounters::default();
+    for (v, c) in parts {
+        all.extend(v);
+        counters += c;
+    }
+    (all, counters)
+}

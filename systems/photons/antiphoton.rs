@@ -1,0 +1,85 @@
+//! `antiphoton`: visibility-free photon casting with negative photons (Dachsbacher et al.
+//! 2007's antiradiance applied to photon maps; the seed's §3.5 idea). Every surface a light
+//! ray crosses gets +Φ, every one after the first also −Φ; see
+//! `crate::render::antiphoton_trace`. Antiphotons are `Photon` entities with negative
+//! power and the `ShadowPhoton` marker (an antiphoton is a shadow photon with power).
+//! The caustic map, if any, is cast the standard way (its paths need the first hit only).
+use bevy_ecs::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::standard;
+use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Photon, PlanContext, RunSettings, SceneRes, ShadowPhoton, Stage, StageErrors, StageSystem};
+use crate::render::antiphoton_trace::{cast_antiphoton_pass, Deposit};
+use crate::render::photon_trace::{cast_pass, PassKind};
+
+#[derive(Clone, Debug, Serialize, Deserialize, Resource)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Light rays for the global map (each may deposit several photons and antiphotons).
+    pub count: u64,
+    /// Photons for the caustic map (standard casting; 0 = none).
+    pub caustic_count: u64,
+    pub max_bounces: u32,
+    pub store_direct: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        let s = standard::Params::default();
+        Params { count: s.count, caustic_count: s.caustic_count, max_bounces: s.max_bounces, store_direct: s.store_direct }
+    }
+}
+
+impl StageSystem for Params {
+    fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
+        standard::Params { count: self.count, caustic_count: self.caustic_count, max_bounces: self.max_bounces, store_direct: self.store_direct }.skip_reason(ctx)
+    }
+    fn install(&self, world: &mut World, schedule: &mut Schedule) {
+        let mut p = self.clone();
+        if !world.resource::<SceneRes>().0.features.has_specular {
+            p.caustic_count = 0;
+        }
+        world.insert_resource(p);
+        schedule.add_systems(cast_antiphotons.in_set(Stage::Photons));
+    }
+}
+
+pub fn cast_antiphotons(world: &mut World) {
+    let scene = world.resource::<SceneRes>().0.clone();
+    let settings = world.resource::<RunSettings>().clone();
+    let p = world.resource::<Params>().clone();
+    // Up to ~3 deposits per stored standard photon (a ray crossing two surfaces).
+    let estimate = ((3 * p.count + p.caustic_count) as f64 * 2.5 * standard::BYTES_PER_STORED_PHOTON as f64) as u64;
+    if estimate > settings.memory_budget_bytes {
+        world.resource_mut::<StageErrors>().0.push(format!(
+            "{} antiphoton light rays would need about {:.1} MiB, over the memory budget of {:.1} MiB",
+            p.count,
+            estimate as f64 / 1048576.0,
+            settings.memory_budget_bytes as f64 / 1048576.0
+        ));
+        return;
+    }
+    let (deposits, cg) = cast_antiphoton_pass(&scene, settings.seed, p.count, p.store_direct, p.max_bounces);
+    let (caustic, cc) = if p.caustic_count > 0 { cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces) } else { (Vec::new(), Default::default()) };
+    let comp = |d: &Deposit| Photon { position: d.0.position, direction: d.0.direction, power: d.0.power, normal: d.0.normal, bounce: d.0.bounce };
+    let anti = deposits.iter().filter(|d| d.1).count();
+    // Bundles by marker set (each its own archetype), in photon order within each.
+    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce == 0 && !d.1).map(|d| (comp(d), Global, Direct, LightId(d.0.light))).collect::<Vec<_>>());
+    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce == 0 && d.1).map(|d| (comp(d), Global, Direct, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>());
+    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && !d.0.specular_path && !d.1).map(|d| (comp(d), Global, LightId(d.0.light))).collect::<Vec<_>>());
+    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && !d.0.specular_path && d.1).map(|d| (comp(d), Global, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>());
+    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && d.0.specular_path && !d.1).map(|d| (comp(d), Global, CausticPath, LightId(d.0.light))).collect::<Vec<_>>());
+    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && d.0.specular_path && d.1).map(|d| (comp(d), Global, CausticPath, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>());
+    let comp_l = |l: &crate::render::photon_trace::Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
+    world.spawn_batch(caustic.iter().map(|l| (comp_l(l), Caustic, LightId(l.light))).collect::<Vec<_>>());
+    let mut counters = world.resource_mut::<Counters>();
+    counters.add("photons_emitted_global", p.count);
+    counters.add("photons_emitted_caustic", p.caustic_count);
+    counters.add("photons_stored_global", (deposits.len() - anti) as u64);
+    counters.add("antiphotons_stored", anti as u64);
+    counters.add("photons_stored_caustic", caustic.len() as u64);
+    counters.add("photon_rays", cg.secondary_rays + cc.secondary_rays);
+    counters.add("bvh_nodes_visited", cg.bvh_nodes_visited + cc.bvh_nodes_visited);
+    let entity_bytes = std::mem::size_of::<Photon>() + std::mem::size_of::<LightId>() + std::mem::size_of::<Entity>();
+    world.resource_mut::<MemoryUsage>().set("photon_entities", ((deposits.len() + caustic.len()) * entity_bytes) as u64);
+}
