@@ -6,3 +6,5 @@ pub mod photon_tree;
 pub mod photons;
 pub mod registry;
 pub mod shade;
+pub mod shadow_photons;
+pub mod shadow_test;

@@ -8,6 +8,18 @@ crate::define_stages! {
         standard => photons::standard::Params,
         off => crate::ecs::Off,
     },
+    /// Shadow photons along the global pass's light rays (Jensen & Christensen 1995).
+    shadow_photons: ShadowPhotonsVariant in ShadowPhotons = all_hits {
+        recursive => shadow_photons::recursive::Params,
+        all_hits => shadow_photons::all_hits::Params,
+        off => crate::ecs::Off,
+    },
+    /// Shadow-photon classification of shading points, per light, before shadow rays.
+    shadow_test: ShadowTestVariant in Shade = off {
+        full => shadow_test::full::Params,
+        no_direct => shadow_test::no_direct::Params,
+        off => crate::ecs::Off,
+    },
     /// The kd-tree each photon map is stored in for shading.
     photon_tree: PhotonTreeVariant in PhotonTree = median {
         midpoint => photon_tree::midpoint::Params,

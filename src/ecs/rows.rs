@@ -21,6 +21,10 @@ pub struct RayCounters {
     pub clamped_estimates: u64,
     /// Camera samples whose radiance came out NaN or infinite and were dropped.
     pub nonfinite_samples: u64,
+    /// Shadow-photon classes of (shading point, light) pairs (`shadow_test`).
+    pub points_lit_by_photons: u64,
+    pub points_shadowed_by_photons: u64,
+    pub points_in_penumbra: u64,
 }
 
 impl Add for RayCounters {
@@ -37,6 +41,9 @@ impl Add for RayCounters {
             photons_tested: self.photons_tested + o.photons_tested,
             clamped_estimates: self.clamped_estimates + o.clamped_estimates,
             nonfinite_samples: self.nonfinite_samples + o.nonfinite_samples,
+            points_lit_by_photons: self.points_lit_by_photons + o.points_lit_by_photons,
+            points_shadowed_by_photons: self.points_shadowed_by_photons + o.points_shadowed_by_photons,
+            points_in_penumbra: self.points_in_penumbra + o.points_in_penumbra,
         }
     }
 }
@@ -61,6 +68,9 @@ impl RayCounters {
             ("photons_tested", self.photons_tested),
             ("clamped_estimates", self.clamped_estimates),
             ("nonfinite_samples", self.nonfinite_samples),
+            ("points_lit_by_photons", self.points_lit_by_photons),
+            ("points_shadowed_by_photons", self.points_shadowed_by_photons),
+            ("points_in_penumbra", self.points_in_penumbra),
         ] {
             if v > 0 || name == "camera_rays" || name == "shadow_rays" {
                 c.add(name, v);

@@ -1,6 +1,10 @@
-//! Direct illumination from the area lights by next-event estimation (shadow rays).
+//! Direct illumination from the area lights by next-event estimation (shadow rays),
+//! optionally guided by shadow photons (see [`super::shadow_classify`]).
 use crate::ecs::RayCounters;
 use crate::geometry::{Ray, offset_ray_origin};
+use super::shadow_classify::{LightClass, LightClasses, MAX_CLASSIFIED_LIGHTS, ShadowClassifier};
+use crate::geometry::triangle::{WatertightRay, intersect_triangle};
+use crate::material::light::LightTriangle;
 use crate::material::{Bsdf, LightSample};
 use crate::sampling::{Rng, power_heuristic};
 use crate::scene::Scene;
@@ -65,9 +69,33 @@ pub fn light_contribution(bsdf: &Bsdf, lp: &LightPath, ls: &LightSample) -> Vec3
 /// wall meeting the Cornell box's light wall); the cosine samples cover it. Both kinds of
 /// ray count as shadow rays. Mirror and glossy lobes are followed by the shading variant.
 pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+    direct_light_tested(scene, p, n, bsdf, samples, &ShadowClassifier::off(), rng, c)
+}
+
+/// [`direct_light`] with a shadow-photon test (Jensen & Christensen 1995; seed §3.2)
+/// consulted per light before any ray is cast. A light classified *lit* is added with its
+/// samples taken as visible (no shadow ray), a *shadowed* one contributes nothing, and
+/// the *penumbra* gets the usual shadow rays. The random numbers drawn are the same in
+/// every case, so a correctly classified point gets exactly the value the test-free
+/// estimator would give it.
+///
+/// The cosine (BSDF) half of the MIS estimator also traces rays to find the lights: each
+/// one is first intersected with the emitters alone (a handful of triangles, no BVH). If
+/// the emitter it would reach belongs to a lit light, that emitter is taken as visible;
+/// to a shadowed light, the sample is dropped; otherwise the ray is traced as before. When
+/// every light is classified (no penumbra), a direction that reaches no emitter needs no
+/// ray either; with some penumbra it is traced as in the baseline, so the shadow-ray
+/// counts of `off` stay the seed's.
+#[allow(clippy::too_many_arguments)]
+pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, shadow: &ShadowClassifier, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
     if !bsdf.has_diffuse() || scene.lights.is_empty() || samples == 0 {
         return Vec3::ZERO;
     }
+    let mut classes: LightClasses = [LightClass::Penumbra; MAX_CLASSIFIED_LIGHTS];
+    shadow.classify(p, n, c, &mut classes);
+    let class_of = |id: u16| classes.get(id as usize).copied().unwrap_or(LightClass::Penumbra);
+    let num_lights = scene.lights.num_lights;
+    let any_penumbra = num_lights > MAX_CLASSIFIED_LIGHTS || classes[..num_lights.min(MAX_CLASSIFIED_LIGHTS)].contains(&LightClass::Penumbra);
     let mut sum = Vec3::ZERO;
     let frame = crate::sampling::Frame::from_normal(n);
     let side = (samples as f32).sqrt().ceil() as u32;
@@ -77,7 +105,12 @@ pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, 
         let u_sel = ((i as f32 + rng.f32()) / samples as f32).min(0.999_999_94);
         if let Some(ls) = scene.lights.sample(u_sel, rng.vec2()) {
             if let Some(lp) = light_path(p, n, &ls) {
-                if visible(scene, p, n, &ls, c) {
+                let unblocked = match class_of(ls.light_id) {
+                    LightClass::Lit => true,
+                    LightClass::Shadowed => false,
+                    LightClass::Penumbra => visible(scene, p, n, &ls, c),
+                };
+                if unblocked {
                     let pdf_light = ls.pdf_area * lp.dist * lp.dist / lp.cos_light;
                     let pdf_cos = lp.cos_surface * FRAC_1_PI;
                     sum += light_contribution(bsdf, &lp, &ls) * power_heuristic(pdf_light, pdf_cos);
@@ -91,7 +124,24 @@ pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, 
             continue;
         }
         let wi = frame.to_world(local).normalize_or(n);
-        let ray = Ray::new(offset_ray_origin(p, n), wi);
+        let o = offset_ray_origin(p, n);
+        if !shadow.is_off() {
+            match nearest_emitter(scene, o, wi) {
+                Some((tri, t)) => match class_of(tri.light_id) {
+                    LightClass::Lit => {
+                        let cos_l = tri.n.dot(-wi).max(1e-12);
+                        let pdf_light = scene.lights.pdf_area_of_prim(tri.prim) * t * t / cos_l;
+                        sum += bsdf.kd * tri.le * power_heuristic(local.z * FRAC_1_PI, pdf_light);
+                        continue;
+                    }
+                    LightClass::Shadowed => continue,
+                    LightClass::Penumbra => {}
+                },
+                None if !any_penumbra => continue,
+                None => {}
+            }
+        }
+        let ray = Ray::new(o, wi);
         c.shadow_rays += 1;
         let mut st = Default::default();
         let hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
@@ -109,6 +159,24 @@ pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, 
         }
     }
     sum / samples as f32
+}
+
+/// The nearest emitting triangle (front side) along `o + t·d`, ignoring every other
+/// surface: where a cosine sample would reach a light if nothing were in the way. Lights
+/// are few triangles, so this is a short loop and no BVH traversal.
+fn nearest_emitter(scene: &Scene, o: Vec3, d: Vec3) -> Option<(&LightTriangle, f32)> {
+    let wt = WatertightRay::new(o, d);
+    let mut best: Option<(&LightTriangle, f32)> = None;
+    for tri in &scene.lights.tris {
+        if tri.n.dot(d) >= 0.0 {
+            continue; // one-sided emitters: seen from behind they emit nothing
+        }
+        let t_max = best.map_or(f32::INFINITY, |b| b.1);
+        if let Some(h) = intersect_triangle(&[tri.p0, tri.p0 + tri.e1, tri.p0 + tri.e2], true, &wt, t_max) {
+            best = Some((tri, h.t));
+        }
+    }
+    best
 }
 
 /// One light sample weighted by the power heuristic against BSDF sampling of the

@@ -5,6 +5,9 @@ pub mod photon_lookup;
 pub mod photon_maps;
 pub mod photon_trace;
 pub mod pixel_loop;
+pub mod shadow_classify;
+pub mod shadow_rays_image;
 
 pub use direct_light::{direct_light, direct_light_mis};
+pub use direct_light::direct_light_tested;
 pub use pixel_loop::{PixelSample, camera_sample, shade_pixels};

@@ -29,6 +29,11 @@ pub struct TreeBuilder(pub Arc<dyn Fn(Vec<MapPhoton>) -> Box<dyn PhotonTree> + S
 pub struct PhotonMaps {
     pub global: Option<Arc<dyn PhotonTree>>,
     pub caustic: Option<Arc<dyn PhotonTree>>,
+    /// Shadow photons, plus the direct photons when the `full` shadow test counts them
+    /// (Jensen & Christensen 1995). `None` when none were stored.
+    pub shadow: Option<Arc<dyn PhotonTree>>,
+    /// The shadow-photon stage ran (so an empty `shadow` map means "nothing occludes").
+    pub shadow_built: bool,
     /// Number of photons emitted for each map (the estimate's powers already include 1/N).
     pub global_emitted: u64,
     pub caustic_emitted: u64,
@@ -120,6 +125,8 @@ pub fn build_photon_maps(world: &mut World) {
     let global = collect::<Global>(world, 0);
     let caustic = collect::<Caustic>(world, flags::CAUSTIC);
     let (ng, nc) = (global.len(), caustic.len());
+    let shadow = collect_shadow_map(world);
+    let ns = shadow.as_ref().map_or(0, |v| v.len());
     let mut maps = world.remove_resource::<PhotonMaps>().unwrap_or_default();
     let mut mem = 0u64;
     let mut build = |v: Vec<MapPhoton>, name: &str| -> Option<Arc<dyn PhotonTree>> {
@@ -133,7 +140,12 @@ pub fn build_photon_maps(world: &mut World) {
     };
     maps.global = build(global, "global");
     maps.caustic = build(caustic, "caustic");
+    if let Some(shadow) = shadow {
+        maps.shadow = build(shadow, "shadow");
+        maps.shadow_built = true;
+    }
     let (gm, cm) = (maps.global.as_ref().map_or(0, |t| t.memory_bytes()), maps.caustic.as_ref().map_or(0, |t| t.memory_bytes()));
+    let sm = maps.shadow_built.then(|| maps.shadow.as_ref().map_or(0, |t| t.memory_bytes()));
     world.insert_resource(maps);
     let mut q = world.query_filtered::<Entity, With<Photon>>();
     let ents: Vec<Entity> = q.iter(world).collect();
@@ -144,13 +156,32 @@ pub fn build_photon_maps(world: &mut World) {
     memory.set("photon_map_global", gm as u64);
     memory.set("photon_map_caustic", cm as u64);
     memory.set("photon_maps", mem);
+    if let Some(t) = sm {
+        memory.set("photon_map_shadow", t as u64);
+    }
     let mut counters = world.resource_mut::<Counters>();
     counters.add("tree_photons_global", ng as u64);
     counters.add("tree_photons_caustic", nc as u64);
+    if ns > 0 {
+        counters.add("tree_photons_shadow", ns as u64);
+    }
+}
+
+/// The shadow-photon map's photons, if the shadow-photon stage ran: shadow photons, and
+/// the direct photons (of the global map or stored for the test alone) when the `full`
+/// test counts them.
+fn collect_shadow_map(world: &mut World) -> Option<Vec<MapPhoton>> {
+    world.get_resource::<crate::render::shadow_classify::ShadowPhotonsCast>()?;
+    let with_direct = world.get_resource::<crate::render::shadow_classify::ShadowTest>().is_some_and(|t| t.needs_direct_photons());
+    Some(if with_direct { collect_where::<Or<(With<ShadowPhoton>, With<Direct>)>>(world, 0) } else { collect_where::<With<ShadowPhoton>>(world, 0) })
 }
 
 fn collect<M: Component>(world: &mut World, extra: u8) -> Vec<MapPhoton> {
-    let mut q = world.query_filtered::<(&Photon, Option<&LightId>, Has<Direct>, Has<ShadowPhoton>), With<M>>();
+    collect_where::<With<M>>(world, extra)
+}
+
+fn collect_where<F: bevy_ecs::query::QueryFilter>(world: &mut World, extra: u8) -> Vec<MapPhoton> {
+    let mut q = world.query_filtered::<(&Photon, Option<&LightId>, Has<Direct>, Has<ShadowPhoton>), F>();
     q.iter(world)
         .map(|(p, l, direct, shadow)| {
             let mut f = extra;

@@ -12,7 +12,9 @@ use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
 use crate::photon_map::GatherScratch;
 use crate::render::photon_lookup::PhotonLookup;
 use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
-use crate::render::{direct_light, shade_pixels};
+use crate::render::shadow_classify::ShadowClassifier;
+use crate::render::shadow_rays_image::ShadowShading;
+use crate::render::{direct_light_tested, shade_pixels};
 use crate::sampling::{Frame, Rng, cosine_hemisphere};
 use crate::scene::Scene;
 
@@ -46,25 +48,35 @@ impl StageSystem for Params {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn shade(
-    q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    mut q: Query<(&Pixel, &Hit, &mut Radiance)>,
     scene: Res<SceneRes>,
     settings: Res<RunSettings>,
     params: Res<Params>,
     maps: Option<Res<PhotonMaps>>,
     gather: Option<Res<GatherRes>>,
     mut counters: ResMut<Counters>,
+    mut shadow: ShadowShading,
 ) {
     let global_has_direct =
         maps.as_ref().and_then(|m| m.global.as_ref()).is_some_and(|t| t.photons().iter().any(|p| p.flags() & crate::render::photon_maps::flags::DIRECT != 0));
     let lookup = PhotonLookup { maps: maps.as_deref(), gather: gather.as_deref(), kernel: params.kernel, global_has_direct };
     let scene = &scene.0;
+    let classifier = shadow.classifier(maps.as_deref(), gather.as_deref(), scene.lights.num_lights);
+    let marks = shadow.marks(&settings);
     let pb = progress_bar(settings.progress, settings.height as u64, "shade");
-    let c = shade_pixels(q, scene, &settings, params.spp, pb.as_ref(), |s, rng, c| {
+    let c = shade_pixels(q.reborrow(), scene, &settings, params.spp, pb.as_ref(), |s, rng, c| {
         thread_local!(static SCRATCH: std::cell::RefCell<GatherScratch> = std::cell::RefCell::new(GatherScratch::new()));
-        SCRATCH.with(|sc| radiance(scene, &params, &lookup, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c))
+        let before = c.shadow_rays;
+        let l = SCRATCH.with(|sc| radiance(scene, &params, &lookup, &classifier, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c));
+        if let Some(m) = marks.as_ref() {
+            m.mark(s.pixel, c.shadow_rays > before);
+        }
+        l
     });
     c.record(&mut counters);
+    shadow.finish(marks, q.iter().map(|(p, _, r)| (p, r)));
 }
 
 fn trace(scene: &Scene, ray: &Ray, c: &mut RayCounters) -> Option<crate::geometry::Hit> {
@@ -80,7 +92,16 @@ fn trace(scene: &Scene, ray: &Ray, c: &mut RayCounters) -> Option<crate::geometr
 /// `gather_specular_depth` mirror bounces first). Emission is not counted: the direct
 /// light of the gathering point was already computed with shadow rays.
 #[allow(clippy::too_many_arguments)]
-fn gathered(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray, rng: &mut Rng, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+fn gathered(
+    scene: &Scene,
+    params: &Params,
+    lookup: &PhotonLookup,
+    shadow: &ShadowClassifier,
+    mut ray: Ray,
+    rng: &mut Rng,
+    scratch: &mut GatherScratch,
+    c: &mut RayCounters,
+) -> Vec3 {
     let mut beta = Vec3::ONE;
     let mut l = Vec3::ZERO;
     for depth in 0..=params.gather_specular_depth {
@@ -90,7 +111,7 @@ fn gathered(scene: &Scene, params: &Params, lookup: &PhotonLookup, mut ray: Ray,
             l += beta * lookup.global(h.p, h.ng, bsdf.kd, true, scratch, c);
             l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
             if !lookup.global_has_direct {
-                l += beta * direct_light(scene, h.p, h.ng, &bsdf, 1, rng, c);
+                l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, 1, shadow, rng, c);
             }
         }
         if !bsdf.has_specular() || depth == params.gather_specular_depth {
@@ -112,6 +133,7 @@ pub fn radiance(
     scene: &Scene,
     params: &Params,
     lookup: &PhotonLookup,
+    shadow: &ShadowClassifier,
     mut ray: Ray,
     mut hit: Option<crate::geometry::Hit>,
     rng: &mut Rng,
@@ -128,7 +150,7 @@ pub fn radiance(
         l += beta * scene.emitted(&h);
         let bsdf = scene.bsdf(&h);
         if bsdf.has_diffuse() {
-            l += beta * direct_light(scene, h.p, h.ng, &bsdf, params.shadow_samples, rng, c);
+            l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
             l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
             if params.gather_rays > 0 {
                 // Cosine-distributed gather rays: f·cos/pdf = kd for each, so the
@@ -144,7 +166,7 @@ pub fn radiance(
                     let rows = n.div_ceil(side) as f32;
                     let u = glam::Vec2::new((sx + rng.f32()) / side as f32, (sy + rng.f32()) / rows);
                     let wi = frame.to_world(cosine_hemisphere(u)).normalize_or(h.ng);
-                    sum += gathered(scene, params, lookup, Ray::new(o, wi), rng, scratch, c);
+                    sum += gathered(scene, params, lookup, shadow, Ray::new(o, wi), rng, scratch, c);
                 }
                 l += beta * bsdf.kd * sum / n as f32;
             } else {

@@ -12,7 +12,9 @@ use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
 use crate::photon_map::GatherScratch;
 use crate::render::photon_lookup::PhotonLookup;
 use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
-use crate::render::{direct_light, shade_pixels};
+use crate::render::shadow_classify::ShadowClassifier;
+use crate::render::shadow_rays_image::{PixelMarks, ShadowShading};
+use crate::render::{direct_light_tested, shade_pixels};
 use crate::sampling::Rng;
 use crate::scene::Scene;
 
@@ -42,24 +44,44 @@ impl StageSystem for Params {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn shade(
-    q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    mut q: Query<(&Pixel, &Hit, &mut Radiance)>,
     scene: Res<SceneRes>,
     settings: Res<RunSettings>,
     params: Res<Params>,
     maps: Option<Res<PhotonMaps>>,
     gather: Option<Res<GatherRes>>,
     mut counters: ResMut<Counters>,
+    mut shadow: ShadowShading,
 ) {
     let lookup = PhotonLookup { maps: maps.as_deref(), gather: gather.as_deref(), kernel: params.kernel, global_has_direct: false };
-    run(q, &scene.0, &settings, &params, &lookup, &mut counters);
+    let classifier = shadow.classifier(maps.as_deref(), gather.as_deref(), scene.0.lights.num_lights);
+    let marks = shadow.marks(&settings);
+    run(q.reborrow(), &scene.0, &settings, &params, &lookup, &classifier, marks.as_ref(), &mut counters);
+    shadow.finish(marks, q.iter().map(|(p, _, r)| (p, r)));
 }
 
-fn run(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: &Scene, settings: &RunSettings, params: &Params, lookup: &PhotonLookup, counters: &mut Counters) {
+#[allow(clippy::too_many_arguments)]
+fn run(
+    q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    scene: &Scene,
+    settings: &RunSettings,
+    params: &Params,
+    lookup: &PhotonLookup,
+    shadow: &ShadowClassifier,
+    marks: Option<&PixelMarks>,
+    counters: &mut Counters,
+) {
     let pb = progress_bar(settings.progress, settings.height as u64, "shade");
     let c = shade_pixels(q, scene, settings, params.spp, pb.as_ref(), |s, rng, c| {
         thread_local!(static SCRATCH: std::cell::RefCell<GatherScratch> = std::cell::RefCell::new(GatherScratch::new()));
-        SCRATCH.with(|sc| radiance(scene, params, lookup, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c))
+        let before = c.shadow_rays;
+        let l = SCRATCH.with(|sc| radiance(scene, params, lookup, shadow, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c));
+        if let Some(m) = marks {
+            m.mark(s.pixel, c.shadow_rays > before);
+        }
+        l
     });
     c.record(counters);
 }
@@ -69,6 +91,7 @@ pub fn radiance(
     scene: &Scene,
     params: &Params,
     lookup: &PhotonLookup,
+    shadow: &ShadowClassifier,
     mut ray: Ray,
     mut hit: Option<crate::geometry::Hit>,
     rng: &mut Rng,
@@ -85,7 +108,7 @@ pub fn radiance(
         l += beta * scene.emitted(&h);
         let bsdf = scene.bsdf(&h);
         if bsdf.has_diffuse() {
-            l += beta * direct_light(scene, h.p, h.ng, &bsdf, params.shadow_samples, rng, c);
+            l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
             l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
             l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
         }

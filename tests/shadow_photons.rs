@@ -1,0 +1,159 @@
+//! Shadow photons (Jensen & Christensen 1995; seed §3.2): spawning, per-light
+//! classification, the shadow rays saved and the error kept. Small images, few photons.
+mod common;
+
+use common::{experiment, render, repo};
+use photonlab::ecs::{Hit, Pixel, RunSettings};
+use photonlab::film::read_exr;
+use photonlab::metrics::compare;
+use photonlab::render::photon_maps::{GatherRes, PhotonMaps};
+use photonlab::render::shadow_classify::{LightClass, MAX_CLASSIFIED_LIGHTS, ShadowClassifier, ShadowTest};
+use photonlab::run::{load_scene, plan};
+use photonlab::systems::shadow_photons::{self, all_hits, recursive};
+
+/// Photon mapping with shadow rays at the first diffuse hit, `test` choosing the shadow
+/// test (`off`, `full`, `no_direct()`), everything else fixed.
+fn stages(test: &str, count: u32) -> String {
+    format!(
+        "photons: standard(count: {count}, caustic_count: 0, store_direct: false), gather: knn(k: 50, max_radius: 1.0), \
+         shade: photon_direct_vis(spp: 2, shadow_samples: 4), shadow_photons: all_hits(), shadow_test: {test}"
+    )
+}
+
+fn counter(o: &photonlab::run::RunOutcome, name: &str) -> u64 {
+    o.report.counters.get(name).copied().unwrap_or(0)
+}
+
+#[test]
+fn no_occluder_is_never_shadowed_and_casts_almost_no_shadow_rays() {
+    // The bare Cornell box: one-sided walls facing in, the light is the front wall. No
+    // light ray crosses a second surface, so there is nothing to cast a shadow.
+    let scene = "../scenes/cornell_box.obj";
+    let off = render(&experiment(scene, 32, 32, &stages("off()", 20_000), ""));
+    let full = render(&experiment(scene, 32, 32, &stages("full()", 20_000), ""));
+    assert_eq!(counter(&full, "shadow_photons_stored"), 0);
+    assert!(counter(&full, "shadow_test_direct_photons_stored") > 10_000);
+    assert_eq!(counter(&full, "points_shadowed_by_photons"), 0, "{:?}", full.report.counters);
+    let lit = counter(&full, "points_lit_by_photons");
+    let pen = counter(&full, "points_in_penumbra");
+    assert!(lit > 50 * pen.max(1), "lit {lit}, penumbra {pen}");
+    let (rays_full, rays_off) = (counter(&full, "shadow_rays"), counter(&off, "shadow_rays"));
+    assert!(rays_off > 10_000 && rays_full * 100 <= rays_off, "full {rays_full} vs off {rays_off}");
+    // Lit points take their samples as visible: the image is the same where nothing occludes.
+    let m = compare(&full.film, &off.film).unwrap();
+    assert!(m.relmse < 1e-6, "{m:?}");
+}
+
+#[test]
+fn full_and_no_direct_keep_the_error_of_off() {
+    let scene = "../scenes/cornell_box_reflective_sphere.obj";
+    let reference = read_exr(&repo().join("refs/cornell_box_reflective_sphere_ref.exr")).unwrap();
+    let run = |test: &str| {
+        let o = render(&experiment(scene, 48, 48, &stages(test, 40_000), ""));
+        let e = compare(&o.film, &reference).unwrap().relmse;
+        (o, e)
+    };
+    let (off, e_off) = run("off()");
+    let (full, e_full) = run("full()");
+    let (nd, e_nd) = run("no_direct(threshold: 0.25)");
+    let (r_off, r_full, r_nd) = (counter(&off, "shadow_rays"), counter(&full, "shadow_rays"), counter(&nd, "shadow_rays"));
+    eprintln!("relMSE off {e_off:.5} full {e_full:.5} no_direct {e_nd:.5}; shadow rays {r_off} {r_full} {r_nd}");
+    assert!(e_full <= e_off * 1.01, "full {e_full} vs off {e_off}");
+    assert!(e_nd <= e_off * 1.01, "no_direct {e_nd} vs off {e_off}");
+    assert!(r_full * 2 < r_off && r_nd < r_off, "{r_off} {r_full} {r_nd}");
+    assert!(counter(&full, "points_shadowed_by_photons") > 0, "the sphere's shadow is found");
+    assert_eq!(counter(&nd, "points_shadowed_by_photons"), 0, "no_direct never claims a full shadow");
+}
+
+#[test]
+fn recursive_and_all_hits_store_the_same_shadow_photons() {
+    let exp = experiment("../scenes/reflective_ring.obj", 16, 16, &stages("full()", 1), "");
+    let (scene, _) = load_scene(&exp).unwrap();
+    let n = 20_000;
+    let (a, ca) = shadow_photons::cast(&scene, 7, n, true, &recursive::Params {});
+    let (b, cb) = shadow_photons::cast(&scene, 7, n, true, &all_hits::Params {});
+    let shadows = |v: &[shadow_photons::Stored]| v.iter().filter(|s| !s.direct).map(|s| (s.photon.position, s.light)).collect::<Vec<_>>();
+    let (sa, sb) = (shadows(&a), shadows(&b));
+    assert!(sa.len() > 500, "the ring shadows the floor: {} shadow photons", sa.len());
+    assert_eq!(sa.len(), sb.len());
+    assert_eq!(a.iter().filter(|s| s.direct).count(), b.iter().filter(|s| s.direct).count());
+    // Same multiset of positions: match each recursive photon with an unused all-hits one
+    // within tolerance (both lists are in photon order, so the match is found nearby).
+    let mut used = vec![false; sb.len()];
+    for (i, (p, l)) in sa.iter().enumerate() {
+        let lo = i.saturating_sub(64);
+        let hi = (i + 64).min(sb.len());
+        let j = (lo..hi).chain(0..sb.len()).find(|&j| !used[j] && sb[j].1 == *l && sb[j].0.distance(*p) < 1e-3);
+        let Some(j) = j else { panic!("recursive shadow photon {i} at {p} has no all_hits twin") };
+        used[j] = true;
+    }
+    // One traversal per light ray against one per surface crossed (plus the miss).
+    assert_eq!(cb.secondary_rays, n);
+    assert!(ca.secondary_rays > cb.secondary_rays + sa.len() as u64, "{} vs {}", ca.secondary_rays, cb.secondary_rays);
+    assert!(ca.bvh_nodes_visited > cb.bvh_nodes_visited, "{} vs {}", ca.bvh_nodes_visited, cb.bvh_nodes_visited);
+
+    // The pipeline reports the same stored count and fewer traversals with all_hits.
+    let o_rec = render(&experiment("../scenes/reflective_ring.obj", 16, 16, &stages("full()", 20_000).replace("all_hits()", "recursive()"), ""));
+    let o_all = render(&experiment("../scenes/reflective_ring.obj", 16, 16, &stages("full()", 20_000), ""));
+    assert_eq!(counter(&o_rec, "shadow_photons_stored"), counter(&o_all, "shadow_photons_stored"));
+    assert!(counter(&o_all, "shadow_photon_bvh_traversals") < counter(&o_rec, "shadow_photon_bvh_traversals"));
+    assert!(compare(&o_rec.film, &o_all.film).unwrap().relmse < 1e-4);
+}
+
+#[test]
+fn two_lights_save_shadow_rays_per_light() {
+    let scene_path = "../scenes/two_lights.obj";
+    let (w, h) = (40, 40);
+    let exp_full = experiment(scene_path, w, h, &stages("full()", 40_000), "");
+    let off = render(&experiment(scene_path, w, h, &stages("off()", 40_000), ""));
+    let full = render(&exp_full);
+    let (r_off, r_full) = (counter(&off, "shadow_rays"), counter(&full, "shadow_rays"));
+
+    // Classify every camera hit again with the run's maps and count the points a test
+    // over all lights together (the seed's) would have to shade with shadow rays: every
+    // point that is not lit by all lights nor shadowed from all.
+    let (scene, _) = load_scene(&exp_full).unwrap();
+    let settings = RunSettings { width: w, height: h, seed: 1, threads: 2, memory_budget_bytes: 1 << 30, progress: false };
+    let mut p = plan(&exp_full, scene.clone(), settings);
+    p.run().unwrap();
+    let world = &mut p.world;
+    let hits: Vec<photonlab::geometry::Hit> = world.query::<(&Pixel, &Hit)>().iter(world).filter_map(|(_, h)| h.hit).collect();
+    let maps = world.resource::<PhotonMaps>();
+    let gather = world.resource::<GatherRes>();
+    let test = world.resource::<ShadowTest>();
+    let classifier = ShadowClassifier::new(Some(test), Some(maps), Some(gather), scene.lights.num_lights);
+    assert_eq!(scene.lights.num_lights, 2);
+    let (mut points, mut joint_penumbra, mut mixed) = (0u32, 0u32, 0u32);
+    let mut c = Default::default();
+    for h in &hits {
+        if !scene.bsdf(h).has_diffuse() {
+            continue;
+        }
+        let mut classes = [LightClass::Penumbra; MAX_CLASSIFIED_LIGHTS];
+        classifier.classify(h.p, h.ng, &mut c, &mut classes);
+        points += 1;
+        let (a, b) = (classes[0], classes[1]);
+        if !(a == LightClass::Lit && b == LightClass::Lit) && !(a == LightClass::Shadowed && b == LightClass::Shadowed) {
+            joint_penumbra += 1;
+        }
+        if a != b && (a == LightClass::Lit || b == LightClass::Lit) {
+            mixed += 1;
+        }
+    }
+    eprintln!("points {points}, joint penumbra {joint_penumbra}, lit by one light only {mixed}; shadow rays full {r_full} off {r_off}");
+    assert!(mixed * 20 > points, "the sphere's two shadows are lit by the other light: {mixed} of {points}");
+    // Per-light classification casts fewer rays than even a perfect joint test would.
+    assert!((r_full as f64) < r_off as f64 * joint_penumbra as f64 / points as f64, "{r_full} vs {r_off} × {joint_penumbra}/{points}");
+    let classified = counter(&full, "points_lit_by_photons") + counter(&full, "points_shadowed_by_photons") + counter(&full, "points_in_penumbra");
+    assert_eq!(classified % 2, 0, "two classes per shading point");
+    assert!(counter(&full, "points_shadowed_by_photons") > 0);
+}
+
+#[test]
+fn shadow_rays_picture_marks_the_penumbra_only() {
+    let o = render(&experiment("../scenes/cornell_box_reflective_sphere.obj", 32, 32, &stages("full()", 20_000), "output: (trace: false, debug: [\"shadow_rays\"])"));
+    let (name, img) = o.debug_images.iter().find(|(n, _)| n == "shadow_rays").expect("the shadow_rays picture");
+    assert_eq!((name.as_str(), img.width, img.height), ("shadow_rays", 32, 32));
+    let blue = img.pixels.iter().filter(|p| p.z > 0.6 && p.z > p.x + 0.3).count();
+    assert!(blue > 0 && blue < img.pixels.len() / 2, "{blue} blue pixels of {}", img.pixels.len());
+}
