@@ -1,5 +1,6 @@
 //! The swappable algorithm systems, one folder per stage and one file per variant.
 //! `registry.rs` names them for experiments.
+pub mod cache;
 pub mod camera_hits;
 pub mod gather;
 pub mod photon_tree;

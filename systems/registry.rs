@@ -8,6 +8,13 @@ crate::define_stages! {
         standard => photons::standard::Params,
         off => crate::ecs::Off,
     },
+    /// Merging photons of the global map, or precomputed radiance photons (issue 5).
+    cache: CacheVariant in Cache = off {
+        off => crate::ecs::Off,
+        merge_sum => cache::merge_sum::Params,
+        merge_average => cache::merge_average::Params,
+        radiance_photons => cache::radiance_photons::Params,
+    },
     /// The kd-tree each photon map is stored in for shading.
     photon_tree: PhotonTreeVariant in PhotonTree = median {
         midpoint => photon_tree::midpoint::Params,

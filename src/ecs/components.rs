@@ -58,3 +58,20 @@ pub struct ShadowPhoton;
 /// The light source a photon came from.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LightId(pub u16);
+
+/// A precomputed radiance photon (Christensen 1999, "Faster Photon Map Global
+/// Illumination", §2): the irradiance at a photon position, estimated once from the
+/// global map, so a final-gather ray that lands nearby reads one entry instead of
+/// gathering k photons. The albedo is applied at lookup, so textured surfaces keep
+/// their texture detail.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct CacheEntry {
+    pub position: Vec3,
+    /// Unit normal of the surface (the photon's, facing the light it came from).
+    pub normal: Vec3,
+    /// Irradiance E (W/m² per channel) from every global-map photon, direct ones included.
+    pub irradiance: Vec3,
+    /// Irradiance from the indirect photons only (for shaders that compute direct light
+    /// with shadow rays at the point they look the cache up).
+    pub irradiance_indirect: Vec3,
+}

@@ -32,6 +32,8 @@ pub struct PhotonMaps {
     /// Number of photons emitted for each map (the estimate's powers already include 1/N).
     pub global_emitted: u64,
     pub caustic_emitted: u64,
+    /// Precomputed radiance photons (the cache slot's `radiance_photons`), if made.
+    pub radiance: Option<Arc<super::radiance_cache::RadianceCache>>,
 }
 
 /// Smoothing kernel of the density estimate.
@@ -180,4 +182,6 @@ pub fn photon_consumer_skip_reason(ctx: &crate::ecs::PlanContext) -> Option<Stri
 pub fn install_tree_builder(world: &mut World, schedule: &mut Schedule, builder: TreeBuilder) {
     world.insert_resource(builder);
     schedule.add_systems(build_photon_maps.in_set(crate::ecs::Stage::PhotonTree));
+    // Radiance photons need the global tree; the system does nothing unless asked for.
+    schedule.add_systems(super::radiance_cache::build_radiance_cache.after(build_photon_maps).in_set(crate::ecs::Stage::PhotonTree));
 }

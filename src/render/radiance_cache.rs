@@ -1,0 +1,208 @@
+//! Precomputed radiance photons (Christensen 1999, "Faster Photon Map Global
+//! Illumination", JGT 4(3)).
+//!
+//! A final gather reads the global map wherever each gather ray lands: with N gather
+//! rays per pixel that is N full k-nearest density estimates per pixel, most of them on
+//! nearly the same few points of a wall. Christensen estimates the irradiance once, at a
+//! fraction of the photon positions (his §2: "every fourth photon" is typical; here a
+//! parameter), stores it with the photon's normal, and answers a gather-ray lookup with
+//! the *nearest* precomputed point whose normal agrees (his §3): one k = 1 query in a
+//! tree of N/8 points instead of a k = 50 query in a tree of N photons. The estimate is
+//! piecewise constant over the Voronoi cells of the entries, which a final gather
+//! averages away (the cells are seen only through many gather rays).
+//!
+//! The entries keep irradiance, not radiance: the diffuse albedo is applied at lookup
+//! (L = ρ/π · E), so a textured floor keeps its texture at the gather hit.
+//!
+//! Flow: the cache stage's `radiance_photons` variant picks the entries' positions
+//! (spawning [`CacheEntry`] entities); [`build_radiance_cache`] runs in the photon-tree
+//! stage right after the global tree exists, estimates each entry's irradiance with the
+//! run's gather, builds compact trees over them with the run's tree builder (a
+//! [`MapPhoton`] whose `power` holds the irradiance) and puts the result in
+//! [`PhotonMaps::radiance`], which [`PhotonLookup::global`](super::photon_lookup::PhotonLookup::global) consults first.
+use super::photon_maps::{GatherRes, Kernel, PhotonMaps, TreeBuilder, flags, radiance_estimate};
+use crate::ecs::{CacheEntry, Counters, MemoryUsage, Notes, RayCounters};
+use crate::photon_map::{KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::f32::consts::{FRAC_1_PI, PI};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// What the `radiance_photons` variant asks the photon-tree stage to precompute.
+#[derive(Resource, Clone, Debug)]
+pub struct RadianceCacheRequest {
+    /// Density-estimation kernel of the precomputed irradiance.
+    pub kernel: Kernel,
+    /// Largest distance from a lookup to its entry; farther lookups fall back to the
+    /// full density estimate.
+    pub lookup_radius: f32,
+    /// Minimum cosine between the lookup normal and the entry's normal.
+    pub min_cos: f32,
+}
+
+/// The precomputed entries, ready for shading.
+pub struct RadianceCache {
+    /// Entries whose irradiance counts every global photon (direct ones included).
+    pub all: Arc<dyn PhotonTree>,
+    /// Entries whose irradiance counts indirect photons only; `None` when the global map
+    /// holds no direct photons (then it would equal `all`).
+    pub indirect: Option<Arc<dyn PhotonTree>>,
+    pub max_r2: f32,
+    pub min_cos: f32,
+}
+
+impl RadianceCache {
+    /// Bytes of the entry trees (entries + nodes).
+    pub fn memory_bytes(&self) -> usize {
+        self.all.memory_bytes() + self.indirect.as_ref().map_or(0, |t| t.memory_bytes())
+    }
+
+    /// Entries per tree.
+    pub fn len(&self) -> usize {
+        self.all.photons().len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Reflected diffuse radiance ρ/π · E at `p` (normal `n`, facing the viewer) from the
+    /// nearest entry with a compatible normal (Christensen 1999, §3); `None` when no
+    /// entry lies within the lookup radius (the caller then estimates in full).
+    /// `with_direct = false` reads the indirect-only irradiance.
+    pub fn radiance(&self, p: Vec3, n: Vec3, kd: Vec3, with_direct: bool, heap: &mut KnnHeap, c: &mut RayCounters) -> Option<Vec3> {
+        if kd.max_element() <= 0.0 {
+            return Some(Vec3::ZERO);
+        }
+        let tree = if with_direct { &self.all } else { self.indirect.as_ref().unwrap_or(&self.all) };
+        let filter = PhotonFilter::ALL.with_normal(n, self.min_cos);
+        let mut st = QueryStats::default();
+        tree.knn(p, 1, self.max_r2, &filter, heap, &mut st);
+        c.gather_queries += 1;
+        c.tree_nodes_visited += st.nodes_visited;
+        c.photons_tested += st.photons_tested;
+        let nb = heap.as_slice().first()?;
+        let e = tree.photons().get(nb.index as usize)?.power();
+        Some(kd * FRAC_1_PI * e)
+    }
+}
+
+/// Irradiance E = Σ Φ w / (c π r²) at `p` from the global map (the density estimate of
+/// Jensen 2001, Eq. 7.6, without the BRDF): `radiance_estimate` with ρ = π.
+fn irradiance(tree: &dyn PhotonTree, res: &GatherRes, p: Vec3, n: Vec3, base: PhotonFilter, kernel: Kernel, c: &mut RayCounters) -> Vec3 {
+    thread_local!(static SCRATCH: std::cell::RefCell<crate::photon_map::GatherScratch> = Default::default());
+    SCRATCH.with(|s| radiance_estimate(tree, res.0.as_ref(), p, n, Vec3::splat(PI), base, kernel, &mut s.borrow_mut(), c))
+}
+
+/// The photon-tree stage's second system (after `build_photon_maps`): turns the
+/// [`CacheEntry`] positions the cache stage chose into a [`RadianceCache`]. Does nothing
+/// unless the `radiance_photons` variant asked for it.
+pub fn build_radiance_cache(world: &mut World) {
+    let Some(req) = world.get_resource::<RadianceCacheRequest>().cloned() else { return };
+    let t0 = Instant::now();
+    let mut q = world.query::<(Entity, &CacheEntry)>();
+    let (ents, mut entries): (Vec<Entity>, Vec<CacheEntry>) = q.iter(world).map(|(e, c)| (e, *c)).unzip();
+    for e in ents {
+        world.despawn(e);
+    }
+    let global = world.get_resource::<PhotonMaps>().and_then(|m| m.global.clone());
+    let gather = world.get_resource::<GatherRes>().cloned();
+    let builder = world.get_resource::<TreeBuilder>().cloned();
+    let (Some(global), Some(gather), Some(builder)) = (global, gather, builder) else {
+        world.resource_mut::<Notes>().0.push("radiance_photons: no global map or no gather method, so no radiance photons were made".into());
+        return;
+    };
+    let has_direct = global.photons().iter().any(|p| p.has(flags::DIRECT));
+    let indirect_only = PhotonFilter::ALL.with_flags(flags::DIRECT, 0);
+    let kernel = req.kernel;
+    let counts = {
+        let _span = tracing::info_span!("radiance_photons", entries = entries.len()).entered();
+        entries
+            .par_iter_mut()
+            .with_min_len(256)
+            .map(|e| {
+                let mut c = RayCounters::default();
+                e.irradiance = irradiance(global.as_ref(), &gather, e.position, e.normal, PhotonFilter::ALL, kernel, &mut c);
+                e.irradiance_indirect =
+                    if has_direct { irradiance(global.as_ref(), &gather, e.position, e.normal, indirect_only, kernel, &mut c) } else { e.irradiance };
+                c
+            })
+            .reduce(RayCounters::default, |a, b| a + b)
+    };
+    let to_photons = |f: fn(&CacheEntry) -> Vec3| -> Vec<MapPhoton> {
+        entries.iter().filter(|e| f(e).is_finite()).map(|e| MapPhoton::new(e.position, -e.normal, e.normal, f(e), 0, 0, 0)).collect()
+    };
+    let all: Arc<dyn PhotonTree> = Arc::from((builder.0)(to_photons(|e| e.irradiance)));
+    let indirect: Option<Arc<dyn PhotonTree>> = has_direct.then(|| Arc::from((builder.0)(to_photons(|e| e.irradiance_indirect))));
+    let cache = RadianceCache { all, indirect, max_r2: req.lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
+    let (n, bytes) = (cache.len() as u64, cache.memory_bytes() as u64);
+    if let Some(mut maps) = world.get_resource_mut::<PhotonMaps>() {
+        maps.radiance = Some(Arc::new(cache));
+    }
+    world.resource_mut::<MemoryUsage>().set("radiance_cache", bytes);
+    let mut counters = world.resource_mut::<Counters>();
+    counters.add("cache_entries", n);
+    counters.add("cache_gather_queries", counts.gather_queries);
+    counters.add("cache_tree_nodes_visited", counts.tree_nodes_visited);
+    counters.add("cache_photons_tested", counts.photons_tested);
+    counters.add("cache_precompute_us", t0.elapsed().as_micros() as u64);
+    world.resource_mut::<Notes>().0.push(format!(
+        "radiance_photons: {n} entries precomputed in {:.3} s (timed inside the photon_tree stage, also as counter cache_precompute_us)",
+        t0.elapsed().as_secs_f64()
+    ));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::systems::gather::knn;
+    use crate::systems::photon_tree::median;
+
+    /// Photons of equal power spread uniformly over the unit square (z = 0, normal +z):
+    /// the irradiance is total power / area everywhere inside.
+    fn uniform_square(n: usize, power: f32) -> Vec<MapPhoton> {
+        let mut rng = crate::sampling::Rng::new(3, crate::sampling::StreamKey::Other { purpose: 77, index: 0 });
+        (0..n).map(|_| MapPhoton::new(Vec3::new(rng.f32(), rng.f32(), 0.0), -Vec3::Z, Vec3::Z, Vec3::splat(power), 0, 0, 1)).collect()
+    }
+
+    #[test]
+    fn nearest_entry_returns_albedo_times_irradiance_and_respects_normals() {
+        // Two entries on a floor and one on a wall right beside the query.
+        let e = [
+            MapPhoton::new(Vec3::new(0.5, 0.5, 0.0), -Vec3::Z, Vec3::Z, Vec3::new(2.0, 4.0, 6.0), 0, 0, 0),
+            MapPhoton::new(Vec3::new(0.9, 0.5, 0.0), -Vec3::Z, Vec3::Z, Vec3::new(9.0, 9.0, 9.0), 0, 0, 0),
+            MapPhoton::new(Vec3::new(0.52, 0.5, 0.0), -Vec3::X, Vec3::X, Vec3::new(100.0, 100.0, 100.0), 0, 0, 0),
+        ];
+        let tree: Arc<dyn PhotonTree> = Arc::new(median::build(e.to_vec(), &Default::default()));
+        let cache = RadianceCache { all: tree, indirect: None, max_r2: 0.2 * 0.2, min_cos: 0.7 };
+        let (mut heap, mut c) = (KnnHeap::new(), RayCounters::default());
+        let kd = Vec3::new(0.5, 0.25, 1.0);
+        let l = cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::Z, kd, true, &mut heap, &mut c).unwrap();
+        assert!((l - kd * FRAC_1_PI * Vec3::new(2.0, 4.0, 6.0)).abs().max_element() < 1e-6, "{l}");
+        assert_eq!(c.gather_queries, 1);
+        assert!(c.photons_tested >= 1);
+        // Nothing within the lookup radius: the caller must estimate in full.
+        assert!(cache.radiance(Vec3::new(0.5, 0.0, 2.0), Vec3::Z, kd, true, &mut heap, &mut c).is_none());
+        // Only the wall entry faces +x.
+        let w = cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, false, &mut heap, &mut c).unwrap();
+        assert!((w - Vec3::splat(100.0 * FRAC_1_PI)).abs().max_element() < 1e-4, "{w}");
+    }
+
+    #[test]
+    fn precomputed_irradiance_matches_the_analytic_value() {
+        let (n, power) = (40_000, 1e-3);
+        let tree = median::build(uniform_square(n, power), &Default::default());
+        let res = GatherRes(Arc::new(knn::Params { k: 100, max_radius: 0.2 }));
+        let want = n as f32 * power; // W over 1 m²
+        let mut c = RayCounters::default();
+        for p in [Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.3, 0.7, 0.0), Vec3::new(0.6, 0.25, 0.0)] {
+            let e = irradiance(&tree, &res, p, Vec3::Z, PhotonFilter::ALL, Kernel::Box, &mut c);
+            for ch in 0..3 {
+                assert!((e[ch] - want).abs() < 0.15 * want, "E = {e} want {want}");
+            }
+        }
+        assert_eq!(c.gather_queries, 3);
+    }
+}

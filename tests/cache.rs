@@ -1,0 +1,110 @@
+//! The cache stage on the seed's Cornell box: merging keeps every wall's photon power,
+//! radiance photons keep the final-gather error and cut the gather work.
+mod common;
+use common::*;
+use photonlab::ecs::{MemoryUsage, RunSettings};
+use photonlab::metrics::compare;
+use photonlab::render::photon_maps::PhotonMaps;
+use photonlab::run::{load_scene, plan};
+use std::collections::BTreeMap;
+
+const PHOTONS: &str = "photons: standard(count: 40000, caustic_count: 10000)";
+
+/// Runs the pipeline of `stages` and returns the global map's photons (position,
+/// normal, power) and the memory report.
+fn global_map(stages: &str) -> (Vec<([f32; 3], [f32; 3], [f64; 3])>, MemoryUsage, BTreeMap<String, u64>) {
+    let exp = experiment(&seed_scene("cornell_box_diffuse_sphere.obj"), 8, 8, stages, "");
+    let (scene, _) = load_scene(&exp).unwrap();
+    let settings = RunSettings { width: 8, height: 8, seed: 1, threads: 2, memory_budget_bytes: 1 << 30, progress: false };
+    let mut p = plan(&exp, scene, settings);
+    rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| p.run()).unwrap();
+    let maps = p.world.resource::<PhotonMaps>();
+    let tree = maps.global.as_ref().expect("a global map");
+    let photons = tree
+        .photons()
+        .iter()
+        .map(|ph| (ph.pos, ph.normal().to_array(), ph.power().as_dvec3().to_array()))
+        .collect();
+    (photons, p.world.resource::<MemoryUsage>().clone(), p.world.resource::<photonlab::ecs::Counters>().0.clone())
+}
+
+/// Which wall of the box (axis and side) a photon lies on, or `None` for the sphere.
+fn wall(pos: [f32; 3], n: [f32; 3]) -> Option<(usize, bool)> {
+    (0..3).find(|&a| n[a].abs() > 0.99 && pos[a].abs() > 0.999).map(|a| (a, n[a] > 0.0))
+}
+
+fn power_by_wall(ph: &[([f32; 3], [f32; 3], [f64; 3])]) -> BTreeMap<Option<(usize, bool)>, [f64; 3]> {
+    let mut m = BTreeMap::new();
+    for (p, n, pow) in ph {
+        let e = m.entry(wall(*p, *n)).or_insert([0.0; 3]);
+        for c in 0..3 {
+            e[c] += pow[c];
+        }
+    }
+    m
+}
+
+#[test]
+fn merging_conserves_each_walls_power_and_shrinks_the_map() {
+    let (base, base_mem, _) = global_map(&format!("{PHOTONS}, shade: photon_direct_vis(spp: 1)"));
+    let want = power_by_wall(&base);
+    assert_eq!(want.len(), 6, "five walls and the sphere hold photons: {:?}", want.keys());
+    for variant in ["merge_sum(radius: 0.05, min_neighbors: 4)", "merge_average(radius: 0.05, min_neighbors: 4)"] {
+        let (merged, mem, counters) = global_map(&format!("{PHOTONS}, cache: {variant}, shade: photon_direct_vis(spp: 1)"));
+        let got = power_by_wall(&merged);
+        assert_eq!(got.keys().collect::<Vec<_>>(), want.keys().collect::<Vec<_>>());
+        for (k, w) in &want {
+            for c in 0..3 {
+                // f32 storage of the summed powers: a few ulps per photon.
+                assert!((got[k][c] - w[c]).abs() <= 1e-5 * w[c], "{variant}: wall {k:?} channel {c}: {} vs {}", got[k][c], w[c]);
+            }
+        }
+        let n_merged = counters["photons_merged"];
+        assert!(n_merged > base.len() as u64 / 10, "{variant}: only {n_merged} of {} merged", base.len());
+        assert_eq!(base.len() as u64 - n_merged, merged.len() as u64, "{variant}: every photon is kept or merged");
+        assert!(counters["cache_entries"] + n_merged <= base.len() as u64);
+        assert!(mem.0["photon_map_global"] < base_mem.0["photon_map_global"], "{variant}: the map must shrink");
+        assert!(mem.0["merge_grid"] > 0);
+    }
+}
+
+#[test]
+fn radiance_photons_keep_the_final_gather_error_and_cut_gather_work() {
+    let reference = reference("cornell_box_diffuse_sphere");
+    let shade = "shade: final_gather(spp: 2, gather_rays: 16, shadow_samples: 2)";
+    let run = |cache: &str| render(&experiment(&seed_scene("cornell_box_diffuse_sphere.obj"), 32, 32, &format!("{PHOTONS}, {cache}, {shade}"), ""));
+    let off = run("cache: off");
+    let rp = run("cache: radiance_photons(fraction: 0.125)");
+    let (e_off, e_rp) = (compare(&off.film, &reference).unwrap().relmse, compare(&rp.film, &reference).unwrap().relmse);
+    assert!(e_rp <= e_off * 1.05, "relMSE with radiance photons {e_rp} vs off {e_off}");
+    let (c_off, c_rp) = (&off.report.counters, &rp.report.counters);
+    let entries = c_rp["cache_entries"];
+    let stored = c_rp["tree_photons_global"];
+    assert_eq!(entries, stored / 8, "an eighth of {stored} global photons");
+    assert_eq!(c_off.get("cache_entries"), None);
+    // Shading work: one k = 1 lookup per gather hit instead of a k = 50 gather.
+    for key in ["tree_nodes_visited", "photons_tested"] {
+        let (a, b) = (c_off[key], c_rp[key]);
+        assert!(b * 4 < a, "{key}: {b} with radiance photons vs {a} without");
+        // Even counting the precomputation, the whole run gathers less.
+        let pre = c_rp[&format!("cache_{key}")];
+        assert!(b + pre < a, "{key}: {b} + {pre} precomputation vs {a}");
+    }
+    assert!(rp.report.memory_bytes["radiance_cache"] > 0);
+    assert_eq!(rp.film.count_nan_inf(), (0, 0));
+}
+
+#[test]
+fn cache_variants_do_not_depend_on_the_thread_count() {
+    for cache in ["merge_sum(radius: 0.05, min_neighbors: 4)", "merge_average(radius: 0.05, min_neighbors: 4)", "radiance_photons()"] {
+        let stages = format!("photons: standard(count: 10000, caustic_count: 2000), cache: {cache}, shade: final_gather(spp: 1, gather_rays: 4)");
+        let mut a = experiment(&seed_scene("cornell_box_reflective_sphere.obj"), 16, 16, &stages, "");
+        let mut b = a.clone();
+        a.threads = 1;
+        b.threads = 2;
+        let (ra, rb) = (render(&a), render(&b));
+        assert!(ra.film.pixels == rb.film.pixels, "{cache}: images differ between 1 and 2 threads");
+        assert_eq!(ra.report.counters.get("cache_entries"), rb.report.counters.get("cache_entries"));
+        assert!(ra.report.counters["cache_entries"] > 0);
+    }
+}
