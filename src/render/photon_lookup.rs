@@ -17,6 +17,8 @@ pub struct PhotonLookup {
     global: Option<MapView>,
     caustic: Option<MapView>,
     global_has_caustic_paths: bool,
+    /// Precomputed radiance photons (the `cache` slot's `radiance_photons`), if made.
+    radiance: Option<Arc<super::radiance_cache::RadianceCache>>,
     pub kernel: Kernel,
     /// Does the global map hold photons that came straight from a light?
     pub global_has_direct: bool,
@@ -32,7 +34,8 @@ impl PhotonLookup {
         let global = maps.and_then(|m| view(&m.global, m.global_density));
         let caustic = maps.and_then(|m| view(&m.caustic, m.caustic_density));
         let global_has_direct = global.as_ref().is_some_and(|g| g.tree.photons().iter().any(|p| p.flags() & flags::DIRECT != 0));
-        PhotonLookup { global, caustic, global_has_caustic_paths: maps.is_some_and(|m| m.global_has_caustic_paths), kernel, global_has_direct }
+        let radiance = maps.and_then(|m| m.radiance.clone());
+        PhotonLookup { global, caustic, global_has_caustic_paths: maps.is_some_and(|m| m.global_has_caustic_paths), radiance, kernel, global_has_direct }
     }
 
     fn estimate(&self, v: &MapView, p: Vec3, n: Vec3, kd: Vec3, filter: PhotonFilter, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
@@ -53,6 +56,13 @@ impl PhotonLookup {
     /// the part that shadow rays and [`Self::caustic`] do not already give: photons that
     /// came straight from a light and specular-path (L S+ D) photons are left out.
     pub fn global(&self, p: Vec3, n: Vec3, kd: Vec3, first_hit: bool, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+        // Precomputed radiance photons answer with one nearest-entry lookup (Christensen
+        // 1999); where no entry is close enough, the full estimate below runs.
+        if let Some(rc) = self.radiance.as_deref()
+            && let Some(l) = rc.radiance(p, n, kd, !first_hit, &mut scratch.heap, c)
+        {
+            return l;
+        }
         let Some(g) = &self.global else { return Vec3::ZERO };
         let filter = if first_hit { PhotonFilter::ALL.with_flags(flags::DIRECT | flags::CAUSTIC, 0) } else { PhotonFilter::ALL };
         self.estimate(g, p, n, kd, filter, scratch, c)
