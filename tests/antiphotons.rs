@@ -14,10 +14,11 @@ use photonlab::scene::Scene;
 fn antiphotons_cancel_exactly_behind_occluders() {
     let scene = Scene::build(photonlab::scene::load_scene(&repo().join("scenes/cornell_box_diffuse_sphere.obj")).unwrap());
     let (deposits, _) = cast_antiphoton_pass(&scene, 5, 20_000, true, 0);
-    let anti: Vec<_> = deposits.iter().filter(|d| d.1).collect();
+    let anti: Vec<_> = deposits.iter().filter(|d| d.0.power.min_element() < 0.0).collect();
+    assert!(anti.iter().all(|d| d.1), "antiphotons lie behind first hits");
     assert!(!anti.is_empty(), "the sphere occludes part of the box: there must be antiphotons");
     for a in &anti {
-        let partner = deposits.iter().filter(|d| !d.1 && d.0.position == a.0.position && d.0.direction == a.0.direction).count();
+        let partner = deposits.iter().filter(|d| d.0.power.min_element() > 0.0 && d.0.position == a.0.position && d.0.direction == a.0.direction).count();
         assert!(partner >= 1, "an antiphoton without its photon at {:?}", a.0.position);
     }
     // Net power per surface point: group by exact position.

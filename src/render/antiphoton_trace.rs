@@ -16,7 +16,9 @@ use crate::sampling::{cosine_hemisphere, Frame, Rng};
 use crate::scene::Scene;
 use glam::Vec3;
 
-/// A deposit: a landing and whether it is an antiphoton (negative power).
+/// A deposit: a landing (an antiphoton has negative power) and whether it lies behind the
+/// ray's first hit. Both the +Φ and the −Φ deposit behind the first hit are shadow
+/// photons for the shadow test: together they say "this light is blocked here".
 pub type Deposit = (Landing, bool);
 
 /// Traces one photon path, depositing photons and antiphotons through `store`.
@@ -37,7 +39,7 @@ pub fn trace_antiphoton(scene: &Scene, emission: Emission, store_direct: bool, m
                     continue;
                 }
                 let landing = Landing { position: h.p, direction: ray.d, power, normal: h.ng, bounce: bounce.min(255) as u8, light, specular_path };
-                store((landing, false));
+                store((landing, i > 0));
                 if i > 0 {
                     store((Landing { power: -power, ..landing }, true));
                 }

@@ -4,6 +4,8 @@
 //! `crate::render::antiphoton_trace`. Antiphotons are `Photon` entities with negative
 //! power and the `ShadowPhoton` marker (an antiphoton is a shadow photon with power).
 //! The caustic map, if any, is cast the standard way (its paths need the first hit only).
+//! With a `shadow_test` on, the deposits behind first hits serve as its shadow photons,
+//! so no separate shadow-photon pass is needed (the seed's "natural extension").
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -62,7 +64,7 @@ pub fn cast_antiphotons(world: &mut World) {
     let (deposits, cg) = cast_antiphoton_pass(&scene, settings.seed, p.count, p.store_direct, p.max_bounces);
     let (caustic, cc) = if p.caustic_count > 0 { cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces) } else { (Vec::new(), Default::default()) };
     let comp = |d: &Deposit| Photon { position: d.0.position, direction: d.0.direction, power: d.0.power, normal: d.0.normal, bounce: d.0.bounce };
-    let anti = deposits.iter().filter(|d| d.1).count();
+    let anti = deposits.iter().filter(|d| d.0.power.min_element() < 0.0).count();
     // Bundles by marker set (each its own archetype), in photon order within each.
     world.spawn_batch(deposits.iter().filter(|d| d.0.bounce == 0 && !d.1).map(|d| (comp(d), Global, Direct, LightId(d.0.light))).collect::<Vec<_>>());
     world.spawn_batch(deposits.iter().filter(|d| d.0.bounce == 0 && d.1).map(|d| (comp(d), Global, Direct, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>());
@@ -72,6 +74,11 @@ pub fn cast_antiphotons(world: &mut World) {
     world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && d.0.specular_path && d.1).map(|d| (comp(d), Global, CausticPath, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>());
     let comp_l = |l: &crate::render::photon_trace::Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
     world.spawn_batch(caustic.iter().map(|l| (comp_l(l), Caustic, LightId(l.light))).collect::<Vec<_>>());
+    // The deposits behind first hits are shadow photons with power: with a shadow test
+    // on, the photon-tree stage builds the shadow map from them (no shadow-photon pass).
+    if world.get_resource::<crate::render::shadow_classify::ShadowTest>().is_some() {
+        world.insert_resource(crate::render::shadow_classify::ShadowPhotonsCast);
+    }
     let mut counters = world.resource_mut::<Counters>();
     counters.add("photons_emitted_global", p.count);
     counters.add("photons_emitted_caustic", p.caustic_count);

@@ -46,6 +46,9 @@ pub fn skip_reason(ctx: &PlanContext) -> Option<String> {
     if ctx.is_skipped("photons") {
         return Some("no photons are cast (the photons stage is left out)".into());
     }
+    if ctx.variant_of("photons") == Some("antiphoton") {
+        return Some("antiphoton casting already stores shadow photons (the deposits behind first hits)".into());
+    }
     if ctx.variant_of("photons") != Some("standard") {
         return Some("shadow photons follow the `standard` photon pass's light rays".into());
     }

@@ -8,7 +8,8 @@ use crate::ecs::PlanContext;
 
 /// Why a test has nothing to classify with, if it has not.
 pub fn skip_reason(ctx: &PlanContext) -> Option<String> {
-    if ctx.is_skipped("shadow_photons") {
+    // Antiphoton casting stores its own shadow photons (the deposits behind first hits).
+    if ctx.is_skipped("shadow_photons") && !(ctx.variant_of("photons") == Some("antiphoton") && !ctx.is_skipped("photons")) {
         return Some("no shadow photons are cast (the shadow_photons stage is left out): shadow rays everywhere".into());
     }
     shade_reason(ctx)

@@ -13,7 +13,8 @@ pub fn repo() -> PathBuf {
 
 /// An experiment on a scene of the repo, from RON text for `stages` and extra fields.
 pub fn experiment(scene: &str, w: u32, h: u32, stages: &str, extra: &str) -> Experiment {
-    let text = format!("(scene: {scene:?}, resolution: ({w}, {h}), seed: 1, threads: 2, output: (trace: false), stages: ({stages}), {extra})");
+    let output = if extra.contains("output:") { "" } else { "output: (trace: false)," };
+    let text = format!("(scene: {scene:?}, resolution: ({w}, {h}), seed: 1, threads: 2, {output} stages: ({stages}), {extra})");
     Experiment::from_str(&text, &repo().join("tests/inline.ron")).unwrap_or_else(|e| panic!("{e:#}\n{text}"))
 }
 
