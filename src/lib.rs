@@ -16,6 +16,7 @@ pub mod render;
 pub mod run;
 pub mod sampling;
 pub mod scene;
+pub mod sweep;
 pub mod trace;
 
 #[path = "../systems/mod.rs"]

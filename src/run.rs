@@ -214,6 +214,7 @@ pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &RunOutcome) -> Resu
         film::write_png(img, &dir.join(format!("{name}.png")), 0.0)?;
     }
     film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))?;
+    crate::metrics::error_map::write_for_run(dir, &outcome.film, exp.reference.as_deref())?;
     let json = serde_json::to_string_pretty(&outcome.report)?;
     film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))?;
     Ok(())

@@ -66,17 +66,33 @@ pub fn main_with(cli: Cli) -> Result<()> {
             }
             (e, cli.common.clone())
         }
-        Some(Command::Run { experiment, common }) => (Experiment::load(experiment)?, merged(&cli.common, common)),
+        Some(Command::Run { experiment, common, .. }) => (Experiment::load(experiment)?, merged(&cli.common, common)),
         Some(Command::Render { scene, common }) => (render_experiment(scene)?, merged(&cli.common, common)),
         Some(Command::Stages) => {
             print_stages();
             return Ok(());
+        }
+        Some(Command::Reference { scene, seconds, common }) => {
+            return super::sweep_cmds::reference(render_experiment(scene)?, *seconds, &merged(&cli.common, common));
+        }
+        Some(Command::Compare { a, b, out, name, exposure }) => return super::sweep_cmds::compare(a, b, out.as_deref(), name.as_deref(), *exposure),
+        Some(Command::Report { dir }) => return super::sweep_cmds::report(dir),
+        Some(Command::Slurm { experiment, script, common }) => {
+            return super::sweep_cmds::slurm(experiment, script.as_deref(), &merged(&cli.common, common));
         }
     };
     apply_common(&mut exp, &common)?;
     if let Some(r) = &exp.reference {
         if !r.exists() {
             bail!("reference image {} not found", r.display());
+        }
+    }
+    if let Some(Command::Run { experiment, task, resume, .. }) = &cli.command {
+        if exp.sweep.is_some() {
+            return super::sweep_cmds::run_sweep(&exp, experiment, &common, *task, resume.as_deref());
+        }
+        if task.is_some() || resume.is_some() {
+            bail!("--task and --resume are for sweeps, and {} has no `sweep`", experiment.display());
         }
     }
     let tracer = if exp.output.trace { Tracer::init() } else { None };
@@ -91,7 +107,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
 }
 
 /// `render SCENE`: the default stages on a scene file.
-fn render_experiment(scene: &Path) -> Result<Experiment> {
+pub fn render_experiment(scene: &Path) -> Result<Experiment> {
     let name = scene.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned());
     Ok(Experiment {
         name: Some(name),

@@ -1,5 +1,6 @@
 //! The `photonlab` command line.
 pub mod commands;
+pub mod sweep_cmds;
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -26,6 +27,13 @@ pub enum Command {
         experiment: PathBuf,
         #[command(flatten)]
         common: Common,
+        /// Sweeps: run only run I (0-based) into the shared directory OUT/NAME (default
+        /// NAME: the experiment's name), skipping it if it is finished. For job arrays.
+        #[arg(long, value_name = "I")]
+        task: Option<usize>,
+        /// Sweeps: continue the sweep in DIR, skipping runs whose report.json exists.
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
     },
     /// Render one scene file (seed dialect .obj, RON scene or plain OBJ) with the default
     /// stages, overridden by flags.
@@ -37,6 +45,45 @@ pub enum Command {
     },
     /// List the stages and their variants (what --set and experiment files accept).
     Stages,
+    /// Path-trace a reference image (two independent halves give its noise estimate),
+    /// cached by a hash of the scene file and the settings (default in refs/cache/).
+    Reference {
+        /// The scene file.
+        scene: PathBuf,
+        /// Time budget in seconds instead of --spp (equal-time path tracing).
+        #[arg(long, value_name = "S")]
+        seconds: Option<f64>,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Compare two renders (run directories or EXR files): side-by-side PNG, error map of
+    /// A against B, and the metrics.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        /// Directory the comparison directory is created in (default runs/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Name of the comparison directory (refused if it exists).
+        #[arg(long)]
+        name: Option<String>,
+        /// PNG exposure in stops.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
+    },
+    /// (Re)build a sweep's results.csv, table.md, plots and report.html from the finished
+    /// runs in DIR (merging runs that several tasks wrote there).
+    Report { dir: PathBuf },
+    /// Write a Slurm job-array script that runs a sweep, one run per array task.
+    Slurm {
+        /// The sweep experiment file.
+        experiment: PathBuf,
+        /// Where to write the script (default OUT/NAME.sbatch).
+        #[arg(long, value_name = "FILE")]
+        script: Option<PathBuf>,
+        #[command(flatten)]
+        common: Common,
+    },
 }
 
 /// Flags shared by `run` and `render`.

@@ -1,5 +1,6 @@
 //! Error metrics against a reference image, and run counters.
 pub mod error;
+pub mod error_map;
 pub mod report;
 
 pub use error::{ErrorMetrics, compare};

@@ -7,12 +7,12 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::ecs::{Counters, Hit, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, par_rows, progress_bar};
 use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
 use crate::material::Lobe;
-use crate::render::{direct_light_mis, shade_pixels};
+use crate::render::{camera_sample, direct_light_mis, shade_pixels};
 use crate::sampling::{Rng, power_heuristic};
-use crate::scene::Scene;
+use crate::scene::{Camera, Scene};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
@@ -23,11 +23,15 @@ pub struct Params {
     pub max_depth: u32,
     /// Bounces before Russian roulette starts.
     pub rr_depth: u32,
+    /// Equal-time mode: when > 0, `spp` is ignored and the image is rendered in passes
+    /// of one sample per pixel until this many seconds of shading have passed; the
+    /// report's `spp_reached` counter says how many passes fitted (see [`progressive`]).
+    pub seconds: f64,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { spp: 64, max_depth: 256, rr_depth: 4 }
+        Params { spp: 64, max_depth: 256, rr_depth: 4, seconds: 0.0 }
     }
 }
 
@@ -38,11 +42,80 @@ impl StageSystem for Params {
     }
 }
 
-fn shade_path(q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: Res<SceneRes>, settings: Res<RunSettings>, params: Res<Params>, mut counters: ResMut<Counters>) {
+fn shade_path(
+    q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    scene: Res<SceneRes>,
+    settings: Res<RunSettings>,
+    params: Res<Params>,
+    mut counters: ResMut<Counters>,
+    mut notes: ResMut<Notes>,
+) {
     let scene = &scene.0;
+    if params.seconds > 0.0 {
+        let (c, passes, secs) = progressive(q, scene, &settings, &params);
+        c.record(&mut counters);
+        counters.add("spp_reached", passes as u64);
+        notes.0.push(format!("equal-time path tracing: {passes} spp in {secs:.3} s (budget {} s)", params.seconds));
+        return;
+    }
     let pb = progress_bar(settings.progress, settings.height as u64, "shade");
     let c = shade_pixels(q, scene, &settings, params.spp, pb.as_ref(), |s, rng, c| radiance(scene, &params, s.ray, s.hit.copied(), rng, c));
     c.record(&mut counters);
+}
+
+/// Equal-time rendering (as in rustlight's equal-time comparisons): whole-image passes
+/// of one sample per pixel, pass `s` drawing sample `s` of every pixel from the same
+/// per-(pixel, sample) stream as [`shade_pixels`], summed in sample order. N passes
+/// therefore give bit for bit the image of `spp: N`, only the stopping rule differs: a
+/// new pass starts only if the mean pass time still fits in the budget (at least one
+/// pass always runs), so runs overshoot the budget by less than one pass on average.
+/// Returns the counters, the passes made and the seconds they took.
+fn progressive(mut q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: &Scene, settings: &RunSettings, params: &Params) -> (RayCounters, u32, f64) {
+    let mut targets: Vec<(&Pixel, &Hit, Mut<Radiance>)> = q.iter_mut().collect();
+    targets.sort_unstable_by_key(|t| *t.0);
+    // Contiguous accumulators: (pixel, first hit, running sum).
+    let mut acc: Vec<(Pixel, Hit, Vec3)> = targets.iter().map(|(p, h, _)| (**p, **h, Vec3::ZERO)).collect();
+    let camera = Camera::new(&scene.camera, settings.width, settings.height);
+    let width = settings.width as usize;
+    let t0 = std::time::Instant::now();
+    let mut total = RayCounters::default();
+    let mut passes = 0u32;
+    loop {
+        let s = passes;
+        total += par_rows(&mut acc, width, "shade", None, |_, row, c| {
+            for (pixel, hit, sum) in row.iter_mut() {
+                let index = pixel.y as u64 * settings.width as u64 + pixel.x as u64;
+                let (mut rng, jitter) = camera_sample(settings.seed, index, s);
+                let traced;
+                let (ray, h) = if s == 0 {
+                    (hit.ray, hit.hit)
+                } else {
+                    let ray = camera.generate_ray(pixel.x, pixel.y, jitter);
+                    c.camera_rays += 1;
+                    let mut st = TraversalStats::default();
+                    traced = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+                    c.bvh_nodes_visited += st.nodes_visited;
+                    c.prim_tests += st.prim_tests;
+                    (ray, traced)
+                };
+                let l = radiance(scene, params, ray, h, &mut rng, c);
+                if l.is_finite() {
+                    *sum += l;
+                } else {
+                    c.nonfinite_samples += 1;
+                }
+            }
+        });
+        passes += 1;
+        let elapsed = t0.elapsed().as_secs_f64();
+        if passes == u32::MAX || elapsed + elapsed / passes as f64 > params.seconds {
+            break;
+        }
+    }
+    for (t, a) in targets.iter_mut().zip(&acc) {
+        t.2.0 = a.2 / passes as f32;
+    }
+    (total, passes, t0.elapsed().as_secs_f64())
 }
 
 /// Radiance along `ray`, whose closest hit is `hit`.

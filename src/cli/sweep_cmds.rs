@@ -1,0 +1,184 @@
+//! The research commands: sweeps (`run` of a file with a `sweep`, `--task`, `--resume`),
+//! `report`, `slurm`, `reference` and `compare`.
+use super::Common;
+use super::commands::apply_common;
+use crate::experiment::Experiment;
+use crate::run::create_run_dir;
+use crate::sweep::reference::{Budget, make_reference};
+use crate::sweep::runner::plan_runs;
+use crate::sweep::{SweepOptions, build_report};
+use crate::trace::Tracer;
+use anyhow::{Context, Result, bail};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+fn root_of(common: &Common) -> PathBuf {
+    common.out.clone().unwrap_or_else(|| PathBuf::from("runs"))
+}
+
+/// `photonlab run SWEEP.ron [--task I | --resume DIR]`.
+pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<usize>, resume: Option<&Path>) -> Result<()> {
+    if task.is_some() && resume.is_some() {
+        bail!("--task and --resume do not go together (a task always skips a finished run)");
+    }
+    let dir = match (resume, task) {
+        (Some(d), _) => {
+            if !d.is_dir() {
+                bail!("--resume {}: no such sweep directory", d.display());
+            }
+            d.to_path_buf()
+        }
+        (None, Some(_)) => {
+            // Every task of a job array must agree on the directory: no time stamp.
+            let d = root_of(common).join(common.name.as_deref().unwrap_or(exp.name()));
+            std::fs::create_dir_all(&d).with_context(|| format!("creating the shared sweep directory {}", d.display()))?;
+            d
+        }
+        (None, None) => create_run_dir(&root_of(common), common.name.as_deref(), exp.name())?,
+    };
+    let tracer = if exp.output.trace { Tracer::init() } else { None };
+    let opts = SweepOptions { task, resume: resume.is_some(), progress: !common.quiet && std::io::stderr().is_terminal(), verbose: !common.quiet };
+    let out = crate::sweep::run_sweep(exp, file, &dir, &opts, tracer.as_ref())?;
+    if task.is_some() {
+        println!("task done in {}; when every task has finished: photonlab report {}", dir.display(), dir.display());
+    } else {
+        let s = build_report(&dir)?;
+        if !common.quiet {
+            println!("{} runs finished, {} skipped (already done), {} failed", out.finished.len(), out.skipped.len(), out.failed.len());
+        }
+        if !s.missing.is_empty() {
+            println!("not finished: {}", s.missing.join(", "));
+        }
+        println!("wrote {} (open {})", dir.display(), dir.join("report.html").display());
+    }
+    if !out.failed.is_empty() {
+        bail!("{} run(s) failed: {}", out.failed.len(), out.failed.iter().map(|(n, e)| format!("{n}: {e}")).collect::<Vec<_>>().join("; "));
+    }
+    Ok(())
+}
+
+/// `photonlab report DIR`.
+pub fn report(dir: &Path) -> Result<()> {
+    let s = build_report(dir)?;
+    println!("{} finished run(s) in {}", s.runs, dir.display());
+    if !s.missing.is_empty() {
+        println!("not finished ({}): {}", s.missing.len(), s.missing.join(", "));
+    }
+    for f in &s.files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// The flags of `common` as command-line words (forwarded to every task).
+fn forwarded_flags(c: &Common) -> Vec<String> {
+    let mut a = Vec::new();
+    if let Some(v) = &c.shade {
+        a.extend(["--shade".into(), v.clone()]);
+    }
+    for s in &c.set {
+        a.extend(["--set".into(), s.clone()]);
+    }
+    if let Some(n) = c.spp {
+        a.extend(["--spp".into(), n.to_string()]);
+    }
+    if let Some(t) = c.threads {
+        a.extend(["--threads".into(), t.to_string()]);
+    }
+    if let Some(s) = c.seed {
+        a.extend(["--seed".into(), s.to_string()]);
+    }
+    if let Some(sz) = &c.size {
+        a.push("--size".into());
+        a.extend(sz.iter().map(|v| v.to_string()));
+    }
+    if let Some(r) = &c.reference {
+        a.extend(["--reference".into(), absolute(r).display().to_string()]);
+    }
+    if c.no_trace {
+        a.push("--no-trace".into());
+    }
+    a
+}
+
+fn absolute(p: &Path) -> PathBuf {
+    std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())
+}
+
+/// `photonlab slurm SWEEP.ron`.
+pub fn slurm(file: &Path, script: Option<&Path>, common: &Common) -> Result<()> {
+    let mut exp = Experiment::load(file)?;
+    apply_common(&mut exp, common)?;
+    let runs = plan_runs(&exp, file)?;
+    let out = absolute(&root_of(common));
+    let name = common.name.clone().unwrap_or_else(|| exp.name().to_string());
+    let threads: Vec<usize> = runs.iter().map(|(_, e)| e.threads).collect();
+    let cpus = if threads.iter().all(|&t| t > 0) { threads.iter().copied().max() } else { None };
+    std::fs::create_dir_all(out.join(&name)).with_context(|| format!("creating {}", out.join(&name).display()))?;
+    let script_path = script.map_or_else(|| out.join(format!("{name}.sbatch")), absolute);
+    let exe = std::env::current_exe().context("finding the photonlab binary")?;
+    let cwd = std::env::current_dir().context("the working directory")?;
+    let experiment = absolute(file);
+    let extra = forwarded_flags(common);
+    let job = crate::sweep::slurm::SlurmJob {
+        exe: &exe,
+        workdir: &cwd,
+        experiment: &experiment,
+        out: &out,
+        name: &name,
+        runs: runs.len(),
+        cpus,
+        extra_args: &extra,
+        script_path: &script_path,
+    };
+    crate::film::io::write_atomically(&script_path, |p| Ok(std::fs::write(p, crate::sweep::slurm::script(&job))?))?;
+    println!("wrote {} ({} tasks into {})", script_path.display(), runs.len(), out.join(&name).display());
+    println!(
+        "submit: jid=$(sbatch --parsable {}) && sbatch --dependency=afterany:$jid --wrap '{} report {}'",
+        script_path.display(),
+        exe.display(),
+        out.join(&name).display()
+    );
+    Ok(())
+}
+
+/// `photonlab reference SCENE --spp N | --seconds S`.
+pub fn reference(mut exp: Experiment, seconds: Option<f64>, common: &Common) -> Result<()> {
+    exp.set("shade=path")?;
+    exp.output.trace = false;
+    apply_common(&mut exp, common)?;
+    let budget = match (seconds, common.spp) {
+        (Some(_), Some(_)) => bail!("give --spp N or --seconds S, not both"),
+        (Some(s), None) => Budget::Seconds(s),
+        (None, Some(n)) => Budget::Spp(n),
+        (None, None) => bail!("photonlab reference needs a budget: --spp N (total samples per pixel) or --seconds S"),
+    };
+    let out = common.out.clone().unwrap_or_else(|| PathBuf::from("refs/cache"));
+    let r = make_reference(&exp, budget, &out, common.name.as_deref())?;
+    let m = &r.meta;
+    if r.cached {
+        println!("cached: {} ({} spp, est. RMSE {:.5})", r.path.display(), m.spp, m.est_ref_rmse);
+    } else {
+        println!("wrote {} ({} spp in {:.1} s, est. RMSE {:.5}, relMSE {:.6})", r.path.display(), m.spp, m.seconds, m.est_ref_rmse, m.est_ref_relmse);
+    }
+    Ok(())
+}
+
+/// `photonlab compare A B`.
+pub fn compare(a: &Path, b: &Path, out: Option<&Path>, name: Option<&str>, exposure: f32) -> Result<()> {
+    let stem = |p: &Path| crate::sweep::plan::sanitise(&p.file_stem().map_or("x".into(), |s| s.to_string_lossy().into_owned()));
+    let label = format!("compare-{}-vs-{}", stem(a), stem(b));
+    let dir = create_run_dir(out.unwrap_or(Path::new("runs")), name, &label)?;
+    let c = match crate::sweep::compare::compare_images(a, b, &dir, exposure) {
+        Ok(c) => c,
+        Err(e) => {
+            std::fs::remove_dir_all(&dir).ok();
+            return Err(e);
+        }
+    };
+    let m = c.metrics;
+    println!("{} against {}:", c.a, c.b);
+    println!("  RMSE {:.6}  relMSE {:.6}  mean abs % (r, g, b) {:.3} {:.3} {:.3}", m.rmse, m.relmse, m.mean_abs_pct[0], m.mean_abs_pct[1], m.mean_abs_pct[2]);
+    println!("wrote {} (side_by_side.png: A | B | error map)", dir.display());
+    Ok(())
+}

@@ -1,0 +1,263 @@
+//! The sweep's plots, drawn with plotters into PNG (its bitmap backend, encoded by the
+//! `image` crate) and SVG: error against time (log-log, one line per series, the
+//! reference's own noise floor dashed) and the per-stage time of each run (stacked bars).
+//!
+//! Error against time is how variants are compared fairly (e.g. Hachisuka et al. 2008,
+//! Fig. 7; rustlight's equal-time comparisons): a method is better only if it reaches a
+//! lower error in the same time.
+use super::records::RunRecord;
+use anyhow::{Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The embedded font (DejaVu Sans, Bitstream Vera licence, see assets/fonts/): plots
+/// draw the same text on every machine, no system font lookup.
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static FONT_ONCE: std::sync::Once = std::sync::Once::new();
+
+fn register_font() {
+    FONT_ONCE.call_once(|| {
+        // The bytes are a valid TTF (checked by the tests); on failure text is missing.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// One line of the error-against-time plot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    pub label: String,
+    /// (seconds, RMSE), sorted by time.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Groups the runs into lines. If some override takes several numeric values across
+/// the runs (a parameter range, e.g. `photons.count`), it is the axis the lines run
+/// along and each line is one combination of the other overrides; otherwise there is one
+/// line per shading variant. Runs without an error measurement are left out.
+pub fn error_series(runs: &[RunRecord]) -> Vec<Series> {
+    let keys: Vec<String> = {
+        let mut k: Vec<String> = Vec::new();
+        for r in runs {
+            for s in &r.set {
+                if let Some((p, _)) = s.split_once('=') {
+                    if !k.iter().any(|x| x == p.trim()) {
+                        k.push(p.trim().to_string());
+                    }
+                }
+            }
+        }
+        k
+    };
+    let numeric_axis = keys.iter().find(|k| {
+        let vals: Vec<Option<&str>> = runs.iter().map(|r| r.override_value(k)).collect();
+        let distinct: std::collections::HashSet<_> = vals.iter().flatten().collect();
+        vals.iter().all(|v| v.is_some_and(|v| v.parse::<f64>().is_ok())) && distinct.len() > 1
+    });
+    let label_of = |r: &RunRecord| -> String {
+        match numeric_axis {
+            Some(axis) => {
+                let parts: Vec<String> = keys.iter().filter(|k| *k != axis).filter_map(|k| r.override_value(k).map(|v| format!("{k}={v}"))).collect();
+                if parts.is_empty() { r.variant("shade").unwrap_or("run").to_string() } else { parts.join(" ") }
+            }
+            None => r.variant("shade").unwrap_or("run").to_string(),
+        }
+    };
+    let mut out: Vec<Series> = Vec::new();
+    for r in runs {
+        let Some(e) = &r.report.error else { continue };
+        let label = label_of(r);
+        let p = (r.stage_seconds().max(1e-6), e.rmse.max(1e-12));
+        match out.iter_mut().find(|s| s.label == label) {
+            Some(s) => s.points.push(p),
+            None => out.push(Series { label, points: vec![p] }),
+        }
+    }
+    for s in &mut out {
+        s.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    out
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("drawing a plot: {e:?}")
+}
+
+/// Log range around `lo..hi` with some room, never empty.
+fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
+    let (lo, hi) = if lo < hi { (lo, hi) } else { (lo * 0.5, lo * 2.0) };
+    (lo / 1.5)..(hi * 1.5)
+}
+
+/// `error_vs_time.png` and `.svg`: RMSE against seconds, log-log.
+pub fn error_vs_time(series: &[Series], noise_floor: Option<f64>, title: &str, png: &Path, svg: &Path) -> Result<()> {
+    let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.points.iter().copied()).collect();
+    if pts.is_empty() {
+        anyhow::bail!("no run has an error measurement to plot");
+    }
+    let (x0, x1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut y0, mut y1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    if let Some(n) = noise_floor.filter(|n| *n > 0.0) {
+        y0 = y0.min(n);
+        y1 = y1.max(n);
+    }
+    let (xr, yr) = (log_range(x0, x1), log_range(y0, y1));
+    macro_rules! draw_fn {
+        () => {
+            |root| -> Result<()> {
+                root.fill(&WHITE).map_err(err)?;
+                let mut chart = ChartBuilder::on(&root)
+                    .caption(title, ("sans-serif", 22))
+                    .margin(12)
+                    .x_label_area_size(44)
+                    .y_label_area_size(70)
+                    .build_cartesian_2d(xr.clone().log_scale(), yr.clone().log_scale())
+                    .map_err(err)?;
+                chart.configure_mesh().x_desc("seconds (all stages, without scene load)").y_desc("RMSE against the reference").draw().map_err(err)?;
+                for (i, s) in series.iter().enumerate() {
+                    let c = Palette99::pick(i).to_rgba();
+                    chart
+                        .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+                        .map_err(err)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                    chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
+                }
+                if let Some(n) = noise_floor.filter(|n| *n > 0.0) {
+                    let style = BLACK.mix(0.6).stroke_width(1);
+                    chart
+                        .draw_series(DashedLineSeries::new([(xr.start, n), (xr.end, n)], 8, 6, style))
+                        .map_err(err)?
+                        .label(format!("reference noise (RMSE {n:.4})"))
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK.mix(0.4))
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(err)?;
+                root.present().map_err(err)?;
+                Ok(())
+            }
+        };
+    }
+    both_impl(png, svg, (900, 600), draw_fn!(), draw_fn!())
+}
+
+/// `stage_times.png` and `.svg`: one horizontal bar per run, stacked by stage.
+pub fn stage_times(runs: &[RunRecord], png: &Path, svg: &Path) -> Result<()> {
+    let mut stages: Vec<String> = vec!["load".into()];
+    for r in runs {
+        for s in &r.report.stages {
+            if !stages.contains(&s.stage) {
+                stages.push(s.stage.clone());
+            }
+        }
+    }
+    let names: Vec<String> = runs.iter().map(|r| r.dir_name.clone()).collect();
+    let bars: Vec<Vec<f64>> = runs.iter().map(|r| stages.iter().map(|s| if s == "load" { r.report.load_seconds } else { r.seconds_of(s) }).collect()).collect();
+    let xmax = bars.iter().map(|b| b.iter().sum::<f64>()).fold(0.0, f64::max).max(1e-6) * 1.08;
+    let n = runs.len().max(1);
+    let h = (120 + 28 * n as u32).clamp(300, 4000);
+    macro_rules! draw_fn {
+        () => {
+            |root| -> Result<()> {
+                root.fill(&WHITE).map_err(err)?;
+                let mut chart = ChartBuilder::on(&root)
+                    .caption("time per stage", ("sans-serif", 22))
+                    .margin(12)
+                    .x_label_area_size(40)
+                    .y_label_area_size(260)
+                    .build_cartesian_2d(0f64..xmax, (0..n).into_segmented())
+                    .map_err(err)?;
+                chart
+                    .configure_mesh()
+                    .disable_y_mesh()
+                    .y_labels(n)
+                    .y_label_formatter(&|v: &SegmentValue<usize>| match v {
+                        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => names.get(*i).cloned().unwrap_or_default(),
+                        SegmentValue::Last => String::new(),
+                    })
+                    .x_desc("seconds")
+                    .draw()
+                    .map_err(err)?;
+                for (k, stage) in stages.iter().enumerate() {
+                    let c = Palette99::pick(k).to_rgba();
+                    let rects = bars.iter().enumerate().filter(|(_, b)| b[k] > 0.0).map(|(i, b)| {
+                        let x0: f64 = b[..k].iter().sum();
+                        let mut r = Rectangle::new([(x0, SegmentValue::Exact(i)), (x0 + b[k], SegmentValue::Exact(i + 1))], c.filled());
+                        r.set_margin(4, 4, 0, 0);
+                        r
+                    });
+                    chart
+                        .draw_series(rects)
+                        .map_err(err)?
+                        .label(stage.as_str())
+                        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled()));
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK.mix(0.4))
+                    .position(SeriesLabelPosition::LowerRight)
+                    .draw()
+                    .map_err(err)?;
+                root.present().map_err(err)?;
+                Ok(())
+            }
+        };
+    }
+    both_impl(png, svg, (1000, h), draw_fn!(), draw_fn!())
+}
+
+/// Draws into `png` and `svg` (both `w`×`h`): one closure per backend, as a closure
+/// cannot be generic over the backend (the callers expand the same body twice).
+fn both_impl(
+    png: &Path,
+    svg: &Path,
+    (w, h): (u32, u32),
+    draw_png: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> Result<()>,
+    draw_svg: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> Result<()>,
+) -> Result<()> {
+    register_font();
+    let mut buf = vec![0u8; w as usize * h as usize * 3];
+    draw_png(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area())?;
+    let img = image::RgbImage::from_raw(w, h, buf).ok_or_else(|| anyhow!("plot buffer size"))?;
+    crate::film::io::write_atomically(png, |tmp| Ok(img.save_with_format(tmp, image::ImageFormat::Png)?))?;
+    let mut text = String::new();
+    draw_svg(SVGBackend::with_string(&mut text, (w, h)).into_drawing_area())?;
+    crate::film::io::write_atomically(svg, |tmp| Ok(std::fs::write(tmp, &text)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn font_is_a_valid_ttf() {
+        assert!(plotters::style::register_font("photonlab-test", FontStyle::Normal, FONT).is_ok());
+    }
+
+    #[test]
+    fn plots_are_drawn_with_text_and_lines() {
+        let dir = std::env::temp_dir().join(format!("photonlab-plots-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let series = vec![
+            Series { label: "knn".into(), points: vec![(0.1, 0.2), (1.0, 0.05)] },
+            Series { label: "radius_grow".into(), points: vec![(0.2, 0.3), (2.0, 0.04)] },
+        ];
+        let (png, svg) = (dir.join("e.png"), dir.join("e.svg"));
+        error_vs_time(&series, Some(0.01), "test", &png, &svg).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains("knn") && text.contains("radius_grow") && text.contains("reference noise"), "legend in the SVG");
+        let img = image::open(&png).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (900, 600));
+        // Not blank: the lines' colours are there besides white and black.
+        let coloured = img.pixels().filter(|p| p.0.iter().max().unwrap() - p.0.iter().min().unwrap() > 60).count();
+        assert!(coloured > 200, "{coloured} coloured pixels");
+        assert!(error_vs_time(&[], None, "empty", &png, &svg).is_err());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -1,0 +1,190 @@
+//! Running a sweep: every run one after another in this process, each into its own
+//! sub-directory of the sweep directory with the normal run outputs and its own Chrome
+//! trace. Each distinct scene is loaded (and its BVH built) once and shared.
+//!
+//! A run is finished when its `report.json` exists (it is written last, atomically), so
+//! an interrupted sweep keeps its finished runs and `--resume` redoes only the rest; a
+//! half-written run directory is removed and run again. `--task I` runs only run `I`
+//! into a shared directory, which is how a batch system (Slurm job arrays) spreads a
+//! sweep over nodes; `photonlab report DIR` then merges what the tasks wrote.
+use super::plan::{PlannedRun, expand, run_experiment};
+use crate::experiment::Experiment;
+use crate::run::{RunOptions, execute, load_scene, write_outputs};
+use crate::scene::Scene;
+use crate::trace::Tracer;
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// What was asked of the sweep.
+#[derive(Clone, Debug, Default)]
+pub struct SweepOptions {
+    /// Run only this run (0-based).
+    pub task: Option<usize>,
+    /// Skip runs whose `report.json` exists (`--resume`, and always with `--task`).
+    pub resume: bool,
+    pub progress: bool,
+    /// Print one line per run.
+    pub verbose: bool,
+}
+
+/// `sweep.json` in the sweep directory: what the sweep is, so a report can say how
+/// many runs are still missing.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Manifest {
+    pub experiment: String,
+    pub experiment_file: String,
+    pub runs: Vec<PlannedRun>,
+}
+
+/// What happened to each run.
+#[derive(Debug, Default)]
+pub struct SweepOutcome {
+    pub finished: Vec<String>,
+    pub skipped: Vec<String>,
+    pub failed: Vec<(String, String)>,
+}
+
+/// Loads each distinct scene once (keyed by its canonical path).
+#[derive(Default)]
+pub struct SceneCache {
+    scenes: HashMap<PathBuf, Arc<Scene>>,
+}
+
+impl SceneCache {
+    /// The scene of `exp` and the seconds spent loading it now (0 when cached).
+    pub fn get(&mut self, exp: &Experiment) -> Result<(Arc<Scene>, f64, bool)> {
+        let key = exp.scene.canonicalize().unwrap_or_else(|_| exp.scene.clone());
+        if let Some(s) = self.scenes.get(&key) {
+            return Ok((s.clone(), 0.0, true));
+        }
+        let (scene, secs) = load_scene(exp)?;
+        self.scenes.insert(key, scene.clone());
+        Ok((scene, secs, false))
+    }
+    pub fn len(&self) -> usize {
+        self.scenes.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.scenes.is_empty()
+    }
+}
+
+/// The planned runs of `base` (which must have a sweep), each checked by building its
+/// experiment, so a bad override fails before anything runs.
+pub fn plan_runs(base: &Experiment, experiment_file: &Path) -> Result<Vec<(PlannedRun, Experiment)>> {
+    let Some(sweep) = &base.sweep else { bail!("{} has no sweep", experiment_file.display()) };
+    expand(sweep)
+        .into_iter()
+        .map(|r| {
+            let e = run_experiment(base, experiment_file, &r)?;
+            if let Some(rf) = &e.reference {
+                if !rf.exists() {
+                    bail!("sweep run {} ({}): reference image {} not found", r.index, r.name, rf.display());
+                }
+            }
+            Ok((r, e))
+        })
+        .collect()
+}
+
+/// Writes `path` through a temporary name unique to this process (several tasks of a
+/// job array may write the same file at once).
+pub fn write_shared(path: &Path, text: &str) -> Result<()> {
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+}
+
+/// Runs the sweep of `base` into `sweep_dir` (which exists).
+pub fn run_sweep(base: &Experiment, experiment_file: &Path, sweep_dir: &Path, opts: &SweepOptions, tracer: Option<&Tracer>) -> Result<SweepOutcome> {
+    let runs = plan_runs(base, experiment_file)?;
+    if let Some(t) = opts.task {
+        if t >= runs.len() {
+            bail!("--task {t}: the sweep has {} runs (tasks 0..={})", runs.len(), runs.len().saturating_sub(1));
+        }
+    }
+    let manifest = Manifest {
+        experiment: base.name().to_string(),
+        experiment_file: experiment_file.display().to_string(),
+        runs: runs.iter().map(|(r, _)| r.clone()).collect(),
+    };
+    write_shared(&sweep_dir.join("sweep.json"), &serde_json::to_string_pretty(&manifest)?)?;
+    write_shared(&sweep_dir.join("sweep.ron"), &base.to_ron())?;
+    let mut cache = SceneCache::default();
+    let mut out = SweepOutcome::default();
+    for (run, exp) in &runs {
+        if opts.task.is_some_and(|t| t != run.index) {
+            continue;
+        }
+        let dir = sweep_dir.join(&run.name);
+        if dir.join("report.json").exists() {
+            if opts.resume || opts.task.is_some() {
+                if opts.verbose {
+                    println!("[{}/{}] {}: already finished, skipped", run.index + 1, runs.len(), run.name);
+                }
+                out.skipped.push(run.name.clone());
+                continue;
+            }
+            bail!("{} already holds a finished run (use --resume {} to continue a sweep)", dir.display(), sweep_dir.display());
+        }
+        if dir.exists() {
+            remove_partial_run(&dir)?;
+        }
+        match run_one(run, exp, &dir, &mut cache, opts, tracer) {
+            Ok(line) => {
+                if opts.verbose {
+                    println!("[{}/{}] {}: {line}", run.index + 1, runs.len(), run.name);
+                }
+                out.finished.push(run.name.clone());
+            }
+            Err(e) => {
+                let msg = format!("{e:#}");
+                eprintln!("[{}/{}] {}: failed: {msg}", run.index + 1, runs.len(), run.name);
+                std::fs::write(dir.join("error.txt"), &msg).ok();
+                out.failed.push((run.name.clone(), msg));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A run directory without `report.json` is what an interrupted run leaves: it is
+/// removed, but only if it is one of ours (it holds `sweep_run.json`) or empty.
+fn remove_partial_run(dir: &Path) -> Result<()> {
+    let empty = std::fs::read_dir(dir).map(|mut d| d.next().is_none()).unwrap_or(false);
+    if !empty && !dir.join("sweep_run.json").exists() {
+        bail!("{} exists and is not a run of this sweep; move it away first", dir.display());
+    }
+    std::fs::remove_dir_all(dir).with_context(|| format!("removing the unfinished run {}", dir.display()))
+}
+
+fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCache, opts: &SweepOptions, tracer: Option<&Tracer>) -> Result<String> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::write(dir.join("sweep_run.json"), serde_json::to_string_pretty(run)?)?;
+    let tracing_on = exp.output.trace && tracer.is_some();
+    if let (true, Some(t)) = (tracing_on, tracer) {
+        t.start_run(&dir.join("trace.json"))?;
+    }
+    let result = (|| {
+        let (scene, load_seconds, cached) = {
+            let _s = tracing::info_span!("stage", name = "load").entered();
+            cache.get(exp)?
+        };
+        let mut o = execute(exp, scene, load_seconds, &RunOptions { progress: opts.progress })?;
+        if cached {
+            o.report.notes.push("scene and BVH shared with an earlier run of the sweep (loaded once; load_seconds 0)".into());
+        }
+        Ok::<_, anyhow::Error>(o)
+    })();
+    if let (true, Some(t)) = (tracing_on, tracer) {
+        t.finish_run();
+    }
+    let outcome = result?;
+    write_outputs(dir, exp, &outcome)?;
+    let r = &outcome.report;
+    let err = r.error.as_ref().map_or(String::new(), |e| format!(", RMSE {:.5}", e.rmse));
+    Ok(format!("{:.3} s{err}", r.total_seconds))
+}

@@ -1,0 +1,289 @@
+//! Sweeps end to end: the CSV, plots and HTML report of a tiny sweep; `--task`,
+//! `report` merging and `--resume` after an interruption; equal-time path tracing;
+//! references with their noise estimate; `compare`.
+mod common;
+use common::repo;
+use photonlab::sweep::html;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn photonlab(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_photonlab")).args(args).current_dir(repo()).output().unwrap()
+}
+
+fn ok(o: &std::process::Output) {
+    assert!(o.status.success(), "stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("photonlab-sweep-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A 3-run sweep at 32x32: the path tracer, direct lighting and photon mapping, against
+/// the shipped Cornell reference (which has a noise estimate in its _meta.json).
+fn write_sweep(dir: &Path) -> PathBuf {
+    let scene = repo().join("scenes/cornell_box_reflective_sphere.obj");
+    let reference = repo().join("refs/cornell_box_reflective_sphere_ref.exr");
+    let text = format!(
+        r#"(
+    name: "tiny",
+    scene: {scene:?},
+    reference: {reference:?},
+    resolution: (32, 32),
+    threads: 2,
+    stages: (photons: standard(count: 3000, caustic_count: 1000)),
+    sweep: (
+        runs: [
+            (name: "path", set: ["shade=path(spp: 2)"]),
+            (name: "direct", set: ["shade=direct(spp: 2)"]),
+            (set: ["shade=photon_direct_vis(spp: 1)", "gather=knn(k: 20)"]),
+        ],
+    ),
+)"#
+    );
+    let f = dir.join("tiny.ron");
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
+fn csv_rows(path: &Path) -> (Vec<String>, Vec<String>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    (header, lines.map(String::from).collect())
+}
+
+/// Every link of the page names a file that exists, relative to the sweep directory.
+fn assert_links_exist(dir: &Path) -> Vec<String> {
+    let page = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    let links = html::links(&page);
+    assert!(!links.is_empty());
+    for l in &links {
+        assert!(!l.starts_with('/') && !l.contains("://") && !l.contains(".."), "link {l} is not relative to the sweep");
+        assert!(dir.join(html::unhref(l)).is_file(), "report.html links to {l}, which does not exist");
+    }
+    links
+}
+
+#[test]
+fn tiny_sweep_writes_csv_plots_and_a_report_that_links_only_to_existing_files() {
+    let dir = tmp("tiny");
+    let file = write_sweep(&dir);
+    let out = dir.join("runs");
+    ok(&photonlab(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--name", "s", "--quiet"]));
+    let s = out.join("s");
+    let names = ["000-path", "001-direct", "002-shade-photon_direct_vis-spp-1-_gather-knn-k-20-"];
+    let names: Vec<String> = names.iter().map(|n| n.trim_end_matches('-').to_string()).collect();
+    for n in &names {
+        for f in ["image.exr", "image.png", "report.json", "trace.json", "error_map.png", "sweep_run.json"] {
+            assert!(s.join(n).join(f).is_file(), "{n}/{f} missing");
+        }
+        // One Chrome trace per run, with that run's stages.
+        let trace: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(s.join(n).join("trace.json")).unwrap()).unwrap();
+        assert!(trace.as_array().unwrap().iter().any(|e| e["name"] == "stage"), "{n}: no stage span");
+    }
+    let (header, rows) = csv_rows(&s.join("results.csv"));
+    for col in [
+        "index",
+        "name",
+        "overrides",
+        "variant.shade",
+        "variant.gather",
+        "seconds.shade",
+        "stage_seconds",
+        "total_seconds",
+        "counter.camera_rays",
+        "memory_bytes",
+        "rmse",
+        "relmse",
+        "mean_abs_pct_r",
+    ] {
+        assert!(header.iter().any(|h| h == col), "results.csv lacks {col}: {header:?}");
+    }
+    assert_eq!(rows.len(), 3, "{rows:?}");
+    let idx = |c: &str| header.iter().position(|h| h == c).unwrap();
+    let cells: Vec<Vec<&str>> = rows.iter().map(|r| r.split(',').collect()).collect();
+    // (No field of these rows needs quoting except params; check the leading columns.)
+    assert_eq!(cells.iter().map(|c| c[idx("name")]).collect::<Vec<_>>(), names);
+    assert_eq!(cells.iter().map(|c| c[idx("variant.shade")]).collect::<Vec<_>>(), ["path", "direct", "photon_direct_vis"]);
+    for c in &cells {
+        assert!(c[idx("rmse")].parse::<f64>().unwrap() > 0.0);
+    }
+    for f in ["error_vs_time.png", "error_vs_time.svg", "stage_times.png", "stage_times.svg", "table.md", "report.html", "sweep.json", "error_colour_bar.png"] {
+        assert!(s.join(f).is_file() && std::fs::metadata(s.join(f)).unwrap().len() > 100, "{f} missing or empty");
+    }
+    let svg = std::fs::read_to_string(s.join("error_vs_time.svg")).unwrap();
+    assert!(svg.contains("reference noise") && svg.contains("photon_direct_vis"), "one line per shading variant and the noise floor");
+    let md = std::fs::read_to_string(s.join("table.md")).unwrap();
+    assert_eq!(md.lines().filter(|l| l.starts_with("| 0")).count(), 3, "{md}");
+    let links = assert_links_exist(&s);
+    for n in &names {
+        assert!(links.iter().any(|l| html::unhref(l) == format!("{n}/trace.json")), "no trace link for {n}");
+        assert!(links.iter().any(|l| html::unhref(l) == format!("{n}/error_map.png")));
+    }
+    headless_chromium_screenshot(&s);
+}
+
+/// Renders report.html in headless Chromium and checks the screenshot is a real page;
+/// skipped (with a message) where Chromium is not installed — CI does not need it.
+fn headless_chromium_screenshot(dir: &Path) {
+    let chromium = Path::new("/usr/bin/chromium");
+    if !chromium.exists() {
+        eprintln!("skipped: /usr/bin/chromium not found, report.html not rendered in a browser");
+        return;
+    }
+    let shot = dir.join("screenshot.png");
+    let url = format!("file://{}", dir.join("report.html").display());
+    let o = Command::new(chromium)
+        .args(["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--window-size=1200,1600"])
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(&url)
+        .output()
+        .unwrap();
+    assert!(shot.is_file(), "chromium wrote no screenshot: {}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&shot).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (1200, 1600));
+    // A rendered page: the plots' and renders' colours, not one blank colour.
+    let distinct: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 50, "screenshot has only {} colours", distinct.len());
+}
+
+#[test]
+fn tasks_merge_and_an_interrupted_sweep_resumes() {
+    let dir = tmp("resume");
+    let file = write_sweep(&dir);
+    let out = dir.join("shared");
+    let f = file.to_str().unwrap();
+    // Two "nodes" run tasks 0 and 2 into the shared directory.
+    for t in ["0", "2"] {
+        ok(&photonlab(&["run", f, "--task", t, "--out", out.to_str().unwrap(), "--quiet", "--no-trace"]));
+    }
+    let s = out.join("tiny");
+    ok(&photonlab(&["report", s.to_str().unwrap()]));
+    let (_, rows) = csv_rows(&s.join("results.csv"));
+    assert_eq!(rows.len(), 2, "report merges the tasks' runs");
+    let page = std::fs::read_to_string(s.join("report.html")).unwrap();
+    assert!(page.contains("1 not finished") && page.contains("001-direct"), "the report names the missing run");
+    assert_links_exist(&s);
+    // A task that is already finished is skipped, not redone.
+    let before = std::fs::read(s.join("000-path/report.json")).unwrap();
+    ok(&photonlab(&["run", f, "--task", "0", "--out", out.to_str().unwrap(), "--quiet"]));
+    assert_eq!(std::fs::read(s.join("000-path/report.json")).unwrap(), before);
+    assert!(!photonlab(&["run", f, "--task", "3", "--out", out.to_str().unwrap()]).status.success(), "task 3 of 3 runs is refused");
+
+    // Interrupted half way through run 1: its directory exists without report.json.
+    std::fs::create_dir_all(s.join("001-direct")).unwrap();
+    std::fs::write(s.join("001-direct/sweep_run.json"), "{}").unwrap();
+    std::fs::write(s.join("001-direct/image.exr.partial"), "half").unwrap();
+    ok(&photonlab(&["run", f, "--resume", s.to_str().unwrap(), "--quiet", "--no-trace"]));
+    assert_eq!(std::fs::read(s.join("000-path/report.json")).unwrap(), before, "finished runs are kept");
+    assert!(s.join("001-direct/report.json").is_file() && !s.join("001-direct/image.exr.partial").exists());
+    let (_, rows) = csv_rows(&s.join("results.csv"));
+    assert_eq!(rows.len(), 3);
+    assert!(!std::fs::read_to_string(s.join("report.html")).unwrap().contains("not finished"));
+    assert_links_exist(&s);
+    // Without --resume a finished sweep directory is never overwritten.
+    assert!(!photonlab(&["run", f, "--out", out.to_str().unwrap(), "--name", "tiny", "--quiet"]).status.success());
+}
+
+#[test]
+fn slurm_script_runs_every_task() {
+    let dir = tmp("slurm");
+    let file = write_sweep(&dir);
+    let out = dir.join("shared");
+    ok(&photonlab(&["slurm", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--size", "16", "16"]));
+    let script = std::fs::read_to_string(out.join("tiny.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --array=0-2\n") && script.contains("#SBATCH --cpus-per-task=2\n"), "{script}");
+    assert!(script.contains("--task \"$SLURM_ARRAY_TASK_ID\"") && script.contains("--size 16 16"), "{script}");
+    assert!(out.join("tiny").is_dir(), "the log directory exists before the array starts");
+}
+
+#[test]
+fn equal_time_path_tracing_matches_the_same_spp_bit_for_bit() {
+    let scene = common::seed_scene("cornell_box_reflective_sphere.obj");
+    let timed = common::experiment(&scene, 16, 16, "shade: path(seconds: 0.05)", "");
+    let a = common::render(&timed);
+    let n = a.report.counters["spp_reached"];
+    assert!(n >= 1);
+    assert!(a.report.notes.iter().any(|s| s.contains("equal-time")), "{:?}", a.report.notes);
+    let fixed = common::experiment(&scene, 16, 16, &format!("shade: path(spp: {n})"), "");
+    let b = common::render(&fixed);
+    assert_eq!(a.film, b.film, "{n} passes of 1 spp == spp {n}");
+    assert_eq!(a.report.counters["camera_rays"], b.report.counters["camera_rays"]);
+}
+
+#[test]
+fn reference_noise_estimate_predicts_its_real_error_and_is_cached() {
+    let dir = tmp("reference");
+    let scene = common::seed_scene("cornell_box_reflective_sphere.obj");
+    let exp = common::experiment(&scene, 16, 16, "shade: path()", "");
+    let budget = photonlab::sweep::reference::Budget::Spp(8);
+    let r = photonlab::sweep::reference::make_reference(&exp, budget, &dir, None).unwrap();
+    assert!(!r.cached && r.path.is_file() && photonlab::sweep::reference::meta_path(&r.path).is_file());
+    assert_eq!(r.meta.spp, 8);
+    // The true error of the 8-spp average, against a 512-spp render (its own noise is
+    // 1/8 of it): the two-halves estimate must be close.
+    let truth = common::render(&common::experiment(&scene, 16, 16, "shade: path(spp: 512)", "")).film;
+    let img = photonlab::film::read_exr(&r.path).unwrap();
+    let real = photonlab::metrics::compare(&img, &truth).unwrap().rmse;
+    let est = r.meta.est_ref_rmse;
+    assert!(est > 0.6 * real && est < 1.5 * real, "estimated {est}, real {real}");
+    // The noise floor of sweeps reads the same meta.
+    assert_eq!(photonlab::sweep::records::reference_noise(&r.path), Some(est));
+    let again = photonlab::sweep::reference::make_reference(&exp, budget, &dir, None).unwrap();
+    assert!(again.cached && again.path == r.path);
+    // Other settings, other cache entry.
+    let other = photonlab::sweep::reference::make_reference(&exp, photonlab::sweep::reference::Budget::Spp(4), &dir, None).unwrap();
+    assert!(!other.cached && other.path != r.path);
+}
+
+#[test]
+fn reference_and_compare_commands() {
+    let dir = tmp("compare");
+    let scene = repo().join("scenes/cornell_box_reflective_sphere.obj");
+    let refs = dir.join("refs");
+    let o = photonlab(&["reference", scene.to_str().unwrap(), "--spp", "4", "--size", "16", "16", "--out", refs.to_str().unwrap(), "--name", "c_ref"]);
+    ok(&o);
+    assert!(refs.join("c_ref.exr").is_file() && refs.join("c_ref_meta.json").is_file());
+    let o = photonlab(&["reference", scene.to_str().unwrap(), "--spp", "4", "--size", "16", "16", "--out", refs.to_str().unwrap(), "--name", "c_ref"]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("cached"));
+    assert!(
+        !photonlab(&["reference", scene.to_str().unwrap(), "--size", "16", "16", "--out", refs.to_str().unwrap()]).status.success(),
+        "a budget is required"
+    );
+    let runs = dir.join("runs");
+    ok(&photonlab(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--size",
+        "16",
+        "16",
+        "--shade",
+        "direct",
+        "--spp",
+        "1",
+        "--out",
+        runs.to_str().unwrap(),
+        "--name",
+        "a",
+        "-q",
+    ]));
+    let o =
+        photonlab(&["compare", runs.join("a").to_str().unwrap(), refs.join("c_ref.exr").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "cmp"]);
+    ok(&o);
+    let side = image::open(dir.join("cmp/side_by_side.png")).unwrap();
+    assert_eq!((side.width(), side.height()), (3 * 16 + 8, 16));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("cmp/metrics.json")).unwrap()).unwrap();
+    assert!(m["metrics"]["rmse"].as_f64().unwrap() > 0.0);
+    assert!(dir.join("cmp/error_map.png").is_file());
+    // An image against itself: zero error.
+    let o =
+        photonlab(&["compare", runs.join("a").to_str().unwrap(), runs.join("a/image.exr").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "self"]);
+    ok(&o);
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("self/metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["metrics"]["rmse"].as_f64().unwrap(), 0.0);
+}
