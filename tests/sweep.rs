@@ -49,11 +49,36 @@ fn write_sweep(dir: &Path) -> PathBuf {
     f
 }
 
-fn csv_rows(path: &Path) -> (Vec<String>, Vec<String>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    (header, lines.map(String::from).collect())
+/// Parses RFC 4180 CSV (quoted fields may hold commas, quotes and line breaks).
+fn parse_csv(text: &str) -> Vec<Vec<String>> {
+    let (mut rows, mut row, mut field, mut quoted) = (Vec::new(), Vec::new(), String::new(), false);
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (quoted, c) {
+            (true, '"') if chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            (true, '"') => quoted = false,
+            (true, c) => field.push(c),
+            (false, '"') => quoted = true,
+            (false, ',') => row.push(std::mem::take(&mut field)),
+            (false, '\n') => {
+                row.push(std::mem::take(&mut field));
+                rows.push(std::mem::take(&mut row));
+            }
+            (false, c) => field.push(c),
+        }
+    }
+    rows
+}
+
+/// The header and the rows of a CSV file; every row has the header's width.
+fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut rows = parse_csv(&std::fs::read_to_string(path).unwrap());
+    let header = rows.remove(0);
+    assert!(rows.iter().all(|r| r.len() == header.len()), "ragged CSV");
+    (header, rows)
 }
 
 /// Every link of the page names a file that exists, relative to the sweep directory.
@@ -105,11 +130,12 @@ fn tiny_sweep_writes_csv_plots_and_a_report_that_links_only_to_existing_files() 
     }
     assert_eq!(rows.len(), 3, "{rows:?}");
     let idx = |c: &str| header.iter().position(|h| h == c).unwrap();
-    let cells: Vec<Vec<&str>> = rows.iter().map(|r| r.split(',').collect()).collect();
-    // (No field of these rows needs quoting except params; check the leading columns.)
-    assert_eq!(cells.iter().map(|c| c[idx("name")]).collect::<Vec<_>>(), names);
-    assert_eq!(cells.iter().map(|c| c[idx("variant.shade")]).collect::<Vec<_>>(), ["path", "direct", "photon_direct_vis"]);
-    for c in &cells {
+    let cells = &rows;
+    assert_eq!(cells.iter().map(|c| c[idx("name")].clone()).collect::<Vec<_>>(), names);
+    assert_eq!(cells.iter().map(|c| c[idx("variant.shade")].as_str()).collect::<Vec<_>>(), ["path", "direct", "photon_direct_vis"]);
+    assert_eq!(cells[2][idx("overrides")], "shade=photon_direct_vis(spp: 1); gather=knn(k: 20)");
+    assert!(cells[0][idx("counter.camera_rays")].parse::<u64>().unwrap() >= 32 * 32 * 2);
+    for c in cells {
         assert!(c[idx("rmse")].parse::<f64>().unwrap() > 0.0);
     }
     for f in ["error_vs_time.png", "error_vs_time.svg", "stage_times.png", "stage_times.svg", "table.md", "report.html", "sweep.json", "error_colour_bar.png"] {

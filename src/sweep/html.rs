@@ -37,7 +37,7 @@ pub struct Page<'a> {
     pub extra_links: Vec<(String, String)>,
 }
 
-const STYLE: &str = "body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:13px}th,td{border:1px solid #ccc;padding:3px 6px;text-align:right}th{background:#eee;cursor:pointer;position:sticky;top:0}td.t{text-align:left}.runs{display:flex;flex-wrap:wrap;gap:14px}figure{margin:0;border:1px solid #ddd;padding:6px}figure img{width:192px;image-rendering:pixelated;margin-right:4px}figcaption{font-size:12px;max-width:600px}.plot{max-width:100%}";
+const STYLE: &str = "body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:13px}th,td{border:1px solid #ccc;padding:3px 6px;text-align:right}th{background:#eee;cursor:pointer;position:sticky;top:0}td.t{text-align:left}.runs{display:flex;flex-wrap:wrap;gap:14px}figure{margin:0;border:1px solid #ddd;padding:6px}figure img{width:192px;image-rendering:pixelated;margin-right:4px}figcaption{font-size:12px;max-width:600px}figure img.plot{width:auto;max-width:100%;image-rendering:auto}";
 
 /// Sorts a table by the clicked column: numbers numerically, text alphabetically,
 /// clicking again reverses.

@@ -79,6 +79,19 @@ pub fn error_series(runs: &[RunRecord]) -> Vec<Series> {
     out
 }
 
+/// A tick label with three significant digits and no trailing zeros.
+fn tick(v: f64) -> String {
+    if !(v > 0.0) || !v.is_finite() {
+        return format!("{v}");
+    }
+    if !(1e-4..1e5).contains(&v) {
+        return format!("{v:.1e}");
+    }
+    let decimals = (2 - v.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing a plot: {e:?}")
 }
@@ -113,7 +126,15 @@ pub fn error_vs_time(series: &[Series], noise_floor: Option<f64>, title: &str, p
                     .y_label_area_size(70)
                     .build_cartesian_2d(xr.clone().log_scale(), yr.clone().log_scale())
                     .map_err(err)?;
-                chart.configure_mesh().x_desc("seconds (all stages, without scene load)").y_desc("RMSE against the reference").draw().map_err(err)?;
+                chart
+                    .configure_mesh()
+                    .light_line_style(WHITE.mix(0.0))
+                    .x_label_formatter(&|v| tick(*v))
+                    .y_label_formatter(&|v| tick(*v))
+                    .x_desc("seconds (all stages, without scene load)")
+                    .y_desc("RMSE against the reference")
+                    .draw()
+                    .map_err(err)?;
                 for (i, s) in series.iter().enumerate() {
                     let c = Palette99::pick(i).to_rgba();
                     chart
@@ -158,8 +179,12 @@ pub fn stage_times(runs: &[RunRecord], png: &Path, svg: &Path) -> Result<()> {
     }
     let names: Vec<String> = runs.iter().map(|r| r.dir_name.clone()).collect();
     let bars: Vec<Vec<f64>> = runs.iter().map(|r| stages.iter().map(|s| if s == "load" { r.report.load_seconds } else { r.seconds_of(s) }).collect()).collect();
-    let xmax = bars.iter().map(|b| b.iter().sum::<f64>()).fold(0.0, f64::max).max(1e-6) * 1.08;
+    // Room on the right for the legend.
+    let xmax = bars.iter().map(|b| b.iter().sum::<f64>()).fold(0.0, f64::max).max(1e-6) * 1.3;
     let n = runs.len().max(1);
+    // A segmented 0..m has m + 1 segments: one per run.
+    let m = if n > 1 { n - 1 } else { n };
+    let label_px = 20 + 7 * names.iter().map(|s| s.chars().count()).max().unwrap_or(8) as u32;
     let h = (120 + 28 * n as u32).clamp(300, 4000);
     macro_rules! draw_fn {
         () => {
@@ -169,8 +194,8 @@ pub fn stage_times(runs: &[RunRecord], png: &Path, svg: &Path) -> Result<()> {
                     .caption("time per stage", ("sans-serif", 22))
                     .margin(12)
                     .x_label_area_size(40)
-                    .y_label_area_size(260)
-                    .build_cartesian_2d(0f64..xmax, (0..n).into_segmented())
+                    .y_label_area_size(label_px.min(520))
+                    .build_cartesian_2d(0f64..xmax, (0..m).into_segmented())
                     .map_err(err)?;
                 chart
                     .configure_mesh()
@@ -201,7 +226,7 @@ pub fn stage_times(runs: &[RunRecord], png: &Path, svg: &Path) -> Result<()> {
                     .configure_series_labels()
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK.mix(0.4))
-                    .position(SeriesLabelPosition::LowerRight)
+                    .position(SeriesLabelPosition::UpperRight)
                     .draw()
                     .map_err(err)?;
                 root.present().map_err(err)?;
@@ -209,7 +234,7 @@ pub fn stage_times(runs: &[RunRecord], png: &Path, svg: &Path) -> Result<()> {
             }
         };
     }
-    both_impl(png, svg, (1000, h), draw_fn!(), draw_fn!())
+    both_impl(png, svg, (700 + label_px.min(520), h), draw_fn!(), draw_fn!())
 }
 
 /// Draws into `png` and `svg` (both `w`×`h`): one closure per backend, as a closure
@@ -258,6 +283,7 @@ mod tests {
         let coloured = img.pixels().filter(|p| p.0.iter().max().unwrap() - p.0.iter().min().unwrap() > 60).count();
         assert!(coloured > 200, "{coloured} coloured pixels");
         assert!(error_vs_time(&[], None, "empty", &png, &svg).is_err());
+        assert_eq!((tick(0.30000000004), tick(0.01), tick(25.0), tick(1234.5)), ("0.3".into(), "0.01".into(), "25".into(), "1235".into()));
         std::fs::remove_dir_all(&dir).ok();
     }
 }
