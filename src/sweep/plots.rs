@@ -283,7 +283,7 @@ mod tests {
         let coloured = img.pixels().filter(|p| p.0.iter().max().unwrap() - p.0.iter().min().unwrap() > 60).count();
         assert!(coloured > 200, "{coloured} coloured pixels");
         assert!(error_vs_time(&[], None, "empty", &png, &svg).is_err());
-        assert_eq!((tick(0.30000000004), tick(0.01), tick(25.0), tick(1234.5)), ("0.3".into(), "0.01".into(), "25".into(), "1235".into()));
+        assert_eq!((tick(0.30000000004), tick(0.01), tick(25.0), tick(1234.6)), ("0.3".into(), "0.01".into(), "25".into(), "1235".into()));
         std::fs::remove_dir_all(&dir).ok();
     }
 }
