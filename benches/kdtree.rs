@@ -12,7 +12,7 @@ use std::time::Instant;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use photonlab::photon_map::synthetic::{self, Rng};
 use photonlab::photon_map::{KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
-use photonlab::systems::photon_tree::{left_balanced, median, midpoint};
+use photonlab::systems::photon_tree::{hash_grid, left_balanced, median, midpoint};
 use rayon::prelude::*;
 
 const K: usize = 50;
@@ -47,6 +47,11 @@ fn builders() -> Vec<(&'static str, Builder)> {
             Box::new(median::build(p, &median::Params { leaf_size }))
         }),
         ("left_balanced", |p| Box::new(left_balanced::build(p, &Default::default()))),
+        // `KDTREE_CELL=S` overrides the hash grid's cell size (default: automatic).
+        ("hash_grid", |p| {
+            let cell_size = std::env::var("KDTREE_CELL").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+            Box::new(hash_grid::build(p, &hash_grid::Params { cell_size }))
+        }),
     ]
 }
 
@@ -79,6 +84,34 @@ fn ours_qps(tree: &dyn PhotonTree, queries: &[glam::Vec3], threads: usize, max_r
                 )
         });
         (queries.len() as f64 / t, sum, stats)
+    })
+}
+
+/// Radius queries/s (`for_each_within`) over `queries` on `threads` threads, and the
+/// photons found per query (a checksum: every structure must find the same).
+fn within_qps(tree: &dyn PhotonTree, queries: &[glam::Vec3], threads: usize, r: f32) -> (f64, f64, QueryStats) {
+    pool(threads).install(|| {
+        let (t, (found, stats)) = best_of(1, || {
+            queries
+                .par_chunks(4096)
+                .map(|chunk| {
+                    let mut stats = QueryStats::default();
+                    let mut found = 0u64;
+                    for &q in chunk {
+                        tree.for_each_within(q, r * r, &mut stats, &mut |_, _| found += 1);
+                    }
+                    (found, stats)
+                })
+                .reduce(
+                    || (0, QueryStats::default()),
+                    |mut a, b| {
+                        a.0 += b.0;
+                        a.1 += b.1;
+                        a
+                    },
+                )
+        });
+        (queries.len() as f64 / t, found as f64 / queries.len() as f64, stats)
     })
 }
 
@@ -164,6 +197,30 @@ fn main() {
                     stats.nodes_visited as f64 / n_queries as f64,
                     stats.photons_tested as f64 / n_queries as f64,
                     if agree { "" } else { "  (k-th distances DIFFER from kiddo)" }
+                );
+            }
+        }
+    }
+    for r in [0.01f32, 0.03] {
+        println!("\n## radius queries r = {r}, 1e6 photons: queries/s");
+        for threads in [1usize, 2] {
+            let mut best = vec![(0.0f64, 0.0f64, QueryStats::default()); big.len()];
+            for _round in 0..2 {
+                for (tree, b) in big.iter().zip(&mut best) {
+                    let res = within_qps(tree.as_ref(), &queries, threads, r);
+                    if res.0 > b.0 {
+                        *b = res;
+                    }
+                }
+            }
+            for (tree, &(q, found, stats)) in big.iter().zip(&best) {
+                println!(
+                    "{:<14} {threads} thr {:>10.0}  {:.1} found, {:.0} nodes, {:.0} photons tested/query",
+                    tree.name(),
+                    q,
+                    found,
+                    stats.nodes_visited as f64 / n_queries as f64,
+                    stats.photons_tested as f64 / n_queries as f64
                 );
             }
         }

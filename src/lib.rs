@@ -17,6 +17,7 @@ pub mod run;
 pub mod sampling;
 pub mod scene;
 pub mod trace;
+pub mod viz;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;

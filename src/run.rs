@@ -93,6 +93,7 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
         s.system.install(world, schedule);
     }
     p.schedule(Stage::Output, "film").1.add_systems(assemble_film.in_set(Stage::Output));
+    crate::viz::install(&mut p, &exp.output.debug);
     p
 }
 
@@ -116,10 +117,12 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     let out = pool.install(|| pipeline.run())?;
     let world = &mut pipeline.world;
     let film = world.remove_resource::<FilmRes>().map(|f| f.0).context("the output stage produced no image")?;
+    let mut error_curve = Vec::new();
     let error = match &exp.reference {
         Some(r) => {
             let reference = film::read_exr(r).with_context(|| format!("reading the reference image {}", r.display()))?;
             let m = compare(&film, &reference).with_context(|| format!("comparing with {}", r.display()))?;
+            error_curve = measure_snapshots(world, &reference).with_context(|| format!("comparing intermediate images with {}", r.display()))?;
             Some(ErrorReport { reference: r.display().to_string(), rmse: m.rmse, relmse: m.relmse, mean_abs_pct: m.mean_abs_pct })
         }
         None => None,
@@ -144,9 +147,24 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         error,
         warnings: scene.warnings.clone(),
         notes: std::mem::take(&mut world.resource_mut::<Notes>().0),
+        error_curve,
     };
     let debug_images = std::mem::take(&mut world.resource_mut::<DebugImages>().0);
     Ok(RunOutcome { film, report, debug_images })
+}
+
+/// The error of each intermediate image a progressive variant recorded (see
+/// [`Snapshots`](crate::metrics::report::Snapshots)) against the reference.
+fn measure_snapshots(world: &World, reference: &Film) -> Result<Vec<crate::metrics::report::ErrorCurvePoint>> {
+    let Some(snaps) = world.get_resource::<crate::metrics::report::Snapshots>() else { return Ok(Vec::new()) };
+    let images = &world.resource::<DebugImages>().0;
+    let mut out = Vec::new();
+    for s in &snaps.0 {
+        let Some((_, img)) = images.iter().find(|(n, _)| *n == s.image) else { continue };
+        let m = compare(img, reference)?;
+        out.push(crate::metrics::report::ErrorCurvePoint { pass: s.pass, photons: s.photons, seconds: s.seconds, rmse: m.rmse, relmse: m.relmse });
+    }
+    Ok(out)
 }
 
 /// Creates a new run directory under `root`: `name` if given (refused if it exists), or

@@ -13,6 +13,7 @@ crate::define_stages! {
         midpoint => photon_tree::midpoint::Params,
         median => photon_tree::median::Params,
         left_balanced => photon_tree::left_balanced::Params,
+        hash_grid => photon_tree::hash_grid::Params,
     },
     /// How photons are selected for a density estimate.
     gather: GatherVariant in Shade = knn {
@@ -29,5 +30,6 @@ crate::define_stages! {
         path => shade::path::Params,
         photon_direct_vis => shade::photon_direct_vis::Params,
         final_gather => shade::final_gather::Params,
+        sppm => shade::sppm::Params,
     },
 }

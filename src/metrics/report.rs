@@ -62,7 +62,38 @@ pub struct Report {
     pub error: Option<ErrorReport>,
     pub warnings: Vec<String>,
     pub notes: Vec<String>,
+    /// Error against the reference at the intermediate images of a progressive method
+    /// (`sppm`: passes 1, 2, 4, 8, … and the last); empty otherwise.
+    #[serde(default)]
+    pub error_curve: Vec<ErrorCurvePoint>,
 }
+
+/// One point of an error-against-time curve.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ErrorCurvePoint {
+    /// Passes done when the image was taken.
+    pub pass: u32,
+    /// Photons emitted so far.
+    pub photons: u64,
+    /// Seconds since the shading stage started.
+    pub seconds: f64,
+    pub rmse: f64,
+    pub relmse: f64,
+}
+
+/// An intermediate image a progressive shading variant left in `DebugImages` under
+/// `image`, for the run to measure against the reference into [`Report::error_curve`].
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    pub image: String,
+    pub pass: u32,
+    pub photons: u64,
+    pub seconds: f64,
+}
+
+/// The snapshots of a run, in the order they were taken.
+#[derive(bevy_ecs::prelude::Resource, Clone, Debug, Default)]
+pub struct Snapshots(pub Vec<Snapshot>);
 
 impl Report {
     pub fn stage_rows(timings: &[StageTiming]) -> Vec<StageRow> {

@@ -5,6 +5,7 @@ pub mod photon_lookup;
 pub mod photon_maps;
 pub mod photon_trace;
 pub mod pixel_loop;
+pub mod sppm;
 
 pub use direct_light::{direct_light, direct_light_mis};
 pub use pixel_loop::{PixelSample, camera_sample, shade_pixels};

@@ -51,6 +51,7 @@ impl StageSystem for Params {
         }
         match ctx.variant_of("shade") {
             Some("path") | Some("direct") => Some(format!("shade variant `{}` reads no photon map", ctx.variant_of("shade").unwrap_or(""))),
+            Some("sppm") => Some("shade variant `sppm` casts its own photons in every pass and reads no photon map".into()),
             _ => None,
         }
     }

@@ -3,3 +3,4 @@ pub mod direct;
 pub mod final_gather;
 pub mod path;
 pub mod photon_direct_vis;
+pub mod sppm;

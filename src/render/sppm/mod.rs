@@ -1,0 +1,184 @@
+//! Stochastic progressive photon mapping (Hachisuka & Jensen 2009) as building blocks:
+//! the camera pass that finds each pixel's visible point, the photon pass that splats
+//! photons onto the visible points through a per-pass hash grid, and the per-pixel
+//! statistics ([`pixel`]). The `sppm` shading variant (`systems/shade/sppm.rs`) runs
+//! them in turn.
+//!
+//! Light transport split (what each pass estimates):
+//! - the camera pass adds emission and the backdrop seen along the camera path (through
+//!   mirror/glossy bounces), and direct light at the visible point by
+//!   [`direct_light`](crate::render::direct_light) (light + cosine sampling with MIS):
+//!   Hachisuka & Jensen's "Ld" term, unbiased per pass;
+//! - photons therefore carry only light that has bounced at least once (a photon's
+//!   first landing is skipped; L S+ D caustic photons are kept), so nothing is counted
+//!   twice.
+pub mod grid;
+pub mod pixel;
+
+use glam::Vec3;
+
+use crate::ecs::RayCounters;
+use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
+use crate::photon_map::PhotonFilter;
+use crate::render::direct_light;
+use crate::render::photon_trace::{PassKind, emit, trace_photon};
+use crate::sampling::{Rng, StreamKey};
+use crate::scene::Scene;
+use grid::VisiblePointGrid;
+
+/// Photon-map id of SPPM's photon streams (0 and 1 are the global and caustic maps of
+/// the `standard` photon stage), so SPPM's photons are independent of theirs.
+pub const PHOTON_MAP_ID: u64 = 2;
+
+/// A pixel's visible point in one pass: the first diffuse vertex of its camera path.
+#[derive(Clone, Copy, Debug)]
+pub struct VisiblePoint {
+    pub p: Vec3,
+    /// Geometric normal facing the camera path.
+    pub n: Vec3,
+    /// Path throughput times the Lambertian BRDF, β·kd/π: a photon of power Φ arriving
+    /// here from above the surface adds β·f·Φ to the pixel's flux.
+    pub weight: Vec3,
+}
+
+/// What a camera path found.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CameraPoint {
+    pub vp: Option<VisiblePoint>,
+    /// Emission, backdrop and direct light along the path.
+    pub ld: Vec3,
+}
+
+/// Follows a camera path from `ray` (whose closest hit is `hit`) through mirror and
+/// glossy bounces to its first diffuse vertex. At a surface with both a diffuse and a
+/// specular lobe one lobe is picked by [`Bsdf::diffuse_probability`](crate::material::Bsdf::diffuse_probability)
+/// and weighted by its inverse: over passes, both lobes are estimated (pixels share
+/// their statistics among all the visible points their samples find, SPPM §4).
+pub fn camera_path(scene: &Scene, mut ray: Ray, mut hit: Option<Hit>, max_depth: u32, shadow_samples: u32, rng: &mut Rng, c: &mut RayCounters) -> CameraPoint {
+    let mut beta = Vec3::ONE;
+    let mut ld = Vec3::ZERO;
+    for depth in 0..=max_depth {
+        let Some(h) = hit else {
+            ld += beta * scene.background;
+            break;
+        };
+        ld += beta * scene.emitted(&h);
+        let bsdf = scene.bsdf(&h);
+        let pd = if bsdf.has_diffuse() { bsdf.diffuse_probability() } else { 0.0 };
+        let u_lobe = if bsdf.has_specular() && pd > 0.0 { rng.f32() } else { 0.0 };
+        if pd > 0.0 && u_lobe < pd {
+            let b = beta / pd;
+            ld += b * direct_light(scene, h.p, h.ng, &bsdf, shadow_samples, rng, c);
+            return CameraPoint { vp: Some(VisiblePoint { p: h.p, n: h.ng, weight: b * bsdf.f_diffuse() }), ld };
+        }
+        if !bsdf.has_specular() || depth == max_depth {
+            break;
+        }
+        // The specular lobe, chosen with probability 1 − pd (its weight carries 1/(1 − pd)).
+        let Some(s) = bsdf.sample(-ray.d, h.ng, pd.max(u_lobe), rng.vec2()) else { break };
+        beta *= s.weight;
+        if !(beta.max_element() > 0.0) || !beta.is_finite() {
+            break;
+        }
+        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+        c.secondary_rays += 1;
+        let mut st = TraversalStats::default();
+        hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+        c.bvh_nodes_visited += st.nodes_visited;
+        c.prim_tests += st.prim_tests;
+    }
+    CameraPoint { vp: None, ld }
+}
+
+/// Totals of one photon pass.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PhotonPassStats {
+    pub rays: RayCounters,
+    /// Photon landings offered to the grid (after the first bounce).
+    pub landings: u64,
+    /// (photon, visible point) pairs that contributed.
+    pub contributions: u64,
+}
+
+/// Photons per parallel chunk; each chunk's contributions are applied in chunk order.
+const CHUNK: u64 = 4096;
+
+/// Casts `n` photons (pass `pass`), and adds to `phi[i]` / `m[i]` the weighted flux and
+/// count of the photons landing within `radius[i]` of visible point `i` from above its
+/// surface (and on a surface facing the same way: the framework's normal test,
+/// [`PhotonFilter::DEFAULT_MIN_COS`]). Chunks run in parallel and record their
+/// contributions; the sums are then made in photon order, so the result is the same
+/// for any thread count, with no locks or atomics in the parallel part.
+#[allow(clippy::too_many_arguments)]
+pub fn photon_pass(
+    scene: &Scene,
+    grid: &VisiblePointGrid,
+    vps: &[Option<VisiblePoint>],
+    radius: &[f32],
+    seed: u64,
+    pass: u64,
+    n: u64,
+    max_bounces: u32,
+    phi: &mut [Vec3],
+    m: &mut [u32],
+) -> PhotonPassStats {
+    use rayon::prelude::*;
+    let kind = PassKind::Global { store_direct: false, keep_caustic_paths: true };
+    let chunks = n.div_ceil(CHUNK);
+    let parts: Vec<(Vec<(u32, Vec3)>, RayCounters, u64)> = (0..chunks)
+        .into_par_iter()
+        .map(|ci| {
+            let _span = tracing::info_span!("photon_chunk", map = PHOTON_MAP_ID, chunk = ci, pass).entered();
+            let mut out = Vec::new();
+            let mut c = RayCounters::default();
+            let mut landings = 0u64;
+            for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
+                let mut rng = Rng::new(seed, StreamKey::Photon { map: PHOTON_MAP_ID, pass, index: i });
+                let Some(e) = emit(scene, n, &mut rng) else { continue };
+                trace_photon(scene, e, kind, max_bounces, &mut rng, &mut c, &mut |l| {
+                    landings += 1;
+                    for &vi in grid.candidates(l.position) {
+                        let Some(vp) = &vps[vi as usize] else { continue };
+                        let r = radius[vi as usize];
+                        if vp.p.distance_squared(l.position) > r * r {
+                            continue;
+                        }
+                        // Arrives from above the visible point's surface (the BRDF is
+                        // zero otherwise) and landed on a surface facing the same way.
+                        if vp.n.dot(-l.direction) <= 0.0 || vp.n.dot(l.normal) < PhotonFilter::DEFAULT_MIN_COS {
+                            continue;
+                        }
+                        out.push((vi, vp.weight * l.power));
+                    }
+                });
+            }
+            (out, c, landings)
+        })
+        .collect();
+    let mut stats = PhotonPassStats::default();
+    for (contribs, c, landings) in parts {
+        stats.rays += c;
+        stats.landings += landings;
+        stats.contributions += contribs.len() as u64;
+        for (vi, f) in contribs {
+            phi[vi as usize] += f;
+            m[vi as usize] += 1;
+        }
+    }
+    stats
+}
+
+/// Photons per gather in the first pass that the automatic initial radius aims at.
+pub const AUTO_PHOTONS_PER_GATHER: f64 = 8.0;
+
+/// The automatic initial radius: the disc that holds about
+/// [`AUTO_PHOTONS_PER_GATHER`] photons of one pass if the pass's photons spread evenly
+/// over the scene's surface area, capped at a tenth of the scene's bounding diagonal.
+pub fn auto_initial_radius(scene: &Scene, photons_per_pass: u64) -> f32 {
+    let area: f64 = scene.bvh.prims().iter().map(|p| crate::geometry::shapes::area(&p.shape) as f64).filter(|a| a.is_finite()).sum();
+    let b = scene.bvh.bounds();
+    let diag = (b.max - b.min).length();
+    let diag = if diag.is_finite() && diag > 0.0 { diag } else { 1.0 };
+    let r = (AUTO_PHOTONS_PER_GATHER * area / (std::f64::consts::PI * photons_per_pass.max(1) as f64)).sqrt() as f32;
+    if r.is_finite() && r > 0.0 { r.min(0.1 * diag) } else { 0.01 * diag }
+}

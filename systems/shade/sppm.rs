@@ -1,0 +1,224 @@
+//! `sppm`: stochastic progressive photon mapping (Hachisuka & Jensen 2009, after
+//! Hachisuka, Ogaki & Jensen 2008; pbrt-v4's `SPPMIntegrator` is the public reference
+//! design this follows in outline). Each pass traces one jittered camera path per pixel
+//! to its first diffuse vertex (the visible point), then casts a fresh set of photons
+//! that splat onto the visible points within each pixel's radius through a hash grid
+//! built for the pass; after the pass every pixel shrinks its radius with α (2/3 by
+//! default), so the bias and the noise both fall as passes go on: a consistent method,
+//! unlike a fixed photon map whose error stops at its bias.
+//!
+//! Direct light at the visible point is estimated by the framework's
+//! [`direct_light`](crate::render::direct_light) (light + cosine sampling with MIS) in
+//! every pass; photons carry only light that bounced at least once (see
+//! [`crate::render::sppm`]). The photon stages are not used (they skip themselves).
+//!
+//! At passes 1, 2, 4, 8, … and at the last pass the current image goes into
+//! `DebugImages` as `sppm_pass_NNNN` and into [`Snapshots`], so a run with a reference
+//! reports its whole error-against-time curve (`report.json` → `error_curve`).
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+use crate::ecs::{Counters, DebugImages, Hit, MemoryUsage, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageErrors, StageSystem, par_rows};
+use crate::film::Film;
+use crate::metrics::report::{Snapshot, Snapshots};
+use crate::render::camera_sample;
+use crate::render::sppm::grid::VisiblePointGrid;
+use crate::render::sppm::pixel::PixelStats;
+use crate::render::sppm::{CameraPoint, VisiblePoint, auto_initial_radius, camera_path, photon_pass};
+use crate::scene::Camera;
+use crate::viz::RadiusMap;
+
+#[derive(Clone, Debug, Serialize, Deserialize, Resource)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Passes (camera pass + photon pass) to run; 0 = until `seconds` is up.
+    pub passes: u32,
+    /// Photons emitted per pass.
+    pub photons_per_pass: u64,
+    /// Initial gather radius in scene units; 0 = automatic (about 8 photons of one pass
+    /// per gather if photons spread evenly over the scene's surface area, at most a
+    /// tenth of the scene's diagonal: [`auto_initial_radius`]).
+    pub initial_radius: f32,
+    /// Fraction of each pass's photons kept (Hachisuka et al. 2008, Eq. 6); in (0, 1).
+    pub alpha: f32,
+    /// Time budget for the passes in seconds (checked after each pass); 0 = off.
+    pub seconds: f64,
+    /// Shadow samples (light + cosine, MIS) for direct light per visible point and pass.
+    pub shadow_samples: u32,
+    /// Maximum mirror/glossy bounces of a camera path.
+    pub max_depth: u32,
+    /// Bounces after which a photon path is cut (Russian roulette ends most earlier).
+    pub max_bounces: u32,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { passes: 64, photons_per_pass: 100_000, initial_radius: 0.0, alpha: 2.0 / 3.0, seconds: 0.0, shadow_samples: 1, max_depth: 16, max_bounces: 16 }
+    }
+}
+
+impl StageSystem for Params {
+    fn install(&self, world: &mut World, schedule: &mut Schedule) {
+        world.insert_resource(self.clone());
+        schedule.add_systems(shade.in_set(Stage::Shade));
+    }
+}
+
+/// The name of the intermediate image after `pass` passes.
+pub fn snapshot_name(pass: u32) -> String {
+    format!("sppm_pass_{pass:04}")
+}
+
+/// Per-pixel working state of one pass.
+#[derive(Clone, Copy, Default)]
+struct PassPixel {
+    point: CameraPoint,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn shade(
+    mut q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    scene: Res<SceneRes>,
+    settings: Res<RunSettings>,
+    params: Res<Params>,
+    mut counters: ResMut<Counters>,
+    mut debug: ResMut<DebugImages>,
+    mut memory: ResMut<MemoryUsage>,
+    mut notes: ResMut<Notes>,
+    mut errors: ResMut<StageErrors>,
+    mut commands: Commands,
+) {
+    if params.passes == 0 && !(params.seconds > 0.0) {
+        errors.0.push("sppm: passes is 0 and no time budget (seconds) is set: nothing to run".into());
+        return;
+    }
+    if !(params.alpha > 0.0 && params.alpha < 1.0) {
+        errors.0.push(format!("sppm: alpha must be in (0, 1), got {}", params.alpha));
+        return;
+    }
+    if params.photons_per_pass == 0 || params.photons_per_pass > u32::MAX as u64 {
+        errors.0.push(format!("sppm: photons_per_pass must be in 1..=2^32-1, got {}", params.photons_per_pass));
+        return;
+    }
+    let t0 = Instant::now();
+    let scene = &scene.0;
+    let (w, h) = (settings.width as usize, settings.height as usize);
+    let npix = w * h;
+    // The camera-hits stage's first ray and hit of each pixel, reused in pass 0 (it is
+    // the same jittered sample 0).
+    let mut first: Vec<Option<(Ray0, Option<crate::geometry::Hit>)>> = vec![None; npix];
+    for (p, hit, _) in q.iter() {
+        let i = p.y as usize * w + p.x as usize;
+        if let Some(slot) = first.get_mut(i) {
+            *slot = Some((hit.ray, hit.hit));
+        }
+    }
+    let r0 = if params.initial_radius > 0.0 { params.initial_radius } else { auto_initial_radius(scene, params.photons_per_pass) };
+    notes.0.push(format!("sppm: initial radius {r0:.4} ({})", if params.initial_radius > 0.0 { "given" } else { "automatic" }));
+    let mut stats = vec![PixelStats::new(r0); npix];
+    let mut pass_px = vec![PassPixel::default(); npix];
+    let mut vps: Vec<Option<VisiblePoint>> = vec![None; npix];
+    let mut radius = vec![0.0f32; npix];
+    let mut phi = vec![Vec3::ZERO; npix];
+    let mut m = vec![0u32; npix];
+    let camera = Camera::new(&scene.camera, settings.width, settings.height);
+    let mut rays = RayCounters::default();
+    let (mut landings, mut contributions, mut grid_bytes) = (0u64, 0u64, 0usize);
+    let mut snaps = Vec::new();
+    let mut pass = 0u32;
+    loop {
+        let _span = tracing::info_span!("sppm_pass", pass).entered();
+        // Camera pass: one jittered path per pixel, in parallel by row.
+        rays += par_rows(&mut pass_px, w, "sppm_camera", None, |y, row, c| {
+            for (x, px) in row.iter_mut().enumerate() {
+                let index = (y * w + x) as u64;
+                let (mut rng, jitter) = camera_sample(settings.seed, index, pass);
+                let (ray, hit) = match first[index as usize] {
+                    Some((ray, hit)) if pass == 0 => (ray, hit),
+                    _ => {
+                        let ray = camera.generate_ray(x as u32, y as u32, jitter);
+                        c.camera_rays += 1;
+                        let mut st = crate::geometry::TraversalStats::default();
+                        let hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+                        c.bvh_nodes_visited += st.nodes_visited;
+                        c.prim_tests += st.prim_tests;
+                        (ray, hit)
+                    }
+                };
+                let mut point = camera_path(scene, ray, hit, params.max_depth, params.shadow_samples, &mut rng, c);
+                if !point.ld.is_finite() {
+                    c.nonfinite_samples += 1;
+                    point.ld = Vec3::ZERO;
+                }
+                if point.vp.is_some_and(|v| !v.weight.is_finite() || !v.p.is_finite()) {
+                    c.nonfinite_samples += 1;
+                    point.vp = None;
+                }
+                px.point = point;
+            }
+        });
+        for i in 0..npix {
+            let p = pass_px[i].point;
+            stats[i].ld += p.ld;
+            vps[i] = p.vp;
+            stats[i].seen |= p.vp.is_some();
+            radius[i] = stats[i].radius;
+        }
+        // Photon pass through a grid over this pass's visible points.
+        let grid = {
+            let _s = tracing::info_span!("sppm_grid", pass).entered();
+            let pts: Vec<Option<(Vec3, f32)>> = vps.iter().zip(&radius).map(|(v, &r)| v.map(|v| (v.p, r))).collect();
+            VisiblePointGrid::build(&pts)
+        };
+        grid_bytes = grid_bytes.max(grid.memory_bytes());
+        let ps = photon_pass(scene, &grid, &vps, &radius, settings.seed, pass as u64, params.photons_per_pass, params.max_bounces, &mut phi, &mut m);
+        rays += ps.rays;
+        landings += ps.landings;
+        contributions += ps.contributions;
+        for i in 0..npix {
+            stats[i].update(m[i], phi[i], params.alpha);
+            phi[i] = Vec3::ZERO;
+            m[i] = 0;
+        }
+        pass += 1;
+        let out_of_time = params.seconds > 0.0 && t0.elapsed().as_secs_f64() >= params.seconds;
+        let done = out_of_time || (params.passes > 0 && pass >= params.passes);
+        if pass.is_power_of_two() || done {
+            let mut img = Film::new(settings.width, settings.height);
+            for (o, s) in img.pixels.iter_mut().zip(&stats) {
+                *o = s.radiance(pass);
+            }
+            let name = snapshot_name(pass);
+            snaps.push(Snapshot { image: name.clone(), pass, photons: pass as u64 * params.photons_per_pass, seconds: t0.elapsed().as_secs_f64() });
+            debug.0.push((name, img));
+        }
+        if done {
+            break;
+        }
+    }
+    for (p, _, mut rad) in q.iter_mut() {
+        let i = p.y as usize * w + p.x as usize;
+        if let Some(s) = stats.get(i) {
+            rad.0 = s.radiance(pass);
+        }
+    }
+    let radii = stats.iter().map(|s| if s.seen { s.radius } else { f32::NAN }).collect();
+    commands.insert_resource(RadiusMap { width: settings.width, height: settings.height, radius: radii, what: "sppm final per-pixel radius".into() });
+    commands.insert_resource(Snapshots(snaps));
+    rays.record(&mut counters);
+    counters.add("sppm_passes", pass as u64);
+    counters.add("photons_emitted_sppm", pass as u64 * params.photons_per_pass);
+    counters.add("sppm_photon_landings", landings);
+    counters.add("sppm_photon_contributions", contributions);
+    memory.set("sppm_pixels", (npix * (size_of::<PixelStats>() + size_of::<Option<VisiblePoint>>() + 2 * size_of::<f32>() + size_of::<Vec3>())) as u64);
+    memory.set("sppm_grid", grid_bytes as u64);
+    let r_final: Vec<f32> = stats.iter().filter(|s| s.seen).map(|s| s.radius).collect();
+    if !r_final.is_empty() {
+        let mean = r_final.iter().sum::<f32>() / r_final.len() as f32;
+        notes.0.push(format!("sppm: {pass} passes, mean final radius {mean:.4} (from {r0:.4})"));
+    }
+}
+
+type Ray0 = crate::geometry::Ray;

@@ -1,0 +1,119 @@
+//! Stochastic progressive photon mapping against the path-traced reference, the white
+//! furnace and final gathering; and the pictures of the photon map.
+mod common;
+use common::*;
+use photonlab::metrics::compare;
+use photonlab::scene::Scene;
+
+fn cornell_ref(name: &str) -> String {
+    format!("reference: {:?}", repo().join("refs").join(format!("{name}_ref.exr")).display().to_string())
+}
+
+/// The error falls (within noise) over passes 1, 4, 16, 64, ends well below the first
+/// pass, and below final gathering with as many photons in one map.
+#[test]
+fn error_falls_over_passes_and_beats_final_gather() {
+    let scene = seed_scene("cornell_box_diffuse_sphere.obj");
+    let per_pass = 4000u64;
+    let exp = experiment(&scene, 32, 32, &format!("shade: sppm(passes: 64, photons_per_pass: {per_pass})"), &cornell_ref("cornell_box_diffuse_sphere"));
+    let out = render(&exp);
+    let curve = &out.report.error_curve;
+    let at = |pass: u32| curve.iter().find(|p| p.pass == pass).unwrap_or_else(|| panic!("no error at pass {pass}: {curve:?}")).rmse;
+    let passes: Vec<u32> = curve.iter().map(|p| p.pass).collect();
+    assert_eq!(passes, vec![1, 2, 4, 8, 16, 32, 64]);
+    let (e1, e4, e16, e64) = (at(1), at(4), at(16), at(64));
+    assert!(e4 < e1 * 1.02 && e16 < e4 * 1.02 && e64 < e16 * 1.02, "RMSE not falling: {curve:?}");
+    assert!(e64 < 0.6 * e1, "RMSE fell too little: {e1} -> {e64}");
+    // The final image is the pass-64 snapshot, and the report's error is its error.
+    let final_err = out.report.error.as_ref().expect("reference set").rmse;
+    assert!((final_err - e64).abs() < 1e-9, "{final_err} vs {e64}");
+    assert_eq!(out.report.counters.get("photons_emitted_sppm"), Some(&(64 * per_pass)));
+    assert!(out.report.skipped.iter().any(|s| s.stage == "photons" && s.reason.contains("sppm")), "{:?}", out.report.skipped);
+    for (name, img) in &out.debug_images {
+        assert_eq!((img.width, img.height), (32, 32), "{name}");
+    }
+    assert_eq!(out.debug_images.iter().filter(|(n, _)| n.starts_with("sppm_pass_")).count(), 7);
+    // Final gathering with the whole photon budget in one map.
+    let fg = experiment(&scene, 32, 32, &format!("photons: standard(count: {}, caustic_count: 0), shade: final_gather()", 64 * per_pass), &cornell_ref("cornell_box_diffuse_sphere"));
+    let fg_err = render(&fg).report.error.expect("reference set").rmse;
+    assert!(e64 < fg_err, "sppm RMSE {e64} not below final_gather {fg_err} at {} photons", 64 * per_pass);
+}
+
+/// Inside a closed diffuse sphere of albedo ρ emitting Le everywhere the radiance is
+/// Le / (1 − ρ): emission + direct light come from the camera pass, every further
+/// bounce from the photons.
+#[test]
+fn white_furnace() {
+    let (rho, le) = (0.5f32, 1.0f32);
+    let exp = experiment("unused.obj", 16, 16, "shade: sppm(passes: 8, photons_per_pass: 20000)", "");
+    let out = render_scene(&exp, Scene::build(furnace(rho, le)));
+    let want = le / (1.0 - rho);
+    let mean = out.film.mean();
+    for c in 0..3 {
+        assert!(((mean[c] - want) / want).abs() < 0.03, "channel {c} = {} want {want}", mean[c]);
+    }
+    assert_eq!(out.film.count_nan_inf(), (0, 0));
+}
+
+#[test]
+fn bit_identical_across_thread_counts() {
+    let mut a = experiment(&seed_scene("cornell_box_reflective_sphere.obj"), 16, 16, "shade: sppm(passes: 3, photons_per_pass: 3000)", "");
+    let mut b = a.clone();
+    a.threads = 1;
+    b.threads = 2;
+    let (fa, fb) = (render(&a).film, render(&b).film);
+    assert!(fa.pixels.iter().zip(&fb.pixels).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
+}
+
+/// The three pictures are written with the image's size, and the photon picture
+/// accounts for every stored photon (drawn or off-screen).
+#[test]
+fn pictures_of_the_photon_map() {
+    let exp = experiment(
+        &seed_scene("cornell_box_reflective_sphere.obj"),
+        40,
+        30,
+        "photons: standard(count: 6000, caustic_count: 3000), shade: photon_direct_vis(spp: 1)",
+        "output: (trace: false, debug: [\"photons\", \"kdtree\", \"radius\"])",
+    );
+    let dir = std::env::temp_dir().join(format!("photonlab-sppm-pictures-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (run_dir, out) = photonlab::run::run_to_dir(&exp, &dir, Some("run"), None, &Default::default()).unwrap_or_else(|e| panic!("{e:#}"));
+    for name in ["photons", "kdtree", "radius"] {
+        let (_, img) = out.debug_images.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no {name} picture"));
+        assert_eq!((img.width, img.height), (40, 30));
+        assert!(img.pixels.iter().any(|p| p.max_element() > 0.0), "{name} is black");
+        let png = image::open(run_dir.join(format!("{name}.png"))).unwrap_or_else(|e| panic!("{name}.png: {e}"));
+        assert_eq!((png.width(), png.height()), (40, 30));
+    }
+    let c = &out.report.counters;
+    let stored = c["tree_photons_global"] + c["tree_photons_caustic"];
+    assert!(c["tree_photons_caustic"] > 0);
+    assert_eq!(c["debug_photons_drawn"] + c["debug_photons_offscreen"], stored);
+    // The camera looks into the box: most photons are in view.
+    assert!(c["debug_photons_drawn"] * 2 > stored, "{c:?}");
+    assert!(c["debug_kdtree_cells"] > 10);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// sppm's radius picture shows its final per-pixel radius, smaller than the first one.
+#[test]
+fn sppm_radius_picture() {
+    let exp = experiment(
+        &seed_scene("cornell_box_diffuse_sphere.obj"),
+        24,
+        24,
+        "shade: sppm(passes: 6, photons_per_pass: 3000, initial_radius: 40.0)",
+        "output: (trace: false, debug: [\"radius\"])",
+    );
+    let out = render(&exp);
+    let (_, img) = out.debug_images.iter().find(|(n, _)| n == "radius").expect("radius picture");
+    assert_eq!((img.width, img.height), (24, 24));
+    let note = out.report.notes.iter().find(|n| n.contains("sppm final per-pixel radius")).expect("radius note");
+    let r_max: f32 = note.split("red = ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok()).unwrap_or_else(|| panic!("{note}"));
+    assert!(r_max < 40.0 && r_max > 40.0 * (2.0f32 / 3.0).powi(6).sqrt() * 0.99, "{note}");
+    // The passes' images are consistent with the reference's brightness order of magnitude.
+    let reference = reference("cornell_box_diffuse_sphere");
+    let m = compare(&out.film, &reference).unwrap();
+    assert!(m.mean_abs_pct.iter().all(|&p| p < 25.0), "{m:?}");
+}
