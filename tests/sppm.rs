@@ -2,7 +2,6 @@
 //! furnace and final gathering; and the pictures of the photon map.
 mod common;
 use common::*;
-use photonlab::metrics::compare;
 use photonlab::scene::Scene;
 
 fn cornell_ref(name: &str) -> String {
@@ -18,6 +17,7 @@ fn error_falls_over_passes_and_beats_final_gather() {
     let exp = experiment(&scene, 32, 32, &format!("shade: sppm(passes: 64, photons_per_pass: {per_pass})"), &cornell_ref("cornell_box_diffuse_sphere"));
     let out = render(&exp);
     let curve = &out.report.error_curve;
+    println!("sppm error curve: {curve:?}");
     let at = |pass: u32| curve.iter().find(|p| p.pass == pass).unwrap_or_else(|| panic!("no error at pass {pass}: {curve:?}")).rmse;
     let passes: Vec<u32> = curve.iter().map(|p| p.pass).collect();
     assert_eq!(passes, vec![1, 2, 4, 8, 16, 32, 64]);
@@ -26,6 +26,9 @@ fn error_falls_over_passes_and_beats_final_gather() {
     assert!(e64 < 0.6 * e1, "RMSE fell too little: {e1} -> {e64}");
     // The final image is the pass-64 snapshot, and the report's error is its error.
     let final_err = out.report.error.as_ref().expect("reference set").rmse;
+    let mean_pct = out.report.error.as_ref().expect("reference set").mean_abs_pct;
+    println!("sppm image mean vs reference: {mean_pct:?} %");
+    assert!(mean_pct.iter().all(|&p| p < 5.0), "image mean off the reference by {mean_pct:?} %");
     assert!((final_err - e64).abs() < 1e-9, "{final_err} vs {e64}");
     assert_eq!(out.report.counters.get("photons_emitted_sppm"), Some(&(64 * per_pass)));
     assert!(out.report.skipped.iter().any(|s| s.stage == "photons" && s.reason.contains("sppm")), "{:?}", out.report.skipped);
@@ -34,8 +37,15 @@ fn error_falls_over_passes_and_beats_final_gather() {
     }
     assert_eq!(out.debug_images.iter().filter(|(n, _)| n.starts_with("sppm_pass_")).count(), 7);
     // Final gathering with the whole photon budget in one map.
-    let fg = experiment(&scene, 32, 32, &format!("photons: standard(count: {}, caustic_count: 0), shade: final_gather()", 64 * per_pass), &cornell_ref("cornell_box_diffuse_sphere"));
+    let fg = experiment(
+        &scene,
+        32,
+        32,
+        &format!("photons: standard(count: {}, caustic_count: 0), shade: final_gather()", 64 * per_pass),
+        &cornell_ref("cornell_box_diffuse_sphere"),
+    );
     let fg_err = render(&fg).report.error.expect("reference set").rmse;
+    println!("final_gather RMSE at {} photons: {fg_err}", 64 * per_pass);
     assert!(e64 < fg_err, "sppm RMSE {e64} not below final_gather {fg_err} at {} photons", 64 * per_pass);
 }
 
@@ -69,13 +79,14 @@ fn bit_identical_across_thread_counts() {
 /// accounts for every stored photon (drawn or off-screen).
 #[test]
 fn pictures_of_the_photon_map() {
-    let exp = experiment(
+    let mut exp = experiment(
         &seed_scene("cornell_box_reflective_sphere.obj"),
         40,
         30,
         "photons: standard(count: 6000, caustic_count: 3000), shade: photon_direct_vis(spp: 1)",
-        "output: (trace: false, debug: [\"photons\", \"kdtree\", \"radius\"])",
+        "",
     );
+    exp.output.debug = ["photons", "kdtree", "radius"].map(String::from).to_vec();
     let dir = std::env::temp_dir().join(format!("photonlab-sppm-pictures-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let (run_dir, out) = photonlab::run::run_to_dir(&exp, &dir, Some("run"), None, &Default::default()).unwrap_or_else(|e| panic!("{e:#}"));
@@ -99,21 +110,12 @@ fn pictures_of_the_photon_map() {
 /// sppm's radius picture shows its final per-pixel radius, smaller than the first one.
 #[test]
 fn sppm_radius_picture() {
-    let exp = experiment(
-        &seed_scene("cornell_box_diffuse_sphere.obj"),
-        24,
-        24,
-        "shade: sppm(passes: 6, photons_per_pass: 3000, initial_radius: 40.0)",
-        "output: (trace: false, debug: [\"radius\"])",
-    );
+    let mut exp = experiment(&seed_scene("cornell_box_diffuse_sphere.obj"), 24, 24, "shade: sppm(passes: 6, photons_per_pass: 3000, initial_radius: 40.0)", "");
+    exp.output.debug = vec!["radius".to_string()];
     let out = render(&exp);
     let (_, img) = out.debug_images.iter().find(|(n, _)| n == "radius").expect("radius picture");
     assert_eq!((img.width, img.height), (24, 24));
     let note = out.report.notes.iter().find(|n| n.contains("sppm final per-pixel radius")).expect("radius note");
     let r_max: f32 = note.split("red = ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok()).unwrap_or_else(|| panic!("{note}"));
     assert!(r_max < 40.0 && r_max > 40.0 * (2.0f32 / 3.0).powi(6).sqrt() * 0.99, "{note}");
-    // The passes' images are consistent with the reference's brightness order of magnitude.
-    let reference = reference("cornell_box_diffuse_sphere");
-    let m = compare(&out.film, &reference).unwrap();
-    assert!(m.mean_abs_pct.iter().all(|&p| p < 25.0), "{m:?}");
 }

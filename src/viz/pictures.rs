@@ -83,7 +83,9 @@ pub fn photon_colour(p: &MapPhoton, caustic: bool, mean_lum: f32) -> Vec3 {
 /// over black: the seed's Figure 1 view of where a tree puts its planes.
 pub fn kdtree_picture(camera: &Camera, width: u32, height: u32, boxes: &[Bounds], background: Option<&Film>) -> Film {
     let mut film = match background {
-        Some(b) if (b.width, b.height) == (width, height) => Film { width, height, pixels: b.pixels.iter().map(|p| if p.is_finite() { *p * 0.25 } else { Vec3::ZERO }).collect() },
+        Some(b) if (b.width, b.height) == (width, height) => {
+            Film { width, height, pixels: b.pixels.iter().map(|p| if p.is_finite() { *p * 0.25 } else { Vec3::ZERO }).collect() }
+        }
         _ => Film::new(width, height),
     };
     let c = display(CELL_COLOUR);
@@ -91,7 +93,9 @@ pub fn kdtree_picture(camera: &Camera, width: u32, height: u32, boxes: &[Bounds]
         if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
             continue;
         }
-        let corner = |i: usize| Vec3::new(if i & 1 == 0 { b.min.x } else { b.max.x }, if i & 2 == 0 { b.min.y } else { b.max.y }, if i & 4 == 0 { b.min.z } else { b.max.z });
+        let corner = |i: usize| {
+            Vec3::new(if i & 1 == 0 { b.min.x } else { b.max.x }, if i & 2 == 0 { b.min.y } else { b.max.y }, if i & 4 == 0 { b.min.z } else { b.max.z })
+        };
         for i in 0..8usize {
             for bit in [1usize, 2, 4] {
                 if i & bit == 0 {
@@ -123,7 +127,12 @@ mod tests {
     use glam::Vec2;
 
     fn camera(w: u32, h: u32) -> Camera {
-        let d = CameraDesc { position: Vec3::new(0.5, 0.5, 3.0), look_at: Vec3::new(0.5, 0.5, 0.0), up: Vec3::Y, projection: Projection::Perspective { fov_deg: 30.0 } };
+        let d = CameraDesc {
+            position: Vec3::new(0.5, 0.5, 3.0),
+            look_at: Vec3::new(0.5, 0.5, 0.0),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_deg: 30.0 },
+        };
         Camera::new(&d, w, h)
     }
 
@@ -145,7 +154,8 @@ mod tests {
         for i in 0..10 {
             photons.push(synthetic::photon(Vec3::new(0.5, 0.5, 5.0 + i as f32), Vec3::Z, 9000 + i));
         }
-        let expected = photons.iter().filter(|p| cam.project(p.position()).is_some_and(|f| f.x >= 0.0 && f.y >= 0.0 && f.x < w as f32 && f.y < h as f32)).count() as u64;
+        let expected =
+            photons.iter().filter(|p| cam.project(p.position()).is_some_and(|f| f.x >= 0.0 && f.y >= 0.0 && f.x < w as f32 && f.y < h as f32)).count() as u64;
         let n = photons.len() as u64;
         let tree = median::build(photons, &Default::default());
         let (film, counts) = photons_picture(&cam, w, h, &[(&tree as &dyn PhotonTree, false)]);
@@ -160,7 +170,7 @@ mod tests {
 
     #[test]
     fn colours_tell_the_kinds_apart() {
-        let mut p = synthetic::photon(Vec3::ZERO, Vec3::Z, 1);
+        let mut p = synthetic::photon(Vec3::ZERO, Vec3::Z, 3); // i % 4 == 3: no flags
         let global = photon_colour(&p, false, 1.0);
         let caustic = photon_colour(&p, true, 1.0);
         assert_ne!(global, caustic);

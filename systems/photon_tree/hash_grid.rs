@@ -95,16 +95,8 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> HashGrid {
     let sorted: Vec<MapPhoton> = keyed.par_iter().map(|&(_, i)| photons[i as usize]).collect();
     let cells = count_runs(&keyed);
     let cap = (cells * 2).next_power_of_two().max(2);
-    let mut grid = HashGrid {
-        photons: sorted,
-        slots: vec![Slot { key: EMPTY_KEY, start: 0, count: 0 }; cap],
-        mask: cap - 1,
-        cells,
-        origin,
-        cell_size,
-        inv,
-        dims,
-    };
+    let mut grid =
+        HashGrid { photons: sorted, slots: vec![Slot { key: EMPTY_KEY, start: 0, count: 0 }; cap], mask: cap - 1, cells, origin, cell_size, inv, dims };
     let mut start = 0usize;
     while start < keyed.len() {
         let key = keyed[start].0;

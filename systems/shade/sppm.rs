@@ -20,7 +20,9 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-use crate::ecs::{Counters, DebugImages, Hit, MemoryUsage, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageErrors, StageSystem, par_rows};
+use crate::ecs::{
+    Counters, DebugImages, Hit, MemoryUsage, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageErrors, StageSystem, par_rows,
+};
 use crate::film::Film;
 use crate::metrics::report::{Snapshot, Snapshots};
 use crate::render::camera_sample;

@@ -128,8 +128,7 @@ mod tests {
     #[test]
     fn candidates_cover_every_containing_sphere_once() {
         let mut rng = Rng::new(5);
-        let pts: Vec<Option<(Vec3, f32)>> =
-            (0..3000).map(|i| if i % 7 == 0 { None } else { Some((rng.vec3() * 10.0, 0.05 + 0.3 * rng.f32())) }).collect();
+        let pts: Vec<Option<(Vec3, f32)>> = (0..3000).map(|i| if i % 7 == 0 { None } else { Some((rng.vec3() * 10.0, 0.05 + 0.3 * rng.f32())) }).collect();
         let grid = VisiblePointGrid::build(&pts);
         for _ in 0..5000 {
             let q = rng.vec3() * 10.4 - 0.2;
