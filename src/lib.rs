@@ -18,6 +18,7 @@ pub mod sampling;
 pub mod scene;
 pub mod sweep;
 pub mod trace;
+pub mod viz;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;
