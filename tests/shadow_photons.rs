@@ -46,23 +46,33 @@ fn no_occluder_is_never_shadowed_and_casts_almost_no_shadow_rays() {
 
 #[test]
 fn full_and_no_direct_keep_the_error_of_off() {
-    let scene = "../scenes/cornell_box_reflective_sphere.obj";
-    let reference = read_exr(&repo().join("refs/cornell_box_reflective_sphere_ref.exr")).unwrap();
-    let run = |test: &str| {
-        let o = render(&experiment(scene, 48, 48, &stages(test, 40_000), ""));
-        let e = compare(&o.film, &reference).unwrap().relmse;
+    // The reflective ring (the seed's Table 2 scene) against a path-traced reference made
+    // here, and the Cornell box with the mirror sphere against the shipped reference.
+    let ring = "../scenes/reflective_ring.obj";
+    let ring_ref = render(&experiment(ring, 32, 32, "shade: path(spp: 256)", "")).film;
+    let cornell = "../scenes/cornell_box_reflective_sphere.obj";
+    let cornell_ref = read_exr(&repo().join("refs/cornell_box_reflective_sphere_ref.exr")).unwrap();
+    let run = |scene: &str, reference: &photonlab::film::Film, test: &str| {
+        let o = render(&experiment(scene, 32, 32, &stages(test, 40_000), ""));
+        let e = compare(&o.film, reference).unwrap().relmse;
         (o, e)
     };
-    let (off, e_off) = run("off()");
-    let (full, e_full) = run("full()");
-    let (nd, e_nd) = run("no_direct(threshold: 0.25)");
+    let (off, e_off) = run(ring, &ring_ref, "off()");
+    let (full, e_full) = run(ring, &ring_ref, "full()");
+    let (nd, e_nd) = run(ring, &ring_ref, "no_direct(threshold: 0.25)");
     let (r_off, r_full, r_nd) = (counter(&off, "shadow_rays"), counter(&full, "shadow_rays"), counter(&nd, "shadow_rays"));
-    eprintln!("relMSE off {e_off:.5} full {e_full:.5} no_direct {e_nd:.5}; shadow rays {r_off} {r_full} {r_nd}");
+    eprintln!("ring relMSE off {e_off:.5} full {e_full:.5} no_direct {e_nd:.5}; shadow rays {r_off} {r_full} {r_nd}");
     assert!(e_full <= e_off * 1.01, "full {e_full} vs off {e_off}");
     assert!(e_nd <= e_off * 1.01, "no_direct {e_nd} vs off {e_off}");
     assert!(r_full * 2 < r_off && r_nd < r_off, "{r_off} {r_full} {r_nd}");
-    assert!(counter(&full, "points_shadowed_by_photons") > 0, "the sphere's shadow is found");
+    assert!(counter(&full, "points_shadowed_by_photons") > 0, "the ring's umbra is found");
     assert_eq!(counter(&nd, "points_shadowed_by_photons"), 0, "no_direct never claims a full shadow");
+
+    let (c_off, ec_off) = run(cornell, &cornell_ref, "off()");
+    let (c_full, ec_full) = run(cornell, &cornell_ref, "full()");
+    eprintln!("cornell relMSE off {ec_off:.5} full {ec_full:.5}; shadow rays {} {}", counter(&c_off, "shadow_rays"), counter(&c_full, "shadow_rays"));
+    assert!(ec_full <= ec_off * 1.01, "full {ec_full} vs off {ec_off}");
+    assert!(counter(&c_full, "shadow_rays") * 2 < counter(&c_off, "shadow_rays"));
 }
 
 #[test]
@@ -79,14 +89,30 @@ fn recursive_and_all_hits_store_the_same_shadow_photons() {
     assert_eq!(a.iter().filter(|s| s.direct).count(), b.iter().filter(|s| s.direct).count());
     // Same multiset of positions: match each recursive photon with an unused all-hits one
     // within tolerance (both lists are in photon order, so the match is found nearby).
+    // Tolerance: a ray nearly tangent to the ring's cylinder walls has two close roots,
+    // computed from different origins by the two variants; their error is ~sqrt(ε)·R
+    // (~1e-3 for R = 4), far below the photon spacing.
+    const TOL: f32 = 5e-3;
     let mut used = vec![false; sb.len()];
+    let mut unmatched = Vec::new();
     for (i, (p, l)) in sa.iter().enumerate() {
         let lo = i.saturating_sub(64);
         let hi = (i + 64).min(sb.len());
-        let j = (lo..hi).chain(0..sb.len()).find(|&j| !used[j] && sb[j].1 == *l && sb[j].0.distance(*p) < 1e-3);
-        let Some(j) = j else { panic!("recursive shadow photon {i} at {p} has no all_hits twin") };
-        used[j] = true;
+        let j = (lo..hi).chain(0..sb.len()).find(|&j| !used[j] && sb[j].1 == *l && sb[j].0.distance(*p) < TOL);
+        match j {
+            Some(j) => used[j] = true,
+            None => unmatched.push(*p),
+        }
     }
+    let leftover: Vec<_> = sb.iter().zip(&used).filter(|(_, u)| !**u).map(|(s, _)| s.0).collect();
+    for p in unmatched.iter().take(5) {
+        let nearest = leftover.iter().map(|q| q.distance(*p)).fold(f32::INFINITY, f32::min);
+        eprintln!("recursive photon at {p} (radius {}) unmatched; nearest unmatched all_hits photon {nearest}", (p.x * p.x + p.z * p.z).sqrt());
+    }
+    for q in leftover.iter().take(5) {
+        eprintln!("all_hits photon at {q} (radius {}) unmatched", (q.x * q.x + q.z * q.z).sqrt());
+    }
+    assert!(unmatched.is_empty(), "{} of {} recursive shadow photons have no all_hits twin", unmatched.len(), sa.len());
     // One traversal per light ray against one per surface crossed (plus the miss).
     assert_eq!(cb.secondary_rays, n);
     assert!(ca.secondary_rays > cb.secondary_rays + sa.len() as u64, "{} vs {}", ca.secondary_rays, cb.secondary_rays);
@@ -151,7 +177,9 @@ fn two_lights_save_shadow_rays_per_light() {
 
 #[test]
 fn shadow_rays_picture_marks_the_penumbra_only() {
-    let o = render(&experiment("../scenes/cornell_box_reflective_sphere.obj", 32, 32, &stages("full()", 20_000), "output: (trace: false, debug: [\"shadow_rays\"])"));
+    let mut exp = experiment("../scenes/cornell_box_reflective_sphere.obj", 32, 32, &stages("full()", 20_000), "");
+    exp.output.debug = vec!["shadow_rays".into()];
+    let o = render(&exp);
     let (name, img) = o.debug_images.iter().find(|(n, _)| n == "shadow_rays").expect("the shadow_rays picture");
     assert_eq!((name.as_str(), img.width, img.height), ("shadow_rays", 32, 32));
     let blue = img.pixels.iter().filter(|p| p.z > 0.6 && p.z > p.x + 0.3).count();

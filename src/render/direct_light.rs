@@ -1,9 +1,9 @@
 //! Direct illumination from the area lights by next-event estimation (shadow rays),
 //! optionally guided by shadow photons (see [`super::shadow_classify`]).
-use crate::ecs::RayCounters;
-use crate::geometry::{Ray, offset_ray_origin};
 use super::shadow_classify::{LightClass, LightClasses, MAX_CLASSIFIED_LIGHTS, ShadowClassifier};
+use crate::ecs::RayCounters;
 use crate::geometry::triangle::{WatertightRay, intersect_triangle};
+use crate::geometry::{Ray, offset_ray_origin};
 use crate::material::light::LightTriangle;
 use crate::material::{Bsdf, LightSample};
 use crate::sampling::{Rng, power_heuristic};
