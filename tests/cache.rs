@@ -85,10 +85,10 @@ fn radiance_photons_keep_the_final_gather_error_and_cut_gather_work() {
         eprintln!("{key}: {b} with radiance photons (+ {} precomputing) vs {a} without", c_rp[&format!("cache_{key}")]);
         assert!(b * 2 < a, "{key}: {b} with radiance photons vs {a} without");
     }
-    // The precomputation is a fixed cost: two density estimates per entry (with and
-    // without direct photons), whatever the image size; it pays off once the gather
-    // hits outnumber the entries (docs/cache.md has the figures at 250x250).
-    assert_eq!(c_rp["cache_gather_queries"], 2 * entries);
+    // The precomputation is a fixed cost, one density estimate per entry whatever the
+    // image size (two with `indirect_entries`); it pays off once the gather hits
+    // outnumber the entries (docs/cache.md has the figures at 250x250).
+    assert_eq!(c_rp["cache_gather_queries"], entries);
     assert!(rp.report.memory_bytes["radiance_cache"] > 0);
     assert_eq!(rp.film.count_nan_inf(), (0, 0));
 }

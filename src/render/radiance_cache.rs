@@ -40,15 +40,22 @@ pub struct RadianceCacheRequest {
     pub lookup_radius: f32,
     /// Minimum cosine between the lookup normal and the entry's normal.
     pub min_cos: f32,
+    /// Also precompute the indirect-only irradiance (for shaders that read the global
+    /// map without its direct photons).
+    pub indirect_entries: bool,
 }
 
 /// The precomputed entries, ready for shading.
 pub struct RadianceCache {
     /// Entries whose irradiance counts every global photon (direct ones included).
     pub all: Arc<dyn PhotonTree>,
-    /// Entries whose irradiance counts indirect photons only; `None` when the global map
-    /// holds no direct photons (then it would equal `all`).
+    /// Entries whose irradiance counts indirect photons only; `None` when not asked for,
+    /// or when the global map holds no direct photons (then it would equal `all`).
     pub indirect: Option<Arc<dyn PhotonTree>>,
+    /// Does the global map hold direct photons? If so and `indirect` is `None`, an
+    /// indirect-only lookup is not answered from `all` (it would count direct light
+    /// twice) but left to the full estimate.
+    pub has_direct: bool,
     pub max_r2: f32,
     pub min_cos: f32,
 }
@@ -76,7 +83,12 @@ impl RadianceCache {
         if kd.max_element() <= 0.0 {
             return Some(Vec3::ZERO);
         }
-        let tree = if with_direct { &self.all } else { self.indirect.as_ref().unwrap_or(&self.all) };
+        let tree = match (with_direct, &self.indirect) {
+            (true, _) => &self.all,
+            (false, Some(t)) => t,
+            (false, None) if !self.has_direct => &self.all,
+            (false, None) => return None,
+        };
         let filter = PhotonFilter::ALL.with_normal(n, self.min_cos);
         let mut st = QueryStats::default();
         tree.knn(p, 1, self.max_r2, &filter, heap, &mut st);
@@ -115,6 +127,10 @@ pub fn build_radiance_cache(world: &mut World) {
         return;
     };
     let has_direct = global.photons().iter().any(|p| p.has(flags::DIRECT));
+    // The indirect-only estimate is costly where direct photons dominate (the kNN must
+    // skip them all to find k indirect ones: on the open ring scene it tested 30x more
+    // photons than the full one), so it is made only when asked for.
+    let indirect_too = has_direct && req.indirect_entries;
     let indirect_only = PhotonFilter::ALL.with_flags(flags::DIRECT, 0);
     let kernel = req.kernel;
     let counts = {
@@ -126,7 +142,7 @@ pub fn build_radiance_cache(world: &mut World) {
                 let mut c = RayCounters::default();
                 e.irradiance = irradiance(global.as_ref(), &gather, e.position, e.normal, PhotonFilter::ALL, kernel, &mut c);
                 e.irradiance_indirect =
-                    if has_direct { irradiance(global.as_ref(), &gather, e.position, e.normal, indirect_only, kernel, &mut c) } else { e.irradiance };
+                    if indirect_too { irradiance(global.as_ref(), &gather, e.position, e.normal, indirect_only, kernel, &mut c) } else { e.irradiance };
                 c
             })
             .reduce(RayCounters::default, |a, b| a + b)
@@ -135,8 +151,8 @@ pub fn build_radiance_cache(world: &mut World) {
         entries.iter().filter(|e| f(e).is_finite()).map(|e| MapPhoton::new(e.position, -e.normal, e.normal, f(e), 0, 0, 0)).collect()
     };
     let all: Arc<dyn PhotonTree> = Arc::from((builder.0)(to_photons(|e| e.irradiance)));
-    let indirect: Option<Arc<dyn PhotonTree>> = has_direct.then(|| Arc::from((builder.0)(to_photons(|e| e.irradiance_indirect))));
-    let cache = RadianceCache { all, indirect, max_r2: req.lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
+    let indirect: Option<Arc<dyn PhotonTree>> = indirect_too.then(|| Arc::from((builder.0)(to_photons(|e| e.irradiance_indirect))));
+    let cache = RadianceCache { all, indirect, has_direct, max_r2: req.lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
     let (n, bytes) = (cache.len() as u64, cache.memory_bytes() as u64);
     if let Some(mut maps) = world.get_resource_mut::<PhotonMaps>() {
         maps.radiance = Some(Arc::new(cache));
@@ -176,7 +192,7 @@ mod tests {
             MapPhoton::new(Vec3::new(0.52, 0.5, 0.0), -Vec3::X, Vec3::X, Vec3::new(100.0, 100.0, 100.0), 0, 0, 0),
         ];
         let tree: Arc<dyn PhotonTree> = Arc::new(median::build(e.to_vec(), &Default::default()));
-        let cache = RadianceCache { all: tree, indirect: None, max_r2: 0.2 * 0.2, min_cos: 0.7 };
+        let mut cache = RadianceCache { all: tree, indirect: None, has_direct: false, max_r2: 0.2 * 0.2, min_cos: 0.7 };
         let (mut heap, mut c) = (KnnHeap::new(), RayCounters::default());
         let kd = Vec3::new(0.5, 0.25, 1.0);
         let l = cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::Z, kd, true, &mut heap, &mut c).unwrap();
@@ -188,6 +204,11 @@ mod tests {
         // Only the wall entry faces +x.
         let w = cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, false, &mut heap, &mut c).unwrap();
         assert!((w - Vec3::splat(100.0 * FRAC_1_PI)).abs().max_element() < 1e-4, "{w}");
+        // With direct photons in the map and no indirect-only entries, an indirect-only
+        // lookup is left to the full estimate.
+        cache.has_direct = true;
+        assert!(cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, false, &mut heap, &mut c).is_none());
+        assert!(cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, true, &mut heap, &mut c).is_some());
     }
 
     #[test]

@@ -51,7 +51,7 @@ fn mean(v: glam::DVec3) -> f64 {
 
 /// The rule over photons in order (see the module docs).
 pub fn merge(work: &mut [WorkPhoton], sim: &Similarity) -> MergeStats {
-    let mut grid = MergeGrid::new(sim.radius);
+    let mut grid = MergeGrid::new(2.0 * sim.radius);
     let mut stats = MergeStats::default();
     for i in 0..work.len() {
         let new = work[i];

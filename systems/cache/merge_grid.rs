@@ -3,9 +3,11 @@
 //!
 //! Photons are merged one after another in photon order, each against the photons kept
 //! *before* it, so the index must accept insertions (and, for Ward's averaging, moves)
-//! between queries; a kd-tree would need rebuilding. With cells as wide as the merge
-//! radius a query visits at most 3×3×3 cells. Cells keep their photons in insertion
-//! order, so every query sees its candidates in the same order on every run.
+//! between queries; a kd-tree would need rebuilding. The rules make cells twice the
+//! merge radius wide, so a query visits at most 2×2×2 cells: photons arrive in random
+//! spatial order, so each cell lookup is a cache miss, and 8 misses with a few more
+//! (contiguous) candidates each cost less than 27 with fewer. Cells keep their photons in
+//! insertion order, so every query sees its candidates in the same order on every run.
 use glam::Vec3;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};

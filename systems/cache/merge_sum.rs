@@ -46,7 +46,7 @@ impl Params {
 
 /// The rule over photons in order (see the module docs).
 pub fn merge(work: &mut [WorkPhoton], sim: &Similarity) -> MergeStats {
-    let mut grid = MergeGrid::new(sim.radius);
+    let mut grid = MergeGrid::new(2.0 * sim.radius);
     let mut stats = MergeStats::default();
     let mut near: Vec<(u32, f32)> = Vec::new();
     for i in 0..work.len() {

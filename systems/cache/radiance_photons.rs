@@ -32,11 +32,16 @@ pub struct Params {
     pub max_normal_angle_deg: f32,
     /// Kernel of the precomputed density estimate.
     pub kernel: Kernel,
+    /// Also precompute entries without the direct photons, for shaders that read the
+    /// global map that way (`photon_direct_vis`, `final_gather` with `gather_rays: 0`);
+    /// without them those reads fall back to the full estimate. Off by default: where
+    /// direct photons dominate, that estimate costs far more than the full one.
+    pub indirect_entries: bool,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { fraction: 0.125, lookup_radius: 0.25, max_normal_angle_deg: 45.0, kernel: Kernel::Box }
+        Params { fraction: 0.125, lookup_radius: 0.25, max_normal_angle_deg: 45.0, kernel: Kernel::Box, indirect_entries: false }
     }
 }
 
@@ -67,6 +72,7 @@ impl StageSystem for Params {
             kernel: self.kernel,
             lookup_radius: self.lookup_radius,
             min_cos: self.max_normal_angle_deg.clamp(0.0, 180.0).to_radians().cos(),
+            indirect_entries: self.indirect_entries,
         });
         schedule.add_systems(select.in_set(Stage::Cache));
     }
