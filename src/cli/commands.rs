@@ -109,6 +109,10 @@ pub fn main_with(cli: Cli) -> Result<()> {
 /// `render SCENE`: the default stages on a scene file.
 pub fn render_experiment(scene: &Path) -> Result<Experiment> {
     let name = scene.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned());
+    // The framework's defaults plus precomputed radiance photons (Christensen 1999), which
+    // make final gathering fast enough for a clean 500x500 image in seconds.
+    let mut stages = Stages::default();
+    stages.set("cache", None, "radiance_photons")?;
     Ok(Experiment {
         name: Some(name),
         scene: scene.to_path_buf(),
@@ -117,7 +121,7 @@ pub fn render_experiment(scene: &Path) -> Result<Experiment> {
         threads: 0,
         reference: None,
         memory_budget_mib: None,
-        stages: Stages::default(),
+        stages,
         output: Default::default(),
         sweep: None,
     })
