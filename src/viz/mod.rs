@@ -101,8 +101,10 @@ fn debug_pictures(world: &mut World) {
 /// The kNN radius of the global map at each pixel's first hit, when the hit surface is
 /// diffuse (the radius the photon-map shaders' density estimate uses there).
 fn knn_radius_map(world: &mut World, scene: &Scene) -> Option<RadiusMap> {
-    let tree = world.get_resource::<PhotonMaps>()?.global.clone()?;
-    let gather = world.get_resource::<GatherRes>()?.clone();
+    let maps = world.get_resource::<PhotonMaps>()?;
+    let (tree, density) = (maps.global.clone()?, maps.global_density);
+    // The gatherer with its automatic radii resolved, as the shaders use it.
+    let gather = GatherRes(world.get_resource::<GatherRes>()?.0.resolved(density));
     let settings = world.resource::<RunSettings>().clone();
     let (w, h) = (settings.width as usize, settings.height as usize);
     let mut hits: Vec<Option<crate::geometry::Hit>> = vec![None; w * h];
