@@ -5,7 +5,7 @@ use common::*;
 use glam::Vec3;
 use photonlab::metrics::compare;
 use photonlab::render::antiphoton_trace::cast_antiphoton_pass;
-use photonlab::render::photon_trace::{cast_pass, PassKind};
+use photonlab::render::photon_trace::{PassKind, cast_pass};
 use photonlab::scene::Scene;
 
 /// Behind an opaque occluder every photon is matched by an antiphoton at the same place:

@@ -4,7 +4,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use photonlab::metrics::compare;
-use photonlab::render::photon_trace::{cast_pass, PassKind};
+use photonlab::render::photon_trace::{PassKind, cast_pass};
 use photonlab::scene::Scene;
 
 /// Summed in f64: 2·10⁵ f32 powers summed in f32 drift by ~0.1 %.
@@ -83,8 +83,10 @@ fn photon_shaders_converge_to_the_reference() {
 fn ring_caustic_matches_path_tracing() {
     let (w, h) = (48, 48);
     let ring = seed_scene("reflective_ring.obj");
-    let caustic_only = render(&experiment(&ring, w, h, "photons: standard(count: 20000, caustic_count: 200000), shade: photon_direct_vis(spp: 4, terms: caustic)", ""));
-    let full = render(&experiment(&ring, w, h, "photons: standard(count: 100000, caustic_count: 200000), shade: photon_direct_vis(spp: 16, shadow_samples: 4)", ""));
+    let caustic_only =
+        render(&experiment(&ring, w, h, "photons: standard(count: 20000, caustic_count: 200000), shade: photon_direct_vis(spp: 4, terms: caustic)", ""));
+    let full =
+        render(&experiment(&ring, w, h, "photons: standard(count: 100000, caustic_count: 200000), shade: photon_direct_vis(spp: 16, shadow_samples: 4)", ""));
     let path = render(&experiment(&ring, w, h, "shade: path(spp: 1024)", ""));
     // The ring's footprint on the floor, from the camera: project its axis disc.
     let scene = Scene::build(photonlab::scene::load_scene(&repo().join("scenes/reflective_ring.obj")).unwrap());

@@ -4,7 +4,8 @@ mod common;
 use common::*;
 use std::process::Command;
 
-const SCENES: [&str; 5] = ["cornell_box.obj", "cornell_box_diffuse_sphere.obj", "cornell_box_reflective_sphere.obj", "reflective_ring.obj", "bunny_1k_test.obj"];
+const SCENES: [&str; 5] =
+    ["cornell_box.obj", "cornell_box_diffuse_sphere.obj", "cornell_box_reflective_sphere.obj", "reflective_ring.obj", "bunny_1k_test.obj"];
 
 #[test]
 fn every_seed_scene_renders_finite_with_every_shader() {
@@ -46,7 +47,11 @@ fn bad_scene_files_fail_with_their_location() {
         ("truncated.obj", good[..good.find("up").unwrap()].to_string(), ".obj:"),
         ("texture.obj", good.replacen("diffuse 0.84 0.84 0.84", "texture_file missing.ppm", 1), "missing.ppm"),
         ("nan.obj", good.replacen("v 1 -1 -1", "v 1 NaN -1", 1), ":27:"),
-        ("bad.ron", "(camera: (position: (0, 0, 5), look_at: (0, 0, 0), up: (0, 1, 0), fov: 30), shapes: [sphere(center: (0,0,0) radius: 1)])".into(), ".ron:1:"),
+        (
+            "bad.ron",
+            "(camera: (position: (0, 0, 5), look_at: (0, 0, 0), up: (0, 1, 0), fov: 30), shapes: [sphere(center: (0,0,0) radius: 1)])".into(),
+            ".ron:1:",
+        ),
     ];
     for (name, text, want) in cases {
         let (ok, err) = run_scene(&text, name);

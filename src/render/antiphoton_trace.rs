@@ -9,10 +9,10 @@
 //! deposits are independent of the others. The first hit is found by sorting the hits of
 //! this one ray (no global visibility query). Paths continue from the first hit only (the
 //! other continuations would cancel exactly and are not traced).
-use super::photon_trace::{emit, Emission, Landing};
+use super::photon_trace::{Emission, Landing, emit};
 use crate::ecs::RayCounters;
-use crate::geometry::{offset_ray_origin, Hit, Ray, TraversalStats};
-use crate::sampling::{cosine_hemisphere, Frame, Rng};
+use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
+use crate::sampling::{Frame, Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use glam::Vec3;
 
@@ -22,7 +22,16 @@ use glam::Vec3;
 pub type Deposit = (Landing, bool);
 
 /// Traces one photon path, depositing photons and antiphotons through `store`.
-pub fn trace_antiphoton(scene: &Scene, emission: Emission, store_direct: bool, max_bounces: u32, hits: &mut Vec<Hit>, rng: &mut Rng, c: &mut RayCounters, store: &mut impl FnMut(Deposit)) {
+pub fn trace_antiphoton(
+    scene: &Scene,
+    emission: Emission,
+    store_direct: bool,
+    max_bounces: u32,
+    hits: &mut Vec<Hit>,
+    rng: &mut Rng,
+    c: &mut RayCounters,
+    store: &mut impl FnMut(Deposit),
+) {
     let Emission { mut ray, mut power, light } = emission;
     let mut specular_path = true;
     for bounce in 0..=max_bounces {

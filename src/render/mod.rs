@@ -11,6 +11,6 @@ pub mod shadow_classify;
 pub mod shadow_rays_image;
 pub mod sppm;
 
-pub use direct_light::{direct_light, direct_light_mis};
 pub use direct_light::direct_light_tested;
+pub use direct_light::{direct_light, direct_light_mis};
 pub use pixel_loop::{PixelSample, camera_sample, shade_pixels};

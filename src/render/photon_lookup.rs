@@ -1,6 +1,6 @@
 //! What photon-mapping shaders read at a diffuse point: the caustic map, the global map,
 //! and how to gather from them.
-use super::photon_maps::{flags, radiance_estimate, GatherRes, Gatherer, Kernel, PhotonMaps};
+use super::photon_maps::{GatherRes, Gatherer, Kernel, PhotonMaps, flags, radiance_estimate};
 use crate::ecs::RayCounters;
 use crate::photon_map::{GatherScratch, PhotonFilter, PhotonTree};
 use glam::Vec3;
@@ -28,9 +28,8 @@ impl PhotonLookup {
     /// `maps`/`gather` are `None` when the photon stages were left out (every estimate is
     /// then zero).
     pub fn new(maps: Option<&PhotonMaps>, gather: Option<&GatherRes>, kernel: Kernel) -> PhotonLookup {
-        let view = |t: &Option<Arc<dyn PhotonTree>>, density: f64| -> Option<MapView> {
-            Some(MapView { tree: t.clone()?, gather: gather?.0.resolved(density) })
-        };
+        let view =
+            |t: &Option<Arc<dyn PhotonTree>>, density: f64| -> Option<MapView> { Some(MapView { tree: t.clone()?, gather: gather?.0.resolved(density) }) };
         let global = maps.and_then(|m| view(&m.global, m.global_density));
         let caustic = maps.and_then(|m| view(&m.caustic, m.caustic_density));
         let global_has_direct = global.as_ref().is_some_and(|g| g.tree.photons().iter().any(|p| p.flags() & flags::DIRECT != 0));
@@ -47,7 +46,9 @@ impl PhotonLookup {
     pub fn caustic(&self, p: Vec3, n: Vec3, kd: Vec3, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
         match (&self.caustic, &self.global) {
             (Some(v), _) => self.estimate(v, p, n, kd, PhotonFilter::ALL, scratch, c),
-            (None, Some(g)) if self.global_has_caustic_paths => self.estimate(g, p, n, kd, PhotonFilter::ALL.with_flags(flags::CAUSTIC, flags::CAUSTIC), scratch, c),
+            (None, Some(g)) if self.global_has_caustic_paths => {
+                self.estimate(g, p, n, kd, PhotonFilter::ALL.with_flags(flags::CAUSTIC, flags::CAUSTIC), scratch, c)
+            }
             _ => Vec3::ZERO,
         }
     }

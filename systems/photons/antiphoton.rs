@@ -10,9 +10,12 @@ use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::standard;
-use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Photon, PlanContext, RunSettings, SceneRes, ShadowPhoton, Stage, StageErrors, StageSystem};
-use crate::render::antiphoton_trace::{cast_antiphoton_pass, Deposit};
-use crate::render::photon_trace::{cast_pass, PassKind};
+use crate::ecs::{
+    Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Photon, PlanContext, RunSettings, SceneRes, ShadowPhoton, Stage, StageErrors,
+    StageSystem,
+};
+use crate::render::antiphoton_trace::{Deposit, cast_antiphoton_pass};
+use crate::render::photon_trace::{PassKind, cast_pass};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
@@ -34,7 +37,8 @@ impl Default for Params {
 
 impl StageSystem for Params {
     fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
-        standard::Params { count: self.count, caustic_count: self.caustic_count, max_bounces: self.max_bounces, store_direct: self.store_direct }.skip_reason(ctx)
+        standard::Params { count: self.count, caustic_count: self.caustic_count, max_bounces: self.max_bounces, store_direct: self.store_direct }
+            .skip_reason(ctx)
     }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         let mut p = self.clone();
@@ -62,17 +66,40 @@ pub fn cast_antiphotons(world: &mut World) {
         return;
     }
     let (deposits, cg) = cast_antiphoton_pass(&scene, settings.seed, p.count, p.store_direct, p.max_bounces);
-    let (caustic, cc) = if p.caustic_count > 0 { cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces) } else { (Vec::new(), Default::default()) };
+    let (caustic, cc) = if p.caustic_count > 0 {
+        cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces)
+    } else {
+        (Vec::new(), Default::default())
+    };
     let comp = |d: &Deposit| Photon { position: d.0.position, direction: d.0.direction, power: d.0.power, normal: d.0.normal, bounce: d.0.bounce };
     let anti = deposits.iter().filter(|d| d.0.power.min_element() < 0.0).count();
     // Bundles by marker set (each its own archetype), in photon order within each.
     world.spawn_batch(deposits.iter().filter(|d| d.0.bounce == 0 && !d.1).map(|d| (comp(d), Global, Direct, LightId(d.0.light))).collect::<Vec<_>>());
-    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce == 0 && d.1).map(|d| (comp(d), Global, Direct, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>());
-    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && !d.0.specular_path && !d.1).map(|d| (comp(d), Global, LightId(d.0.light))).collect::<Vec<_>>());
-    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && !d.0.specular_path && d.1).map(|d| (comp(d), Global, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>());
-    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && d.0.specular_path && !d.1).map(|d| (comp(d), Global, CausticPath, LightId(d.0.light))).collect::<Vec<_>>());
-    world.spawn_batch(deposits.iter().filter(|d| d.0.bounce > 0 && d.0.specular_path && d.1).map(|d| (comp(d), Global, CausticPath, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>());
-    let comp_l = |l: &crate::render::photon_trace::Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
+    world.spawn_batch(
+        deposits.iter().filter(|d| d.0.bounce == 0 && d.1).map(|d| (comp(d), Global, Direct, ShadowPhoton, LightId(d.0.light))).collect::<Vec<_>>(),
+    );
+    world.spawn_batch(
+        deposits.iter().filter(|d| d.0.bounce > 0 && !d.0.specular_path && !d.1).map(|d| (comp(d), Global, LightId(d.0.light))).collect::<Vec<_>>(),
+    );
+    world.spawn_batch(
+        deposits
+            .iter()
+            .filter(|d| d.0.bounce > 0 && !d.0.specular_path && d.1)
+            .map(|d| (comp(d), Global, ShadowPhoton, LightId(d.0.light)))
+            .collect::<Vec<_>>(),
+    );
+    world.spawn_batch(
+        deposits.iter().filter(|d| d.0.bounce > 0 && d.0.specular_path && !d.1).map(|d| (comp(d), Global, CausticPath, LightId(d.0.light))).collect::<Vec<_>>(),
+    );
+    world.spawn_batch(
+        deposits
+            .iter()
+            .filter(|d| d.0.bounce > 0 && d.0.specular_path && d.1)
+            .map(|d| (comp(d), Global, CausticPath, ShadowPhoton, LightId(d.0.light)))
+            .collect::<Vec<_>>(),
+    );
+    let comp_l =
+        |l: &crate::render::photon_trace::Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
     world.spawn_batch(caustic.iter().map(|l| (comp_l(l), Caustic, LightId(l.light))).collect::<Vec<_>>());
     // The deposits behind first hits are shadow photons with power: with a shadow test
     // on, the photon-tree stage builds the shadow map from them (no shadow-photon pass).

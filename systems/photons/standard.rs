@@ -6,7 +6,9 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem};
+use crate::ecs::{
+    Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem,
+};
 use crate::render::photon_trace::{Landing, PassKind, cast_pass};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
