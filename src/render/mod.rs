@@ -9,6 +9,7 @@ pub mod pixel_loop;
 pub mod radiance_cache;
 pub mod shadow_classify;
 pub mod shadow_rays_image;
+pub mod specular;
 pub mod sppm;
 
 pub use direct_light::direct_light_tested;

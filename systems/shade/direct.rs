@@ -7,8 +7,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
-use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
-use crate::material::Lobe;
+use crate::geometry::Ray;
 use crate::render::{direct_light, shade_pixels};
 use crate::sampling::Rng;
 use crate::scene::Scene;
@@ -66,20 +65,10 @@ pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<cr
         if !bsdf.has_specular() || depth == params.max_depth {
             break;
         }
-        // Follow the mirror / glossy lobe only (the diffuse lobe is lit directly above).
-        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
-        let Some(s) = spec.sample(-ray.d, h.ng, 1.0, rng.vec2()) else { break };
-        debug_assert!(s.lobe != Lobe::Diffuse);
-        beta *= s.weight;
-        if beta.max_element() <= 0.0 {
-            break;
-        }
-        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
-        c.secondary_rays += 1;
-        let mut st = TraversalStats::default();
-        hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-        c.bvh_nodes_visited += st.nodes_visited;
-        c.prim_tests += st.prim_tests;
+        // Follow the mirror / glossy lobe only (the diffuse lobe is estimated above).
+        let Some(next) = crate::render::specular::specular_bounce(&ray, &h, &bsdf, &mut beta, rng) else { break };
+        ray = next;
+        hit = crate::render::specular::trace_counted(scene, &ray, c);
     }
     l
 }

@@ -8,7 +8,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
-use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
+use crate::geometry::{Ray, offset_ray_origin};
 use crate::photon_map::GatherScratch;
 use crate::render::photon_lookup::PhotonLookup;
 use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
@@ -77,15 +77,6 @@ fn shade(
     shadow.finish(marks, q.iter().map(|(p, _, r)| (p, r)));
 }
 
-fn trace(scene: &Scene, ray: &Ray, c: &mut RayCounters) -> Option<crate::geometry::Hit> {
-    c.secondary_rays += 1;
-    let mut st = TraversalStats::default();
-    let h = scene.bvh.closest_hit(ray, f32::INFINITY, &mut st);
-    c.bvh_nodes_visited += st.nodes_visited;
-    c.prim_tests += st.prim_tests;
-    h
-}
-
 /// Outgoing diffuse radiance where a gather ray lands, from the maps (following up to
 /// `gather_specular_depth` mirror bounces first). Emission is not counted: the direct
 /// light of the gathering point was already computed with shadow rays.
@@ -103,7 +94,7 @@ fn gathered(
     let mut beta = Vec3::ONE;
     let mut l = Vec3::ZERO;
     for depth in 0..=params.gather_specular_depth {
-        let Some(h) = trace(scene, &ray, c) else { break };
+        let Some(h) = crate::render::specular::trace_counted(scene, &ray, c) else { break };
         let bsdf = scene.bsdf(&h);
         if bsdf.has_diffuse() {
             // The global map holds all light that landed here, caustic paths included
@@ -116,13 +107,9 @@ fn gathered(
         if !bsdf.has_specular() || depth == params.gather_specular_depth {
             break;
         }
-        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
-        let Some(s) = spec.sample(-ray.d, h.ng, 1.0, rng.vec2()) else { break };
-        beta *= s.weight;
-        if beta.max_element() <= 0.0 {
-            break;
-        }
-        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+        // Follow the mirror / glossy lobe only (the diffuse lobe is estimated above).
+        let Some(next) = crate::render::specular::specular_bounce(&ray, &h, &bsdf, &mut beta, rng) else { break };
+        ray = next;
     }
     l
 }
@@ -175,14 +162,10 @@ pub fn radiance(
         if !bsdf.has_specular() || depth == params.max_depth {
             break;
         }
-        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
-        let Some(s) = spec.sample(-ray.d, h.ng, 1.0, rng.vec2()) else { break };
-        beta *= s.weight;
-        if beta.max_element() <= 0.0 {
-            break;
-        }
-        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
-        hit = trace(scene, &ray, c);
+        // Follow the mirror / glossy lobe only (the diffuse lobe is estimated above).
+        let Some(next) = crate::render::specular::specular_bounce(&ray, &h, &bsdf, &mut beta, rng) else { break };
+        ray = next;
+        hit = crate::render::specular::trace_counted(scene, &ray, c);
     }
     l
 }

@@ -8,7 +8,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
-use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
+use crate::geometry::Ray;
 use crate::photon_map::GatherScratch;
 use crate::render::photon_lookup::PhotonLookup;
 use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
@@ -147,18 +147,10 @@ pub fn radiance(
         if !bsdf.has_specular() || depth == params.max_depth {
             break;
         }
-        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
-        let Some(s) = spec.sample(-ray.d, h.ng, 1.0, rng.vec2()) else { break };
-        beta *= s.weight;
-        if beta.max_element() <= 0.0 {
-            break;
-        }
-        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
-        c.secondary_rays += 1;
-        let mut st = TraversalStats::default();
-        hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-        c.bvh_nodes_visited += st.nodes_visited;
-        c.prim_tests += st.prim_tests;
+        // Follow the mirror / glossy lobe only (the diffuse lobe is estimated above).
+        let Some(next) = crate::render::specular::specular_bounce(&ray, &h, &bsdf, &mut beta, rng) else { break };
+        ray = next;
+        hit = crate::render::specular::trace_counted(scene, &ray, c);
     }
     l
 }
