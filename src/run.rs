@@ -112,6 +112,7 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     let plan_rows: Vec<PlannedSlot> =
         slots.iter().map(|s| PlannedSlot { slot: s.slot.into(), stage: s.stage.name().into(), variant: s.variant.into(), params: s.params.clone() }).collect();
     let mut pipeline = plan(exp, scene.clone(), settings);
+    let memory_at_start = crate::metrics::process_memory::reset_peak();
     let pool =
         rayon::ThreadPoolBuilder::new().num_threads(threads).thread_name(|i| format!("photonlab-worker-{i}")).build().context("starting the worker threads")?;
     let out = pool.install(|| pipeline.run())?;
@@ -130,6 +131,7 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     let mean = film.mean();
     let (nan, inf) = film.count_nan_inf();
     let stage_seconds: f64 = out.timings.iter().map(|t| t.seconds).sum();
+    let (memory_bytes, peak_bytes_per_photon) = process_memory_figures(world, memory_at_start);
     let report = Report {
         experiment: exp.name().to_string(),
         scene: exp.scene.display().to_string(),
@@ -141,7 +143,8 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         skipped: Report::skip_rows(&pipeline.skipped),
         plan: plan_rows,
         counters: world.resource::<Counters>().0.clone(),
-        memory_bytes: world.resource::<MemoryUsage>().0.clone(),
+        memory_bytes,
+        peak_bytes_per_photon,
         total_seconds: load_seconds + stage_seconds,
         image: ImageStats { mean_rgb: [mean.x as f64, mean.y as f64, mean.z as f64], nan_pixels: nan, inf_pixels: inf },
         error,
@@ -151,6 +154,25 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     };
     let debug_images = std::mem::take(&mut world.resource_mut::<DebugImages>().0);
     Ok(RunOutcome { film, report, debug_images })
+}
+
+/// The stages' own memory figures plus the process's: resident set when the stages
+/// started (scene and BVH already loaded) and its peak during them. The peak's growth over
+/// the start, per photon stored (all maps), is what a photon costs at the worst moment
+/// (while photons are entities and the trees are being built).
+fn process_memory_figures(
+    world: &World,
+    start: Option<crate::metrics::process_memory::ProcessMemory>,
+) -> (std::collections::BTreeMap<String, u64>, Option<f64>) {
+    let mut bytes = world.resource::<MemoryUsage>().0.clone();
+    let (Some(start), Some(end)) = (start, crate::metrics::process_memory::read()) else { return (bytes, None) };
+    bytes.insert("process_rss_at_start".into(), start.rss);
+    bytes.insert("process_peak_rss".into(), end.peak_rss);
+    let counters = &world.resource::<Counters>().0;
+    let stored: u64 = counters.iter().filter(|(k, _)| k.starts_with("photons_stored_")).map(|(_, v)| *v).sum();
+    // Only when the peak was really reset at the start (else it may predate this run).
+    let per_photon = (stored > 0 && start.peak_rss <= start.rss + (1 << 20)).then(|| end.peak_rss.saturating_sub(start.rss) as f64 / stored as f64);
+    (bytes, per_photon)
 }
 
 /// The error of each intermediate image a progressive variant recorded (see

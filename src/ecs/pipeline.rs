@@ -78,6 +78,10 @@ impl Pipeline {
             let t0 = Instant::now();
             schedule.run(&mut self.world);
             timings.push(StageTiming { stage: stage.name(), system: names.join("+"), seconds: t0.elapsed().as_secs_f64() });
+            // The peak so far, after each stage: where in the run memory peaks.
+            if let Some(m) = crate::metrics::process_memory::read() {
+                self.world.resource_mut::<crate::ecs::MemoryUsage>().set(&format!("process_peak_rss_after_{}", stage.name()), m.peak_rss);
+            }
             let errors = std::mem::take(&mut self.world.resource_mut::<StageErrors>().0);
             if !errors.is_empty() {
                 bail!("stage {} failed: {}", stage.name(), errors.join("; "));

@@ -56,6 +56,10 @@ pub struct Report {
     pub plan: Vec<PlannedSlot>,
     pub counters: BTreeMap<String, u64>,
     pub memory_bytes: BTreeMap<String, u64>,
+    /// Growth of the process's peak resident set during the stages, per photon stored
+    /// (all maps); `None` without procfs or photons. See `metrics::process_memory`.
+    #[serde(default)]
+    pub peak_bytes_per_photon: Option<f64>,
     /// Load + every stage (excluding writing the output files).
     pub total_seconds: f64,
     pub image: ImageStats,
@@ -123,6 +127,10 @@ impl Report {
             "image mean ({:.4}, {:.4}, {:.4}), NaN pixels {}, Inf pixels {}\n",
             m[0], m[1], m[2], self.image.nan_pixels, self.image.inf_pixels
         ));
+        if let (Some(peak), Some(start)) = (self.memory_bytes.get("process_peak_rss"), self.memory_bytes.get("process_rss_at_start")) {
+            let per_photon = self.peak_bytes_per_photon.map_or(String::new(), |b| format!(", {b:.0} B per stored photon"));
+            s.push_str(&format!("peak memory {:.1} MiB ({:.1} MiB at start{per_photon})\n", *peak as f64 / 1048576.0, *start as f64 / 1048576.0));
+        }
         s
     }
 }

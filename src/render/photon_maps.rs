@@ -136,8 +136,14 @@ pub fn radiance_estimate(
 }
 
 /// The photon-tree stage's system: copies each map's photon components into compact
-/// map photons, builds the chosen tree over them, and despawns the entities (the tree
-/// now holds the data; this keeps peak memory per photon low).
+/// map photons and builds the chosen tree over them.
+///
+/// The photon entities are *not* despawned afterwards, although the trees now hold their
+/// data: bevy 0.20 never returns a table's memory (despawning only swap-removes rows), and
+/// despawning one by one made the process peak grow by a further ~73 B per photon
+/// (measured with `memory_bytes.process_peak_rss_after_*` at 5 M photons: 1.33 GB with the
+/// despawn, 0.97 GB without), from the removed-component messages each despawn records.
+/// They go when the run's world is dropped.
 pub fn build_photon_maps(world: &mut World) {
     let Some(builder) = world.get_resource::<TreeBuilder>().cloned() else { return };
     let global = collect::<Global>(world, 0);
@@ -169,11 +175,6 @@ pub fn build_photon_maps(world: &mut World) {
     let (gm, cm) = (maps.global.as_ref().map_or(0, |t| t.memory_bytes()), maps.caustic.as_ref().map_or(0, |t| t.memory_bytes()));
     let sm = maps.shadow_built.then(|| maps.shadow.as_ref().map_or(0, |t| t.memory_bytes()));
     world.insert_resource(maps);
-    let mut q = world.query_filtered::<Entity, With<Photon>>();
-    let ents: Vec<Entity> = q.iter(world).collect();
-    for e in ents {
-        world.despawn(e);
-    }
     let mut memory = world.resource_mut::<MemoryUsage>();
     memory.set("photon_map_global", gm as u64);
     memory.set("photon_map_caustic", cm as u64);

@@ -126,30 +126,48 @@ pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounc
 /// its own random stream, and the landings come back in photon order, so the result is
 /// the same for any thread count.
 pub fn cast_pass(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32) -> (Vec<Landing>, RayCounters) {
-    use rayon::prelude::*;
-    const CHUNK: u64 = 8192;
-    let chunks = n.div_ceil(CHUNK);
-    let parts: Vec<(Vec<Landing>, RayCounters)> = (0..chunks)
-        .into_par_iter()
-        .map(|ci| {
-            let _span = tracing::info_span!("photon_chunk", map, chunk = ci).entered();
-            let mut out = Vec::with_capacity(CHUNK as usize * 2);
-            let mut c = RayCounters::default();
-            for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
-                let mut rng = Rng::new(seed, crate::sampling::StreamKey::Photon { map, pass: 0, index: i });
-                if let Some(e) = emit(scene, n, &mut rng) {
-                    trace_photon(scene, e, kind, max_bounces, &mut rng, &mut c, &mut |l| out.push(l));
-                }
-            }
-            (out, c)
-        })
-        .collect();
-    let total: usize = parts.iter().map(|p| p.0.len()).sum();
-    let mut all = Vec::with_capacity(total);
-    let mut counters = RayCounters::default();
-    for (v, c) in parts {
-        all.extend(v);
-        counters += c;
-    }
+    let mut all = Vec::new();
+    let counters = cast_pass_batched(scene, seed, map, n, kind, max_bounces, |batch| all.extend_from_slice(batch));
     (all, counters)
+}
+
+/// Photons per parallel chunk (one random stream each, so chunking never changes results).
+const CHUNK: u64 = 8192;
+/// Chunks traced in parallel before their landings go to the sink: bounds the landings
+/// alive at once (~16 chunks × 8192 photons × ~2 stores × 52 B ≈ 14 MB) whatever `n` is.
+const CHUNKS_PER_BATCH: u64 = 16;
+
+/// [`cast_pass`] that hands the landings to `sink` batch by batch, in photon order, instead
+/// of returning them all: the caller can move each batch into its own storage (the ECS
+/// world) and the full landing array never exists. This is what keeps peak memory per
+/// photon near the ECS's own cost (issue #3).
+pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32, mut sink: impl FnMut(&[Landing])) -> RayCounters {
+    use rayon::prelude::*;
+    let chunks = n.div_ceil(CHUNK);
+    let mut counters = RayCounters::default();
+    let mut batch: Vec<Landing> = Vec::new();
+    for first in (0..chunks).step_by(CHUNKS_PER_BATCH as usize) {
+        let parts: Vec<(Vec<Landing>, RayCounters)> = (first..(first + CHUNKS_PER_BATCH).min(chunks))
+            .into_par_iter()
+            .map(|ci| {
+                let _span = tracing::info_span!("photon_chunk", map, chunk = ci).entered();
+                let mut out = Vec::with_capacity(CHUNK as usize);
+                let mut c = RayCounters::default();
+                for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
+                    let mut rng = Rng::new(seed, crate::sampling::StreamKey::Photon { map, pass: 0, index: i });
+                    if let Some(e) = emit(scene, n, &mut rng) {
+                        trace_photon(scene, e, kind, max_bounces, &mut rng, &mut c, &mut |l| out.push(l));
+                    }
+                }
+                (out, c)
+            })
+            .collect();
+        batch.clear();
+        for (v, c) in parts {
+            batch.extend(v);
+            counters += c;
+        }
+        sink(&batch);
+    }
+    counters
 }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::ecs::{
     Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem,
 };
-use crate::render::photon_trace::{Landing, PassKind, cast_pass};
+use crate::render::photon_trace::{Landing, PassKind, cast_pass_batched};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
@@ -99,28 +99,55 @@ pub fn cast_photons(world: &mut World) {
         ));
         return;
     }
-    let (global, cg) = cast_pass(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct }, p.max_bounces);
-    let (caustic, cc) = if p.caustic_count > 0 {
-        cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces)
-    } else {
-        (Vec::new(), Default::default())
+    // Each batch of landings becomes entities at once (sorted by map marker so every
+    // spawn_batch gets an exact-size run), so the full landing array never exists.
+    let spawn = |world: &mut World, batch: &[Landing], caustic_pass: bool| {
+        let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
+        let class = |l: &Landing| {
+            if caustic_pass {
+                3
+            } else if l.bounce == 0 {
+                0
+            } else if l.specular_path {
+                2
+            } else {
+                1
+            }
+        };
+        let mut order: Vec<&Landing> = batch.iter().collect();
+        order.sort_by_key(|l| class(l));
+        let run = |c: u8| {
+            let lo = order.partition_point(|l| class(l) < c);
+            let hi = order.partition_point(|l| class(l) <= c);
+            &order[lo..hi]
+        };
+        world.spawn_batch(run(0).iter().map(|l| (comp(l), Global, Direct, LightId(l.light))));
+        world.spawn_batch(run(1).iter().map(|l| (comp(l), Global, LightId(l.light))));
+        world.spawn_batch(run(2).iter().map(|l| (comp(l), Global, CausticPath, LightId(l.light))));
+        world.spawn_batch(run(3).iter().map(|l| (comp(l), Caustic, LightId(l.light))));
     };
-    let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
-    let (direct, indirect): (Vec<&Landing>, Vec<&Landing>) = global.iter().partition(|l| l.bounce == 0);
-    let (specular, diffuse): (Vec<&Landing>, Vec<&Landing>) = indirect.into_iter().partition(|l| l.specular_path);
-    world.spawn_batch(direct.iter().map(|l| (comp(l), Global, Direct, LightId(l.light))).collect::<Vec<_>>());
-    world.spawn_batch(diffuse.iter().map(|l| (comp(l), Global, LightId(l.light))).collect::<Vec<_>>());
-    world.spawn_batch(specular.iter().map(|l| (comp(l), Global, CausticPath, LightId(l.light))).collect::<Vec<_>>());
-    world.spawn_batch(caustic.iter().map(|l| (comp(l), Caustic, LightId(l.light))).collect::<Vec<_>>());
+    let (mut n_global, mut n_caustic) = (0usize, 0usize);
+    let cg = cast_pass_batched(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct }, p.max_bounces, |b| {
+        n_global += b.len();
+        spawn(world, b, false)
+    });
+    let cc = if p.caustic_count > 0 {
+        cast_pass_batched(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces, |b| {
+            n_caustic += b.len();
+            spawn(world, b, true)
+        })
+    } else {
+        Default::default()
+    };
     let mut counters = world.resource_mut::<Counters>();
     counters.add("photons_emitted_global", p.count);
     counters.add("photons_emitted_caustic", p.caustic_count);
-    counters.add("photons_stored_global", global.len() as u64);
-    counters.add("photons_stored_caustic", caustic.len() as u64);
+    counters.add("photons_stored_global", n_global as u64);
+    counters.add("photons_stored_caustic", n_caustic as u64);
     counters.add("photon_rays", cg.secondary_rays + cc.secondary_rays);
     counters.add("bvh_nodes_visited", cg.bvh_nodes_visited + cc.bvh_nodes_visited);
     let entity_bytes = std::mem::size_of::<Photon>() + std::mem::size_of::<LightId>() + std::mem::size_of::<Entity>();
-    world.resource_mut::<MemoryUsage>().set("photon_entities", ((global.len() + caustic.len()) * entity_bytes) as u64);
+    world.resource_mut::<MemoryUsage>().set("photon_entities", ((n_global + n_caustic) * entity_bytes) as u64);
     if p.caustic_count == 0 && scene.features.has_specular {
         world.resource_mut::<Notes>().0.push("no caustic map: caustics come from the global map's specular-path photons".into());
     }
