@@ -36,21 +36,29 @@ fn antiphotons_cancel_exactly_behind_occluders() {
 }
 
 /// In expectation, antiphoton casting gives the same image as standard casting, and it
-/// converges toward the reference as photons grow.
+/// converges toward the reference as photons grow: on both Cornell boxes and the ring
+/// (issue #6). `compare` box-downsamples the 500x500 references to 32x32.
 #[test]
 fn antiphoton_images_match_standard_casting() {
-    let reference = reference("cornell_box_diffuse_sphere");
-    let mut errs = Vec::new();
-    for n in [20_000u64, 200_000] {
-        let render_with = |v: &str| {
-            let s = format!("photons: {v}(count: {n}, caustic_count: 0), shade: photon_direct_vis(spp: 8, shadow_samples: 4)");
-            render(&experiment(&seed_scene("cornell_box_diffuse_sphere.obj"), 32, 32, &s, ""))
-        };
-        let (a, s) = (render_with("antiphoton"), render_with("standard"));
-        let (ma, ms): (Vec3, Vec3) = (a.film.mean(), s.film.mean());
-        assert!(((ma - ms) / ms).abs().max_element() < 0.02, "{n} photons: antiphoton mean {ma} vs standard {ms}");
-        assert!(a.report.counters["antiphotons_stored"] > 0);
-        errs.push(compare(&a.film, &reference).unwrap().relmse);
+    // The ring's open scene stores ~5x fewer photons per light ray: a wider tolerance.
+    for (scene, reference_name, tol) in [
+        ("cornell_box_diffuse_sphere.obj", "cornell_box_diffuse_sphere", 0.02),
+        ("cornell_box_reflective_sphere.obj", "cornell_box_reflective_sphere", 0.02),
+        ("reflective_ring.obj", "reflective_ring", 0.04),
+    ] {
+        let reference = reference(reference_name);
+        let mut errs = Vec::new();
+        for n in [20_000u64, 200_000] {
+            let render_with = |v: &str| {
+                let s = format!("photons: {v}(count: {n}, caustic_count: 0), shade: photon_direct_vis(spp: 8, shadow_samples: 4)");
+                render(&experiment(&seed_scene(scene), 32, 32, &s, ""))
+            };
+            let (a, s) = (render_with("antiphoton"), render_with("standard"));
+            let (ma, ms): (Vec3, Vec3) = (a.film.mean(), s.film.mean());
+            assert!(((ma - ms) / ms).abs().max_element() < tol, "{scene}, {n} photons: antiphoton mean {ma} vs standard {ms}");
+            assert!(a.report.counters["antiphotons_stored"] > 0, "{scene}");
+            errs.push(compare(&a.film, &reference).unwrap().relmse);
+        }
+        assert!(errs[1] < errs[0], "{scene}: antiphoton error did not fall with photons: {errs:?}");
     }
-    assert!(errs[1] < errs[0], "antiphoton error did not fall with photons: {errs:?}");
 }

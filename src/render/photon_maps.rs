@@ -168,6 +168,9 @@ pub fn build_photon_maps(world: &mut World) {
     maps.global_has_caustic_paths = global.iter().any(|p| p.flags() & flags::CAUSTIC != 0);
     maps.global = build(global, "global");
     maps.caustic = build(caustic, "caustic");
+    if let Some(t) = &maps.caustic {
+        maps.caustic_density = local_density(t.as_ref()).unwrap_or(maps.caustic_density);
+    }
     if let Some(shadow) = shadow {
         maps.shadow = build(shadow, "shadow");
         maps.shadow_built = true;
@@ -197,6 +200,47 @@ fn collect_shadow_map(world: &mut World) -> Option<Vec<MapPhoton>> {
     world.get_resource::<crate::render::shadow_classify::ShadowPhotonsCast>()?;
     let with_direct = world.get_resource::<crate::render::shadow_classify::ShadowTest>().is_some_and(|t| t.needs_direct_photons());
     Some(if with_direct { collect_where::<Or<(With<ShadowPhoton>, With<Direct>)>>(world, 0) } else { collect_where::<With<ShadowPhoton>>(world, 0) })
+}
+
+/// Neighbours whose distance measures the local photon density in [`local_density`].
+const LOCAL_DENSITY_K: usize = 16;
+/// Photons sampled by [`local_density`].
+const LOCAL_DENSITY_SAMPLES: usize = 256;
+
+/// The photon density where the map's photons are: the median, over an even sample of the
+/// map's photons, of K / (π r_K²) with r_K the distance to the K-th nearest photon.
+///
+/// Why: the automatic gather radius is a multiple of the radius holding k photons at the
+/// map's density. For the global map photons are spread over every surface and the mean
+/// density (photons / scene area) is right; caustic photons crowd into a few small
+/// patches, so the mean density is far too low and the automatic radius far too large:
+/// every lookup outside a caustic then searched a wide ball and blurred the caustic's
+/// edge out to it. The median of the photons' own density is the density inside the
+/// caustics. `None` for fewer than K + 1 photons.
+pub fn local_density(tree: &dyn PhotonTree) -> Option<f64> {
+    let photons = tree.photons();
+    if photons.len() <= LOCAL_DENSITY_K {
+        return None;
+    }
+    let stride = (photons.len() / LOCAL_DENSITY_SAMPLES).max(1);
+    let mut heap = crate::photon_map::KnnHeap::new();
+    let mut stats = crate::photon_map::QueryStats::default();
+    let mut d: Vec<f64> = photons
+        .iter()
+        .step_by(stride)
+        .filter_map(|p| {
+            // K + 1: the sample photon itself is its own nearest neighbour.
+            tree.knn(p.position(), LOCAL_DENSITY_K + 1, f32::INFINITY, &PhotonFilter::ALL, &mut heap, &mut stats);
+            let r2 = heap.as_slice().iter().map(|n| n.dist2).fold(0.0f32, f32::max) as f64;
+            (heap.len() > LOCAL_DENSITY_K && r2 > 0.0).then(|| LOCAL_DENSITY_K as f64 / (std::f64::consts::PI * r2))
+        })
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    let mid = d.len() / 2;
+    let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(*m)
 }
 
 fn collect<M: Component>(world: &mut World, extra: u8) -> Vec<MapPhoton> {
@@ -239,4 +283,35 @@ pub fn install_tree_builder(world: &mut World, schedule: &mut Schedule, builder:
     schedule.add_systems(build_photon_maps.in_set(crate::ecs::Stage::PhotonTree));
     // Radiance photons need the global tree; the system does nothing unless asked for.
     schedule.add_systems(super::radiance_cache::build_radiance_cache.after(build_photon_maps).in_set(crate::ecs::Stage::PhotonTree));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::systems::photon_tree::median;
+
+    /// `n` photons uniform on a disc of radius `r` in the plane z = 0.
+    fn disc(n: usize, r: f32, seed: u64) -> Vec<MapPhoton> {
+        let mut rng = crate::sampling::Rng::new(seed, crate::sampling::StreamKey::Other { purpose: 91, index: 0 });
+        (0..n)
+            .map(|_| {
+                let (a, b) = (rng.f32().sqrt() * r, rng.f32() * std::f32::consts::TAU);
+                MapPhoton::new(Vec3::new(a * b.cos(), a * b.sin(), 0.0), -Vec3::Z, Vec3::Z, Vec3::ONE, 0, 0, 1)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn local_density_is_the_density_where_the_photons_are() {
+        // 20k photons on a disc of area π·0.1²: density n / area whatever the scene's size.
+        let (n, r) = (20_000usize, 0.1f32);
+        let tree = median::build(disc(n, r, 1), &Default::default());
+        let expected = n as f64 / (std::f64::consts::PI * (r as f64).powi(2));
+        let got = local_density(&tree).expect("enough photons");
+        assert!((got / expected - 1.0).abs() < 0.25, "local density {got:.0} vs {expected:.0}");
+        // Too few photons: no estimate; all at one point: no estimate (r = 0), no NaN.
+        assert_eq!(local_density(&median::build(disc(LOCAL_DENSITY_K, r, 2), &Default::default())), None);
+        let same = vec![MapPhoton::new(Vec3::ONE, -Vec3::Z, Vec3::Z, Vec3::ONE, 0, 0, 1); 100];
+        assert_eq!(local_density(&median::build(same, &Default::default())), None);
+    }
 }
