@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
+pub mod extreme;
 use glam::{Vec2, Vec3};
 use photonlab::experiment::Experiment;
 use photonlab::run::{RunOptions, RunOutcome, execute, load_scene};

@@ -1,0 +1,129 @@
+//! Analytic answers for every shading and photon-mapping variant: the white furnace
+//! (closed sphere of albedo ρ emitting Le: L = Le/(1−ρ)), the integrating sphere (a small
+//! light at the centre of a diffuse sphere), and albedo 1 with Russian roulette (no
+//! absorption: only the bounce limits end paths, and the energy is the truncated series).
+//!
+//! `tests/path_tracer.rs::white_furnace` and `tests/sppm.rs::white_furnace` cover the
+//! furnace for `path` and `sppm` alone; here every variant of `common::extreme` is run.
+mod common;
+use common::extreme::*;
+use common::*;
+use photonlab::render::photon_trace::{PassKind, cast_pass};
+use photonlab::scene::Scene;
+
+/// Relative error of the image mean against `want`.
+fn rel_err(out: &photonlab::run::RunOutcome, want: f64) -> f64 {
+    (mean(out) - want).abs() / want
+}
+
+/// Tolerance of a photon-mapping image mean at `n` global photons: the estimate's
+/// relative noise falls like 1/√n (each pixel's density estimate averages photons whose
+/// count grows with n), plus a floor for the faceting of the 320-face sphere and the
+/// estimators' bias at the facets' edges (normal filter, kernel support).
+fn photon_tolerance(n: u64) -> f64 {
+    0.02 + 2.0 / (n as f64).sqrt()
+}
+
+/// The white furnace (Pharr et al., pbrt-v4 §13.2 "white furnace"): inside a closed
+/// surface of albedo ρ that emits Le everywhere, L = Le + ρL, so L = Le/(1−ρ) at every
+/// point and direction, for any shape. `direct` stops after one bounce: Le(1 + ρ).
+#[test]
+fn white_furnace_every_variant() {
+    let (rho, le) = (0.5f32, 1.0f32);
+    let want = (le / (1.0 - rho)) as f64;
+    let scene = || Scene::build(furnace(rho, le));
+    for v in camera_only(4) {
+        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), scene());
+        assert_sane(&out, &v.name);
+        let want = if v.name == "direct" { (le * (1.0 + rho)) as f64 } else { want };
+        assert!(rel_err(&out, want) < 0.02, "furnace {}: mean {} want {want}", v.name, mean(&out));
+    }
+    for (n_small, n_large) in [(1_000u64, 16_000u64)] {
+        for (small, large) in photon_variants(n_small, 1, 1.0).into_iter().zip(photon_variants(n_large, 1, 1.0)) {
+            let a = render_scene(&experiment("unused.obj", 12, 12, &small.stages, ""), scene());
+            let b = render_scene(&experiment("unused.obj", 12, 12, &large.stages, ""), scene());
+            assert_sane(&a, &small.name);
+            assert_sane(&b, &large.name);
+            let (ea, eb) = (rel_err(&a, want), rel_err(&b, want));
+            eprintln!("furnace {:32} n={n_small}: {:.4}  n={n_large}: {:.4}", small.name, ea, eb);
+            assert!(ea < photon_tolerance(n_small), "furnace {} at {n_small} photons: mean {} want {want} (err {ea:.4})", small.name, mean(&a));
+            assert!(eb < photon_tolerance(n_large), "furnace {} at {n_large} photons: mean {} want {want} (err {eb:.4})", large.name, mean(&b));
+        }
+    }
+}
+
+#[test]
+fn integrating_sphere_every_variant() {
+    let (rho, le) = (0.5f32, 200.0f32);
+    let desc = integrating_sphere(rho, le, 0.05);
+    let f = 0.05f64 * 0.05; // the light's form factor from the wall, (r/R)²
+    let want = integrating_sphere_radiance(&desc, rho, le, f);
+    // The direct-only answer: the first bounce, ρE₀/π (facets make the first-hit
+    // irradiance vary by a few per cent across the wall).
+    let want_direct = want * (1.0 - rho as f64 * (1.0 - f));
+    for v in camera_only(16) {
+        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), Scene::build(desc.clone()));
+        assert_sane(&out, &v.name);
+        let want = if v.name == "direct" { want_direct } else { want };
+        eprintln!("integrating sphere {:32}: {:.4} want {want:.4}", v.name, mean(&out));
+        assert!(rel_err(&out, want) < 0.04, "integrating sphere {}: mean {} want {want}", v.name, mean(&out));
+    }
+    let (n_small, n_large) = (2_000u64, 32_000u64);
+    for (small, large) in photon_variants(n_small, 1, 1.0).into_iter().zip(photon_variants(n_large, 1, 1.0)) {
+        let a = render_scene(&experiment("unused.obj", 12, 12, &small.stages, ""), Scene::build(desc.clone()));
+        let b = render_scene(&experiment("unused.obj", 12, 12, &large.stages, ""), Scene::build(desc.clone()));
+        assert_sane(&a, &small.name);
+        assert_sane(&b, &large.name);
+        let (ea, eb) = (rel_err(&a, want), rel_err(&b, want));
+        eprintln!("integrating sphere {:32} n={n_small}: {:.4}  n={n_large}: {:.4}", small.name, ea, eb);
+        assert!(ea < photon_tolerance(n_small) + 0.02, "integrating sphere {} at {n_small}: mean {} want {want} (err {ea:.4})", small.name, mean(&a));
+        assert!(eb < photon_tolerance(n_large) + 0.02, "integrating sphere {} at {n_large}: mean {} want {want} (err {eb:.4})", large.name, mean(&b));
+    }
+}
+
+/// Albedo 1, no absorption anywhere: Russian roulette on reflectance never kills a
+/// photon (survival probability ρ = 1), so only `max_bounces` ends a path. Every emitted
+/// photon is stored exactly `max_bounces + 1` times (closed box: no photon escapes), each
+/// time with the full power Φ/n: the stored power is Φ·(B + 1) exactly.
+#[test]
+fn albedo_one_photons_terminate_with_the_truncated_energy() {
+    let scene = Scene::build(closed_box(1.0, 2.0));
+    let phi = scene.lights.total_power.x as f64;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap_or_else(|e| panic!("{e}"));
+    for bounces in [0u32, 3, 24] {
+        let n = 20_000u64;
+        let (landings, c) = pool.install(|| cast_pass(&scene, 5, 0, n, PassKind::Global { store_direct: true }, bounces));
+        assert_eq!(landings.len() as u64, n * (bounces as u64 + 1), "B = {bounces}: every photon lands B + 1 times");
+        assert_eq!(c.secondary_rays, n * (bounces as u64 + 1), "B = {bounces}: one ray per bounce, no more");
+        let total: f64 = landings.iter().map(|l| l.power.x as f64).sum();
+        let want = phi * (bounces as f64 + 1.0);
+        assert!((total - want).abs() < 1e-4 * want, "B = {bounces}: stored {total} want Φ(B+1) = {want}");
+    }
+}
+
+/// The albedo-1 furnace (ρ = 1, Le everywhere): the true answer diverges, so the bounce
+/// limit sets it. The path tracer with `max_depth` D adds Le at the first hit and Le for
+/// each of D further bounces, the last one only through its light-sampling MIS share:
+/// D·Le ≤ L ≤ (D+1)·Le. Photon mapping (`photon_direct_vis`) adds Le, the shadow-ray
+/// bounce ρLe and the global map's photons of bounces 1..=B: L = Le·(B + 2).
+#[test]
+fn albedo_one_furnace_is_bounded_by_the_depth_limits() {
+    let le = 0.5f32;
+    for depth in [4u32, 12] {
+        let exp = experiment("unused.obj", 8, 8, &format!("shade: path(spp: 4, max_depth: {depth}, rr_depth: 1)"), "");
+        let out = render_scene(&exp, Scene::build(furnace(1.0, le)));
+        assert_sane(&out, "albedo-1 path");
+        let m = mean(&out);
+        let (lo, hi) = (depth as f64 * le as f64, (depth + 1) as f64 * le as f64);
+        assert!(m >= lo * 0.99 && m <= hi * 1.01, "max_depth {depth}: mean {m} outside [{lo}, {hi}]");
+        // Paths end at the depth limit, never later.
+        assert!(counter(&out, "secondary_rays") <= counter(&out, "camera_rays") * depth as u64, "max_depth {depth}: {:?}", out.report.counters);
+    }
+    for bounces in [2u32, 6] {
+        let stages = format!("photons: standard(count: 8000, caustic_count: 0, max_bounces: {bounces}), shade: photon_direct_vis(spp: 1, shadow_samples: 4)");
+        let out = render_scene(&experiment("unused.obj", 12, 12, &stages, ""), Scene::build(furnace(1.0, le)));
+        assert_sane(&out, "albedo-1 photon_direct_vis");
+        let want = (bounces + 2) as f64 * le as f64;
+        assert!(rel_err(&out, want) < photon_tolerance(8000), "max_bounces {bounces}: mean {} want Le(B+2) = {want}", mean(&out));
+    }
+}
