@@ -38,11 +38,26 @@ pub struct Scene {
 impl Scene {
     pub fn build(desc: SceneDesc) -> Scene {
         let mut prims = Vec::with_capacity(desc.triangles.len() + desc.spheres.len() + 4 * desc.rings.len());
+        let mut warnings = desc.warnings.clone();
+        // Loaders skip degenerate faces already; a scene built in code may still hold
+        // some, and a zero-area face has no normal (NaN shading) and no emission pdf.
+        let mut dropped = 0usize;
         for t in &desc.triangles {
+            if t.is_degenerate() || !t.p.iter().all(|p| p.is_finite()) {
+                dropped += 1;
+                continue;
+            }
             prims.push(Primitive { shape: Shape::Triangle { p: t.p, uv: t.uv, two_sided: t.two_sided }, material: t.material });
         }
         for s in &desc.spheres {
+            if !(s.center.is_finite() && s.radius.is_finite() && s.radius > 0.0) {
+                dropped += 1;
+                continue;
+            }
             prims.push(Primitive { shape: Shape::Sphere { center: s.center, radius: s.radius }, material: s.material });
+        }
+        if dropped > 0 {
+            warnings.push(format!("{}: skipped {dropped} degenerate primitive(s) (zero area, zero radius or non-finite coordinates)", desc.name));
         }
         for r in &desc.rings {
             let (y0, y1) = (r.center.y - 0.5 * r.height, r.center.y + 0.5 * r.height);
@@ -54,7 +69,6 @@ impl Scene {
             prims.push(Primitive { shape: Shape::Annulus { axis: top, r_in: r.r_in, r_out: r.r_out, up: true }, material: m });
             prims.push(Primitive { shape: Shape::Annulus { axis: bot, r_in: r.r_in, r_out: r.r_out, up: false }, material: m });
         }
-        let mut warnings = desc.warnings.clone();
         for (i, m) in desc.materials.iter().enumerate() {
             if m.emitted.max_element() > 0.0 && prims.iter().any(|p| p.material == i as u32 && !matches!(p.shape, Shape::Triangle { .. })) {
                 warnings.push(format!("material {i} is emissive but used by a sphere or ring: only faces emit (FORMAT.md)"));
