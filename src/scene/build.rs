@@ -14,7 +14,9 @@ pub struct SceneFeatures {
     pub lights: usize,
     /// Some surface has a mirror or glossy lobe (caustics possible).
     pub has_specular: bool,
-    /// Some non-emissive surface has a diffuse lobe (photons can be stored).
+    /// Some surface has a diffuse lobe (photons can be stored). Emitters count: the photon
+    /// tracer stores photons on any diffuse surface, an emitting one too (the white
+    /// furnace is nothing but emitting diffuse walls).
     pub has_diffuse: bool,
     pub has_textures: bool,
     /// Total area of all surfaces (for photon densities).
@@ -84,7 +86,7 @@ impl Scene {
             emissive_triangles: lights.tris.len(),
             lights: lights.num_lights,
             has_specular: used(&|m| m.reflective.max_element() > 0.0),
-            has_diffuse: used(&|m| m.emitted.max_element() <= 0.0 && albedo_nonzero(&m.diffuse, &desc.textures)),
+            has_diffuse: used(&|m| albedo_nonzero(&m.diffuse, &desc.textures)),
             has_textures: used(&|m| matches!(m.diffuse, Albedo::Texture(_))),
             surface_area: bvh.prims().iter().map(|p| crate::geometry::shapes::area(&p.shape) as f64).filter(|a| a.is_finite()).sum(),
         };
