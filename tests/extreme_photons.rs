@@ -103,7 +103,10 @@ fn zero_and_one_photon_every_variant() {
     let scene = seed_scene("cornell_box_reflective_sphere.obj");
     for (global, caustic) in [(0u64, 0u64), (1, 0), (0, 1), (1, 1)] {
         for v in photon_variants(1, 1, 1.0) {
-            let stages = v.stages.replace("count: 1, caustic_count: 1", &format!("count: {global}, caustic_count: {caustic}")).replace("photons_per_pass: 1", &format!("photons_per_pass: {global}"));
+            let stages = v
+                .stages
+                .replace("count: 1, caustic_count: 1", &format!("count: {global}, caustic_count: {caustic}"))
+                .replace("photons_per_pass: 1", &format!("photons_per_pass: {global}"));
             let exp = experiment(&scene, 12, 12, &stages, "");
             if v.name == "sppm" && global == 0 {
                 // sppm divides by the photons of each pass (Hachisuka et al. 2008, Eq. 10):

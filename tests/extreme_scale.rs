@@ -49,7 +49,8 @@ fn scaled_cornell_box_matches_unit_scale() {
             // whose Russian-roulette draw rounds the other way moves a pixel by tens of
             // per cent (measured 0.14 at 1e-4, 0.52 at 1e4), while its mean stays within
             // 0.12 %.
-            let worst = unit.film.pixels.iter().zip(&big.film.pixels).map(|(p, q)| (*p - *q).abs().max_element() / (p.max_element() + 0.05)).fold(0.0f32, f32::max);
+            let worst =
+                unit.film.pixels.iter().zip(&big.film.pixels).map(|(p, q)| (*p - *q).abs().max_element() / (p.max_element() + 0.05)).fold(0.0f32, f32::max);
             eprintln!("{what:48}: worst pixel rel. difference {worst:.4}");
             if name != "sppm" {
                 assert!(worst <= 0.05, "{what}: a pixel differs by {worst} from unit scale (acne or a leak)");

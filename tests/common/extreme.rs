@@ -142,7 +142,12 @@ pub fn integrating_sphere(rho: f32, le: f32, light_r: f32) -> SceneDesc {
         name: "integrating_sphere".into(),
         materials: vec![grey("wall", rho, 0.0), grey("light", 0.0, le)],
         triangles: tris,
-        camera: CameraDesc { position: Vec3::new(0.0, 0.0, -0.5), look_at: Vec3::new(0.1, -0.1, -1.0), up: Vec3::Y, projection: Projection::Perspective { fov_deg: 60.0 } },
+        camera: CameraDesc {
+            position: Vec3::new(0.0, 0.0, -0.5),
+            look_at: Vec3::new(0.1, -0.1, -1.0),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_deg: 60.0 },
+        },
         background: Vec3::ZERO,
         ..Default::default()
     }
