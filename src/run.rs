@@ -92,9 +92,31 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
         let (world, schedule) = p.schedule(s.stage, s.variant);
         s.system.install(world, schedule);
     }
+    for (system, reason) in framework_skips(&scene) {
+        p.skip("setup", system, reason);
+    }
+    if scene.lights.is_empty() {
+        p.world.resource_mut::<Notes>().0.push(NO_LIGHTS_NOTE.into());
+    }
     p.schedule(Stage::Output, "film").1.add_systems(assemble_film.in_set(Stage::Output));
     crate::viz::install(&mut p, &exp.output.debug);
     p
+}
+
+/// The report's note for a scene without an emitting face.
+pub const NO_LIGHTS_NOTE: &str = "the scene has no lights: no photons are cast and every surface is black (only the background is seen)";
+
+/// Work of the framework itself (not of a stage slot) that the scene does not need.
+fn framework_skips(scene: &Scene) -> Vec<(&'static str, String)> {
+    let mut out = Vec::new();
+    if !scene.features.has_textures {
+        let reason = match scene.features.unused_textures {
+            0 => "no material is textured: no texture lookups".to_string(),
+            n => format!("{n} texture(s) loaded but no primitive uses a textured material: dropped, no texture lookups"),
+        };
+        out.push(("textures", reason));
+    }
+    out
 }
 
 /// Runs an experiment in memory (no files): what tests and sweeps call.
@@ -217,10 +239,12 @@ pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Opt
         };
         execute(exp, scene, load_seconds, opts)
     })();
-    if let (true, Some(t)) = (tracing_on, tracer) {
-        t.finish_run();
-    }
+    let trace_done = match (tracing_on, tracer) {
+        (true, Some(t)) => t.finish_run(),
+        _ => Ok(()),
+    };
     let outcome = result?;
+    trace_done?;
     write_outputs(&dir, exp, &outcome)?;
     Ok((dir, outcome))
 }

@@ -4,12 +4,18 @@
 //! One global tracing-chrome layer is installed per process; each run redirects it to its
 //! own file with `FlushGuard::start_new`, so a sweep gets one trace per run.
 use anyhow::{Context, Result};
-use std::path::Path;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::mpsc::{Receiver, Sender};
+use std::time::Duration;
 use tracing_subscriber::prelude::*;
 
 /// Owns the trace writer. Keep it alive until the end of `main`: dropping it flushes.
 pub struct Tracer {
     guard: tracing_chrome::FlushGuard,
+    /// Told when the current run's trace file is complete and renamed into place.
+    pending: Mutex<Option<Receiver<std::io::Result<()>>>>,
 }
 
 impl Tracer {
@@ -20,19 +26,62 @@ impl Tracer {
             tracing_chrome::ChromeLayerBuilder::new().writer(std::io::sink()).include_args(true).trace_style(tracing_chrome::TraceStyle::Threaded).build();
         let subscriber = tracing_subscriber::registry().with(layer.with_filter(tracing_subscriber::filter::LevelFilter::INFO));
         tracing::subscriber::set_global_default(subscriber).ok()?;
-        Some(Tracer { guard })
+        Some(Tracer { guard, pending: Mutex::new(None) })
     }
 
-    /// Sends everything traced from now on to `path`.
+    /// Sends everything traced from now on to `path`. The trace is written to
+    /// `path.partial` and renamed to `path` by [`Tracer::finish_run`], so an interrupted
+    /// run never leaves a truncated `trace.json`.
     pub fn start_run(&self, path: &Path) -> Result<()> {
-        let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-        self.guard.start_new(Some(Box::new(file)));
+        let tmp = partial_path(path);
+        let file = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let (done, rx) = std::sync::mpsc::channel();
+        self.guard.start_new(Some(Box::new(RenameOnDrop { file, tmp, path: path.to_path_buf(), done })));
+        *self.pending.lock().unwrap_or_else(|e| e.into_inner()) = Some(rx);
         Ok(())
     }
 
-    /// Finishes the current run's trace file (later events go nowhere).
-    pub fn finish_run(&self) {
+    /// Finishes the current run's trace file (later events go nowhere) and waits until
+    /// the writer thread has closed it and renamed it into place.
+    pub fn finish_run(&self) -> Result<()> {
         self.guard.start_new(Some(Box::new(std::io::sink())));
         self.guard.flush();
+        let rx = self.pending.lock().unwrap_or_else(|e| e.into_inner()).take();
+        match rx.map(|rx| rx.recv_timeout(Duration::from_secs(60))) {
+            None => Ok(()),
+            Some(Ok(r)) => r.context("finishing trace.json"),
+            Some(Err(_)) => anyhow::bail!("the trace writer did not finish trace.json within 60 s"),
+        }
+    }
+}
+
+fn partial_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// The trace file while it is written: tracing-chrome's writer thread drops it when the
+/// trace is complete (after writing the closing `]`), and only then is it renamed.
+struct RenameOnDrop {
+    file: std::fs::File,
+    tmp: PathBuf,
+    path: PathBuf,
+    done: Sender<std::io::Result<()>>,
+}
+
+impl Write for RenameOnDrop {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.file.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl Drop for RenameOnDrop {
+    fn drop(&mut self) {
+        let r = self.file.flush().and_then(|_| std::fs::rename(&self.tmp, &self.path));
+        let _ = self.done.send(r);
     }
 }

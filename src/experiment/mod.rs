@@ -133,12 +133,16 @@ impl Experiment {
         if e.name.is_none() {
             e.name = file.file_stem().map(|s| s.to_string_lossy().into_owned());
         }
-        e.validate().map_err(|m| ParseError::new(file, 1, 1, m))?;
+        e.validate().map_err(|m| {
+            // The only semantic check is the resolution: point at its field when present.
+            let (line, col) = field_position(text, "resolution").unwrap_or((1, 1));
+            ParseError::new(file, line, col, m)
+        })?;
         Ok(e)
     }
 
     pub fn load(path: &Path) -> Result<Experiment> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading experiment {}", path.display()))?;
+        let text = crate::scene::load::read_text_file(path, "experiment file")?;
         Experiment::from_str(&text, path)
     }
 
@@ -200,6 +204,20 @@ impl Experiment {
         let cfg = ron::ser::PrettyConfig::new().extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
         ron::ser::to_string_pretty(self, cfg).unwrap_or_default()
     }
+}
+
+/// 1-based (line, column) of the first `name:` in `text` that starts an identifier (a
+/// field of the experiment), for errors found after parsing.
+fn field_position(text: &str, name: &str) -> Option<(usize, usize)> {
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    let at = text
+        .match_indices(name)
+        .map(|(i, _)| i)
+        .find(|&i| !text[..i].chars().next_back().is_some_and(ident) && text[i + name.len()..].trim_start().starts_with(':'))?;
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    Some((line, col))
 }
 
 fn resolve(base: &Path, p: &Path) -> PathBuf {

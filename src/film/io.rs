@@ -15,7 +15,11 @@ fn tmp_path(path: &Path) -> PathBuf {
 /// Writes `bytes_writer` to a temporary file next to `path`, then renames it into place.
 pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let tmp = tmp_path(path);
-    write(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
+    if let Err(e) = write(&tmp) {
+        // A failed write leaves neither a file under the final name nor a stray temporary.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e.context(format!("writing {}", tmp.display())));
+    }
     std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 

@@ -19,6 +19,14 @@ pub struct SceneFeatures {
     pub has_textures: bool,
     /// Total area of all surfaces (for photon densities).
     pub surface_area: f64,
+    /// A specular surface can receive light straight from a light (see [`super::needs`]).
+    pub caustic_reachable: bool,
+    /// Some surface may shadow another (see [`super::needs`]).
+    pub has_occluder: bool,
+    /// Some diffuse surface may light another diffuse surface (see [`super::needs`]).
+    pub diffuse_interreflection: bool,
+    /// Textures the file loaded that no primitive's material uses (dropped at build).
+    pub unused_textures: usize,
 }
 
 pub struct Scene {
@@ -73,20 +81,27 @@ impl Scene {
             has_diffuse: used(&|m| m.emitted.max_element() <= 0.0 && albedo_nonzero(&m.diffuse, &desc.textures)),
             has_textures: used(&|m| matches!(m.diffuse, Albedo::Texture(_))),
             surface_area: bvh.prims().iter().map(|p| crate::geometry::shapes::area(&p.shape) as f64).filter(|a| a.is_finite()).sum(),
+            ..SceneFeatures::default()
         };
+        let mut features = features;
+        let material = |m: u32| materials.get(m as usize);
+        let needs = super::needs::analyse(
+            bvh.prims(),
+            &|i| lights.tri_of_prim(i as u32).is_some(),
+            &|m| material(m).is_some_and(|m| m.reflective.max_element() > 0.0),
+            &|m| material(m).is_some_and(|m| albedo_nonzero(&m.diffuse, &desc.textures)),
+        );
+        features.caustic_reachable = needs.caustic_reachable;
+        features.has_occluder = needs.has_occluder;
+        features.diffuse_interreflection = needs.diffuse_interreflection;
         let exponents = materials.iter().map(|m| phong_exponent(m.roughness)).collect();
-        Scene {
-            name: desc.name,
-            bvh,
-            materials,
-            exponents,
-            textures: desc.textures,
-            camera: desc.camera,
-            background: desc.background,
-            lights,
-            features,
-            warnings,
+        // Textures of materials no primitive uses are never looked up: drop them.
+        let mut textures = desc.textures;
+        if !features.has_textures {
+            features.unused_textures = textures.len();
+            textures = Vec::new();
         }
+        Scene { name: desc.name, bvh, materials, exponents, textures, camera: desc.camera, background: desc.background, lights, features, warnings }
     }
 
     /// The BSDF at a hit (texture looked up at its uv).

@@ -68,14 +68,20 @@ fn is_seed_line(line: &str) -> bool {
 /// Reads a scene file as UTF-8 text; invalid UTF-8 is a [`ParseError`] at the first bad
 /// byte.
 pub fn read_scene_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
+    read_text_file(path, "scene file")
+}
+
+/// Reads a text input (`what`: "scene file", "experiment file", ...) as UTF-8; invalid
+/// UTF-8 is a [`ParseError`] at the first bad byte.
+pub fn read_text_file(path: &Path, what: &str) -> Result<String> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
     String::from_utf8(bytes).map_err(|e| {
         let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         // The prefix is valid UTF-8 by construction.
         let prefix = std::str::from_utf8(valid).unwrap_or("");
         let line = prefix.matches('\n').count() + 1;
         let col = prefix.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-        anyhow::Error::new(ParseError::new(path, line, col, "invalid UTF-8 in a scene file"))
+        anyhow::Error::new(ParseError::new(path, line, col, format!("invalid UTF-8 in a {what}")))
     })
 }
 

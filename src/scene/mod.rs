@@ -4,6 +4,7 @@ pub mod build;
 pub mod camera;
 pub mod desc;
 pub mod load;
+pub mod needs;
 pub mod obj;
 pub mod ron_scene;
 pub mod seed;

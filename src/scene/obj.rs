@@ -82,7 +82,19 @@ pub fn load_obj_into(scene: &mut SceneDesc, path: &Path, opts: &ObjOptions) -> R
     }
     let base_dir = path.parent().unwrap_or(Path::new("."));
     let load_opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &load_opts, |p| tobj::load_mtl(base_dir.join(p)));
+    // MTL files are checked before tobj reads them (see `mtl`); a malformed one is kept
+    // here and reported as an error at its own line once tobj returns.
+    let mtl_problem: std::cell::RefCell<Option<ParseError>> = std::cell::RefCell::new(None);
+    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &load_opts, |p| match mtl::load_checked_mtl(&base_dir.join(p)) {
+        Ok(r) => r,
+        Err(e) => {
+            mtl_problem.borrow_mut().get_or_insert(e);
+            Err(tobj::LoadError::MaterialParseError)
+        }
+    });
+    if let Some(e) = mtl_problem.into_inner() {
+        return Err(e.into());
+    }
     let (models, mtl) = match loaded {
         Ok(x) => x,
         Err(e) => {
@@ -263,5 +275,6 @@ fn fields_with_columns(line: &str) -> impl Iterator<Item = (usize, &str)> {
     })
 }
 
+mod mtl;
 #[cfg(test)]
 mod tests;

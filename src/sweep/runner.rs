@@ -143,7 +143,7 @@ pub fn run_sweep(base: &Experiment, experiment_file: &Path, sweep_dir: &Path, op
             Err(e) => {
                 let msg = format!("{e:#}");
                 eprintln!("[{}/{}] {}: failed: {msg}", run.index + 1, runs.len(), run.name);
-                std::fs::write(dir.join("error.txt"), &msg).ok();
+                crate::film::io::write_atomically(&dir.join("error.txt"), |p| Ok(std::fs::write(p, &msg)?)).ok();
                 out.failed.push((run.name.clone(), msg));
             }
         }
@@ -163,7 +163,8 @@ fn remove_partial_run(dir: &Path) -> Result<()> {
 
 fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCache, opts: &SweepOptions, tracer: Option<&Tracer>) -> Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    std::fs::write(dir.join("sweep_run.json"), serde_json::to_string_pretty(run)?)?;
+    let planned = serde_json::to_string_pretty(run)?;
+    crate::film::io::write_atomically(&dir.join("sweep_run.json"), |p| Ok(std::fs::write(p, planned)?))?;
     let tracing_on = exp.output.trace && tracer.is_some();
     if let (true, Some(t)) = (tracing_on, tracer) {
         t.start_run(&dir.join("trace.json"))?;
@@ -179,10 +180,12 @@ fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCach
         }
         Ok::<_, anyhow::Error>(o)
     })();
-    if let (true, Some(t)) = (tracing_on, tracer) {
-        t.finish_run();
-    }
+    let trace_done = match (tracing_on, tracer) {
+        (true, Some(t)) => t.finish_run(),
+        _ => Ok(()),
+    };
     let outcome = result?;
+    trace_done?;
     write_outputs(dir, exp, &outcome)?;
     let r = &outcome.report;
     let err = r.error.as_ref().map_or(String::new(), |e| format!(", RMSE {:.5}", e.rmse));

@@ -42,7 +42,7 @@ impl StageSystem for Params {
     }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         let mut p = self.clone();
-        if !world.resource::<SceneRes>().0.features.has_specular {
+        if !world.resource::<SceneRes>().0.features.caustic_reachable {
             p.caustic_count = 0;
         }
         world.insert_resource(p);

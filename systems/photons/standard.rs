@@ -33,13 +33,19 @@ impl Default for Params {
     }
 }
 
+/// Why the caustic map is left out of a scene whose mirrors no light can reach.
+pub const CAUSTIC_UNREACHABLE: &str =
+    "no specular surface can be lit straight from a light (every mirror/glossy primitive lies behind all one-sided lights): no caustic paths";
+
 /// Bytes a stored photon costs while it is both an ECS entity and in a tree (measured:
 /// bevy entities ~105–120 B for a 48-byte component, plus the compact map photon).
 pub const BYTES_PER_STORED_PHOTON: u64 = 160;
 
 impl Params {
-    fn caustic_enabled(&self, ctx_has_specular: bool) -> bool {
-        self.caustic_count > 0 && ctx_has_specular
+    /// `caustic_reachable`: some specular surface can be lit straight from a light
+    /// ([`crate::scene::needs`]); otherwise no L S+ D path exists.
+    fn caustic_enabled(&self, caustic_reachable: bool) -> bool {
+        self.caustic_count > 0 && caustic_reachable
     }
 }
 
@@ -54,6 +60,13 @@ impl StageSystem for Params {
         match ctx.variant_of("shade") {
             Some("path") | Some("direct") => Some(format!("shade variant `{}` reads no photon map", ctx.variant_of("shade").unwrap_or(""))),
             Some("sppm") => Some("shade variant `sppm` casts its own photons in every pass and reads no photon map".into()),
+            Some("final_gather")
+                if !ctx.scene.features.diffuse_interreflection
+                    && !ctx.scene.features.caustic_reachable
+                    && ctx.variant_of("shadow_test").is_none_or(|v| v == "off") =>
+            {
+                Some("final_gather reads no photon map here: no diffuse interreflection, no specular surface lit by a light, shadow_test off".into())
+            }
             _ => None,
         }
     }
@@ -61,6 +74,8 @@ impl StageSystem for Params {
     fn partial_skips(&self, ctx: &PlanContext) -> Vec<(String, String)> {
         if self.caustic_count > 0 && !ctx.scene.features.has_specular {
             vec![("caustic map".into(), "no specular surface in the scene: no caustic paths".into())]
+        } else if self.caustic_count > 0 && !ctx.scene.features.caustic_reachable {
+            vec![("caustic map".into(), CAUSTIC_UNREACHABLE.into())]
         } else {
             Vec::new()
         }
@@ -68,8 +83,8 @@ impl StageSystem for Params {
 
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         let mut p = self.clone();
-        let has_spec = world.resource::<SceneRes>().0.features.has_specular;
-        if !p.caustic_enabled(has_spec) {
+        let reachable = world.resource::<SceneRes>().0.features.caustic_reachable;
+        if !p.caustic_enabled(reachable) {
             p.caustic_count = 0;
         }
         world.insert_resource(p);

@@ -18,6 +18,10 @@ use crate::render::{direct_light_tested, shade_pixels};
 use crate::sampling::{Frame, Rng, cosine_hemisphere};
 use crate::scene::Scene;
 
+/// Why gather rays are left out of a scene without diffuse interreflection.
+pub const NO_INTERREFLECTION: &str =
+    "no diffuse surface can light another (no specular surface, all diffuse faces in one plane): the indirect diffuse term is zero";
+
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
 pub struct Params {
@@ -33,17 +37,31 @@ pub struct Params {
     pub gather_specular_depth: u32,
     /// Density-estimation kernel.
     pub kernel: Kernel,
+    /// Set by the plan, never by the experiment: the scene has no diffuse
+    /// interreflection ([`crate::scene::needs`]), so the indirect diffuse term (gather
+    /// rays, global map) is exactly zero and is not computed.
+    #[serde(skip)]
+    pub skip_indirect: bool,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { spp: 4, shadow_samples: 2, gather_rays: 16, max_depth: 16, gather_specular_depth: 4, kernel: Kernel::Box }
+        Params { spp: 4, shadow_samples: 2, gather_rays: 16, max_depth: 16, gather_specular_depth: 4, kernel: Kernel::Box, skip_indirect: false }
     }
 }
 
 impl StageSystem for Params {
+    fn partial_skips(&self, ctx: &crate::ecs::PlanContext) -> Vec<(String, String)> {
+        if ctx.scene.features.diffuse_interreflection {
+            return Vec::new();
+        }
+        let what = if self.gather_rays > 0 { "gather rays" } else { "global map lookups" };
+        vec![(what.into(), NO_INTERREFLECTION.into())]
+    }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
-        world.insert_resource(self.clone());
+        let mut p = self.clone();
+        p.skip_indirect = !world.resource::<SceneRes>().0.features.diffuse_interreflection;
+        world.insert_resource(p);
         schedule.add_systems(shade.in_set(Stage::Shade));
     }
 }
@@ -138,7 +156,9 @@ pub fn radiance(
         if bsdf.has_diffuse() {
             l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
             l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
-            if params.gather_rays > 0 {
+            if params.skip_indirect {
+                // No diffuse point sees another: the indirect diffuse term is zero.
+            } else if params.gather_rays > 0 {
                 // Cosine-distributed gather rays: f·cos/pdf = kd for each, so the
                 // indirect estimate is kd · mean(L_gathered); strata over the square
                 // keep the gather rays spread out.

@@ -55,6 +55,9 @@ pub fn skip_reason(ctx: &PlanContext) -> Option<String> {
     if ctx.variant_of("shadow_test").is_none_or(|v| v == "off") {
         return Some("`shadow_test` is off: nothing reads shadow photons".into());
     }
+    if !ctx.scene.features.has_occluder {
+        return Some("no surface can shadow another (every face bounds the scene's convex hull): no shadow photons to cast".into());
+    }
     if let Some(reason) = crate::systems::shadow_test::shade_reason(ctx) {
         return Some(reason);
     }
