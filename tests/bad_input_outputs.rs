@@ -52,7 +52,7 @@ fn runs_never_overwrite_and_leave_no_temporaries() {
     let report_before = std::fs::read(first.join("report.json")).unwrap();
 
     // The same name again is refused and the first run is left as it was.
-    let e = run_to_dir(&exp, &root, Some("fixed"), tracer.as_ref(), &RunOptions::default()).unwrap_err();
+    let Err(e) = run_to_dir(&exp, &root, Some("fixed"), tracer.as_ref(), &RunOptions::default()) else { panic!("a second run named `fixed` was allowed") };
     assert!(format!("{e:#}").contains("never overwrites"), "{e:#}");
     assert_eq!(std::fs::read(first.join("report.json")).unwrap(), report_before);
     assert_eq!(files(&first), names);

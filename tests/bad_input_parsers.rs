@@ -12,7 +12,7 @@ use proptest::prelude::*;
 use proptest::test_runner::Config;
 use std::path::{Path, PathBuf};
 
-const CASES: u32 = 160;
+const CASES: u32 = 400;
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -247,8 +247,11 @@ proptest! {
         match load_scene(&obj_path) {
             Ok(desc) => { let _ = Scene::build(desc); }
             Err(e) => {
-                // The error names whichever file is wrong: the MTL's lines when the OBJ is intact.
-                let (file, input) = if which { (obj_path.clone(), &obj) } else { (dir.join("box.mtl"), &mtl) };
+                // The error names one of the two files (a bad MTL line in the MTL; a bad
+                // `map_Kd` texture at the OBJ's `usemtl` that selects the material) and
+                // must lie inside the file it names.
+                let names_mtl = e.chain().find_map(|c| c.downcast_ref::<ParseError>()).is_some_and(|pe| pe.file.extension().is_some_and(|x| x == "mtl"));
+                let (file, input) = if names_mtl { (dir.join("box.mtl"), &mtl) } else { (obj_path.clone(), &obj) };
                 check_error::<()>(Err(e), &file, input)?;
             }
         }
