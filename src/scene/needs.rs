@@ -139,7 +139,7 @@ mod tests {
     }
     /// The light: a quad at y = 1 facing down (-y).
     fn light() -> [Primitive; 2] {
-        quad(Vec3::new(-0.5, 1.0, -0.5), Vec3::Z, Vec3::X, 0)
+        quad(Vec3::new(-0.5, 1.0, -0.5), Vec3::X, Vec3::Z, 0)
     }
 
     #[test]
