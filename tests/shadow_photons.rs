@@ -2,7 +2,7 @@
 //! classification, the shadow rays saved and the error kept. Small images, few photons.
 mod common;
 
-use common::{experiment, render, repo};
+use common::{experiment, render, render_scene, repo};
 use photonlab::ecs::{Hit, Pixel, RunSettings};
 use photonlab::film::read_exr;
 use photonlab::metrics::compare;
@@ -30,7 +30,16 @@ fn no_occluder_is_never_shadowed_and_casts_almost_no_shadow_rays() {
     // light ray crosses a second surface, so there is nothing to cast a shadow.
     let scene = "../scenes/cornell_box.obj";
     let off = render(&experiment(scene, 32, 32, &stages("off()", 20_000), ""));
-    let full = render(&experiment(scene, 32, 32, &stages("full()", 20_000), ""));
+    // The plan sees that nothing can occlude (issue 8, docs/needs.md) and leaves the
+    // shadow photons and the test out: the image is that of `off`, bit for bit.
+    let exp = experiment(scene, 32, 32, &stages("full()", 20_000), "");
+    let skipped = render(&exp);
+    assert!(skipped.report.skipped.iter().any(|s| s.stage == "shadow_photons" && s.reason.contains("no surface can shadow another")));
+    assert_eq!(skipped.film, off.film);
+    // Forced back in through the scene's feature flag, the test finds no shadow photon.
+    let mut forced = photonlab::scene::Scene::build(photonlab::scene::load_scene(&exp.scene).unwrap());
+    forced.features.has_occluder = true;
+    let full = render_scene(&exp, forced);
     assert_eq!(counter(&full, "shadow_photons_stored"), 0);
     assert!(counter(&full, "shadow_test_direct_photons_stored") > 10_000);
     assert_eq!(counter(&full, "points_shadowed_by_photons"), 0, "{:?}", full.report.counters);
