@@ -31,13 +31,15 @@ fn run_writes_a_complete_run_directory() {
             "2",
             "--seed",
             "7",
+            // Enough rows (~0.1 s of work) that the second worker joins in even when
+            // the machine is busy: at 32x32, 2 spp one worker sometimes did every row.
             "--size",
-            "32",
-            "32",
+            "64",
+            "64",
             "--shade",
             "path",
             "--spp",
-            "2",
+            "8",
             "--quiet",
         ],
         &repo(),
@@ -53,8 +55,8 @@ fn run_writes_a_complete_run_directory() {
     }
     assert_eq!(report["seed"], 7);
     assert_eq!(report["threads"], 2);
-    assert_eq!(report["resolution"], serde_json::json!([32, 32]));
-    assert!(report["counters"]["camera_rays"].as_u64().unwrap() >= 32 * 32 * 2);
+    assert_eq!(report["resolution"], serde_json::json!([64, 64]));
+    assert!(report["counters"]["camera_rays"].as_u64().unwrap() >= 64 * 64 * 8);
     assert!(report["counters"]["shadow_rays"].as_u64().unwrap() > 0);
     assert!(report["error"]["rmse"].as_f64().unwrap() > 0.0, "the experiment names a reference");
     assert_eq!(report["image"]["nan_pixels"], 0);
