@@ -1,14 +1,24 @@
 //! BVH closest-hit throughput on a ~100k-triangle torus: coherent pinhole-camera rays and
-//! incoherent random rays, on 1 thread and on all threads.
+//! incoherent random rays, on 1 thread and on all threads, for the 4-wide BVH the queries
+//! use and the binary traversal it replaced ([`Bvh::binary_reference`]), side by side.
 //!
-//! `cargo bench --bench bvh` (criterion, ~30 s). Besides criterion's report, prints a
-//! plain `rays/s` line per case and the build time.
+//! `cargo bench --bench bvh` (~1 min). First prints a table: for each case the two layouts
+//! are run in alternation, `ROUNDS` times each, and the medians of rays/s (wall) and of rays
+//! per CPU-second (process CPU time: the per-core figure on a shared machine) are printed
+//! with their ratio. Then criterion measures the same cases (`-- wide` or `-- binary`
+//! filters them).
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
+use photonlab::geometry::bvh_binary::BinaryBvh;
 use photonlab::geometry::{Bvh, Primitive, Ray, Shape, TraversalStats};
 use rayon::prelude::*;
 use std::f32::consts::TAU;
 use std::time::{Duration, Instant};
+
+/// Alternating rounds per case and layout in the table; each round traces the ray set at
+/// least once and for at least `ROUND_TIME`.
+const ROUNDS: usize = 7;
+const ROUND_TIME: Duration = Duration::from_millis(250);
 
 /// Torus around +y, major radius 1, minor 0.35, `nu × nv × 2` one-sided outward triangles.
 fn torus(nu: usize, nv: usize) -> Vec<Primitive> {
@@ -76,11 +86,21 @@ fn random_rays(n: usize, lo: Vec3, hi: Vec3) -> Vec<Ray> {
         .collect()
 }
 
-fn trace_all(bvh: &Bvh, rays: &[Ray]) -> (usize, TraversalStats) {
+/// Which traversal to measure.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Layout {
+    Wide,
+    Binary,
+}
+
+fn trace_all(bvh: &Bvh, bin: &BinaryBvh, layout: Layout, rays: &[Ray]) -> (usize, TraversalStats) {
     rays.par_chunks(1024)
         .map(|chunk| {
             let mut st = TraversalStats::default();
-            let hits = chunk.iter().filter(|r| bvh.closest_hit(r, f32::INFINITY, &mut st).is_some()).count();
+            let hits = match layout {
+                Layout::Wide => chunk.iter().filter(|r| bvh.closest_hit(r, f32::INFINITY, &mut st).is_some()).count(),
+                Layout::Binary => chunk.iter().filter(|r| bin.closest_hit(r, f32::INFINITY, &mut st).is_some()).count(),
+            };
             (hits, st)
         })
         .reduce(
@@ -90,6 +110,11 @@ fn trace_all(bvh: &Bvh, rays: &[Ray]) -> (usize, TraversalStats) {
                 (a.0 + b.0, st)
             },
         )
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
 
 /// User + system CPU time of this process (Linux `/proc/self/stat`, 100 Hz ticks).
@@ -115,41 +140,65 @@ fn bench(c: &mut Criterion) {
         bvh.depth(),
         bvh.memory_bytes() as f64 / 1e6
     );
+    let bin = bvh.binary_reference();
     let cases = [("coherent", camera_rays(512, 512)), ("incoherent", random_rays(1 << 18, b.min, b.max))];
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let pools: Vec<(usize, rayon::ThreadPool)> = [1, all]
+        .into_iter()
+        .map(|threads| match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+            Ok(p) => (threads, p),
+            Err(e) => panic!("rayon pool: {e}"),
+        })
+        .collect();
+    println!("medians of {ROUNDS} alternating rounds; M rays/s wall | M rays per CPU-second; counters per ray");
+    for (name, rays) in &cases {
+        for (threads, pool) in &pools {
+            let mut wall = [vec![], vec![]];
+            let mut per_cpu = [vec![], vec![]];
+            let mut last = [(0, TraversalStats::default()); 2];
+            for _ in 0..ROUNDS {
+                for (k, layout) in [Layout::Binary, Layout::Wide].into_iter().enumerate() {
+                    let (t, cpu) = (Instant::now(), cpu_seconds());
+                    let mut reps = 0;
+                    while reps < 1 || t.elapsed() < ROUND_TIME {
+                        last[k] = pool.install(|| trace_all(&bvh, &bin, layout, rays));
+                        reps += 1;
+                    }
+                    let n = (rays.len() * reps) as f64;
+                    wall[k].push(n / t.elapsed().as_secs_f64() / 1e6);
+                    if let Some(c) = cpu_seconds().zip(cpu).map(|(b, a)| b - a).filter(|&c| c > 0.0) {
+                        per_cpu[k].push(n / c / 1e6);
+                    }
+                }
+            }
+            assert_eq!(last[0].0, last[1].0, "binary and wide BVH disagree on the number of hits");
+            for (k, layout) in ["binary", "wide"].iter().enumerate() {
+                let st = last[k].1;
+                let cpu = if per_cpu[k].is_empty() { "?".to_string() } else { format!("{:.2}", median(per_cpu[k].clone())) };
+                println!(
+                    "{name:>10} {threads}t {layout:>6}: {:6.2} | {cpu:>6} M rays/s  ({:.0}% hit, {:.1} nodes, {:.1} prim tests)",
+                    median(wall[k].clone()),
+                    100.0 * last[k].0 as f64 / rays.len() as f64,
+                    st.nodes_visited as f64 / rays.len() as f64,
+                    st.prim_tests as f64 / rays.len() as f64
+                );
+            }
+            let ratio: Vec<f64> = wall[1].iter().zip(&wall[0]).map(|(w, b)| w / b).collect();
+            println!("{name:>10} {threads}t  wide/binary: {:.2}x (median of per-round ratios)", median(ratio));
+        }
+    }
     let mut group = c.benchmark_group("bvh_closest_hit");
     for (name, rays) in &cases {
         group.throughput(Throughput::Elements(rays.len() as u64));
-        for threads in [1, all] {
-            let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-                Ok(p) => p,
-                Err(e) => panic!("rayon pool: {e}"),
-            };
-            // Plain numbers first, with per-ray traversal counters. The machine may be
-            // shared: rays per CPU-second (process CPU time) is the per-core figure.
-            let (t, cpu) = (Instant::now(), cpu_seconds());
-            let (mut hits, mut st, mut reps) = (0, TraversalStats::default(), 0);
-            while reps < 3 || t.elapsed() < Duration::from_millis(1500) {
-                (hits, st) = pool.install(|| trace_all(&bvh, rays));
-                reps += 1;
+        for (threads, pool) in &pools {
+            for layout in [Layout::Wide, Layout::Binary] {
+                let id = format!("{}/{name}/{threads}t", if layout == Layout::Wide { "wide" } else { "binary" });
+                group.bench_function(id, |bch| bch.iter(|| pool.install(|| trace_all(&bvh, &bin, layout, rays)).0));
             }
-            let dt = t.elapsed().as_secs_f64();
-            let dcpu = cpu_seconds().zip(cpu).map(|(b, a)| b - a);
-            let n = (rays.len() * reps) as f64;
-            println!(
-                "{name:>10}, {threads} thread(s): {:.2} M rays/s wall, {} ({:.0}% hit, {:.1} nodes, {:.1} prim tests per ray)",
-                n / dt / 1e6,
-                dcpu.map_or("?".into(), |c| format!("{:.2} M rays per CPU-second", n / c / 1e6)),
-                100.0 * hits as f64 / rays.len() as f64,
-                st.nodes_visited as f64 / rays.len() as f64,
-                st.prim_tests as f64 / rays.len() as f64
-            );
-            group.bench_function(format!("{name}/{threads}t"), |bch| bch.iter(|| pool.install(|| trace_all(&bvh, rays)).0));
         }
     }
     group.finish();
 }
-
 criterion_group! {
     name = benches;
     config = Criterion::default()

@@ -1,20 +1,24 @@
 //! Bounding volume hierarchy over the scene's primitives, and its ray queries.
 //!
-//! Layout follows pbrt-v4 (§7.3): nodes are flattened depth first into 32-byte
-//! [`LinearBvhNode`]s, the first child right after its parent, the second at a stored
-//! offset; primitives are reordered into leaf order and owned by the BVH. Beside the
-//! [`Primitive`]s the BVH keeps a compact copy of the triangle vertices ([`PackedPrim`]) so
-//! the hot loop reads 40 contiguous bytes per candidate instead of the 68-byte enum.
+//! Built as a binary SAH tree (`bvh_build`), flattened depth first into 32-byte
+//! [`LinearBvhNode`]s as in pbrt-v4 (§7.3) and kept for inspection ([`Bvh::nodes`]); the
+//! queries run on the same tree collapsed to 4-wide nodes with SIMD box tests and leaves of
+//! [`Tri4`](super::tri4::Tri4) blocks ([`super::bvh4`]), which is ~2–3x faster for
+//! incoherent rays (docs/bvh.md). Primitives are reordered into leaf order and owned by the
+//! BVH. The binary traversal stays available as [`Bvh::binary_reference`] for comparison.
 //!
-//! Traversal is ordered (near child first, by the ray direction's sign on the node's split
-//! axis) with a fixed-size stack array, so queries never allocate. Closest-hit traversal
-//! only tracks `(t, primitive)`; the full [`Hit`] is built once, for the winner, by the same
-//! code a brute-force loop over [`shapes::intersect`] runs, so both agree to the bit.
-use super::aabb::RayInv;
+//! Queries never allocate. Closest-hit traversal only tracks `(t, primitive)`, breaking
+//! ties in `t` towards the lower primitive index, so the winner does not depend on the
+//! traversal order; the full [`Hit`] is built once, for the winner, by the same code a
+//! brute-force loop over [`shapes::intersect`] runs, so both agree to the bit.
+use super::bvh_binary::BinaryBvh;
 use super::bvh_build::{BuildPrim, build_nodes};
+use super::bvh4::Bvh4;
+use super::bvh4_build::collapse;
 use super::shapes::{self, is_degenerate_shape};
-use super::triangle::{WatertightRay, intersect_triangle};
-use super::{Aabb, Hit, Primitive, Ray, Shape};
+use super::tri4::{Tri4, Tri4Ray};
+use super::triangle::WatertightRay;
+use super::{Aabb, Hit, Primitive, Ray};
 use glam::Vec3;
 
 /// Traversal stack depth. The builder bounds the tree depth below this (see `bvh_build`).
@@ -54,24 +58,15 @@ impl LinearBvhNode {
     }
 }
 
-/// What the hot loop needs of a primitive: triangle vertices, or a note to look at the
-/// full [`Primitive`].
-#[derive(Clone, Copy, Debug)]
-pub struct PackedPrim {
-    pub p: [Vec3; 3],
-    pub kind: u32,
-}
-
-const ONE_SIDED_TRIANGLE: u32 = 0;
-const TWO_SIDED_TRIANGLE: u32 = 1;
-const OTHER_SHAPE: u32 = 2;
-
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
+    /// The binary tree, for inspection and reports; queries use `wide`.
     nodes: Vec<LinearBvhNode>,
+    wide: Bvh4,
     /// Leaf order; then the primitives that can never be hit (degenerate), outside the tree.
     prims: Vec<Primitive>,
-    packed: Vec<PackedPrim>,
+    /// Number of primitives in the tree (the first `in_tree` of `prims`).
+    in_tree: usize,
     depth: usize,
 }
 
@@ -94,14 +89,8 @@ impl Bvh {
         debug_assert!(depth <= STACK_SIZE);
         let order = items.iter().map(|b| b.index).chain(dead);
         let prims: Vec<Primitive> = order.map(|i| prims[i as usize]).collect();
-        let packed = prims[..items.len()]
-            .iter()
-            .map(|p| match p.shape {
-                Shape::Triangle { p, two_sided, .. } => PackedPrim { p, kind: if two_sided { TWO_SIDED_TRIANGLE } else { ONE_SIDED_TRIANGLE } },
-                _ => PackedPrim { p: [Vec3::ZERO; 3], kind: OTHER_SHAPE },
-            })
-            .collect();
-        Bvh { nodes, prims, packed, depth }
+        let wide = collapse(&nodes, &prims);
+        Bvh { nodes, wide, prims, in_tree: items.len(), depth }
     }
 
     /// The primitives in BVH order; [`Hit::prim`] indexes this.
@@ -109,12 +98,30 @@ impl Bvh {
         &self.prims
     }
 
+    /// The binary SAH tree the wide tree was collapsed from.
     pub fn nodes(&self) -> &[LinearBvhNode] {
         &self.nodes
     }
 
+    /// Nodes of the binary tree (see [`Bvh::nodes`]).
     pub fn node_count(&self) -> usize {
         self.nodes.len()
+    }
+
+    /// The 4-wide tree the queries traverse.
+    pub fn wide(&self) -> &Bvh4 {
+        &self.wide
+    }
+
+    /// Number of primitives that can be hit (the first ones of [`Bvh::prims`]).
+    pub fn in_tree(&self) -> usize {
+        self.in_tree
+    }
+
+    /// The binary traversal of the tree (the layout before the 4-wide one), for benchmarks
+    /// and cross-checks. Builds its own compact triangle copy (allocates).
+    pub fn binary_reference(&self) -> BinaryBvh<'_> {
+        BinaryBvh::new(&self.nodes, &self.prims[..self.in_tree])
     }
 
     /// Depth of the tree (1 for a single leaf, 0 when empty).
@@ -122,11 +129,9 @@ impl Bvh {
         self.depth
     }
 
-    /// Heap bytes held: nodes, primitives and the packed hot-loop copy.
+    /// Heap bytes held: binary and wide nodes, primitives and the leaf blocks.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<LinearBvhNode>()
-            + self.prims.capacity() * std::mem::size_of::<Primitive>()
-            + self.packed.capacity() * std::mem::size_of::<PackedPrim>()
+        self.nodes.capacity() * std::mem::size_of::<LinearBvhNode>() + self.prims.capacity() * std::mem::size_of::<Primitive>() + self.wide.memory_bytes()
     }
 
     /// Bounds of everything that can be hit (empty for an empty scene).
@@ -134,70 +139,49 @@ impl Bvh {
         self.nodes.first().map_or(Aabb::empty(), |n| n.bounds())
     }
 
-    /// Distance to primitive `i` if it is hit in (0, t_max).
+    /// Calls `hit(prim, t)` for every primitive of `blocks` hit in `(0, t_max)` with
+    /// `t ≤ t_best`: triangles four at a time, other shapes one by one. Returns the number of
+    /// primitives tested.
     #[inline(always)]
-    fn prim_t(&self, i: usize, ray: &Ray, wt: &WatertightRay, t_max: f32) -> Option<f32> {
-        let pk = &self.packed[i];
-        match pk.kind {
-            ONE_SIDED_TRIANGLE => intersect_triangle(&pk.p, false, wt, t_max).map(|h| h.t),
-            TWO_SIDED_TRIANGLE => intersect_triangle(&pk.p, true, wt, t_max).map(|h| h.t),
-            _ => shapes::hit_t(&self.prims[i].shape, ray, wt, t_max),
-        }
-    }
-
-    /// Ordered depth-first traversal. `leaf(first, count, t_max)` tests a leaf's primitives,
-    /// may shrink `t_max`, and returns true to stop.
-    #[inline(always)]
-    fn traverse(&self, ray: &Ray, mut t_max: f32, stats: &mut TraversalStats, mut leaf: impl FnMut(usize, usize, &mut f32) -> bool) {
-        if self.nodes.is_empty() || !(t_max > 0.0) {
-            return;
-        }
-        let ri = RayInv::new(ray.o, ray.d);
-        let mut stack = [0u32; STACK_SIZE];
-        let mut sp = 0usize;
-        let mut idx = 0usize;
-        let mut visited = 0u64;
-        loop {
-            let node = &self.nodes[idx];
-            visited += 1;
-            if node.bounds().intersect_p(&ri, t_max) {
-                if node.n_prims > 0 {
-                    if leaf(node.offset as usize, node.n_prims as usize, &mut t_max) {
-                        break;
-                    }
-                } else {
-                    let (near, far) = if ri.neg[node.axis as usize] { (node.offset as usize, idx + 1) } else { (idx + 1, node.offset as usize) };
-                    stack[sp] = far as u32;
-                    sp += 1;
-                    prefetch(&self.nodes[far]);
-                    idx = near;
-                    continue;
-                }
-            }
-            if sp == 0 {
-                break;
-            }
-            sp -= 1;
-            idx = stack[sp] as usize;
-        }
-        stats.nodes_visited += visited;
-    }
-
-    /// The closest hit with `t ∈ (0, t_max)`.
-    pub fn closest_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
-        let wt = WatertightRay::new(ray.o, ray.d);
-        let mut best = u32::MAX;
-        let mut t_best = t_max;
+    fn leaf_hits(&self, blocks: &[Tri4], ray: &Ray, r4: &Tri4Ray, t_max: f32, t_best: f32, mut hit: impl FnMut(u32, f32)) -> u64 {
         let mut tests = 0u64;
-        self.traverse(ray, t_max, stats, |first, n, t_cur| {
-            tests += n as u64;
-            for i in first..first + n {
-                if let Some(t) = self.prim_t(i, ray, &wt, *t_cur) {
-                    *t_cur = t;
-                    t_best = t;
-                    best = i as u32;
+        for b in blocks {
+            tests += b.lanes as u64;
+            let (t, mut mask) = b.intersect(r4, t_max, t_best);
+            while mask != 0 {
+                let l = mask.trailing_zeros();
+                mask &= mask - 1;
+                hit(b.first + l, t[l as usize]);
+            }
+            let mut other = b.other_mask();
+            while other != 0 {
+                let i = b.first + other.trailing_zeros();
+                other &= other - 1;
+                if let Some(t) = shapes::hit_t(&self.prims[i as usize].shape, ray, &r4.wt, t_max)
+                    && t <= t_best
+                {
+                    hit(i, t);
                 }
             }
+        }
+        tests
+    }
+
+    /// The closest hit with `t ∈ (0, t_max)`. Among hits at the same distance, the one with
+    /// the lowest primitive index wins (as in a brute-force loop in BVH order).
+    pub fn closest_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
+        let r4 = Tri4Ray::new(WatertightRay::new(ray.o, ray.d));
+        let (mut best, mut t_best) = (u32::MAX, t_max);
+        let mut tests = 0u64;
+        stats.nodes_visited += self.wide.traverse::<true>(ray, t_max, |blocks, t_cur| {
+            tests += self.leaf_hits(blocks, ray, &r4, t_max, *t_cur, |i, t| {
+                // Lanes report t ≤ t_best: a tie goes to the lower index.
+                if t < t_best || (t == t_best && i < best) {
+                    t_best = t;
+                    best = i;
+                }
+            });
+            *t_cur = t_best;
             false
         });
         stats.prim_tests += tests;
@@ -205,23 +189,17 @@ impl Bvh {
             return None;
         }
         // Same arithmetic as the hot loop, so the same root is found below next_up(t).
-        shapes::intersect_with(&self.prims[best as usize], best, ray, &wt, t_best.next_up())
+        shapes::intersect_with(&self.prims[best as usize], best, ray, &r4.wt, t_best.next_up())
     }
 
     /// Whether anything is hit with `t ∈ (0, t_max)` (occlusion); stops at the first hit.
     pub fn any_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> bool {
-        let wt = WatertightRay::new(ray.o, ray.d);
+        let r4 = Tri4Ray::new(WatertightRay::new(ray.o, ray.d));
         let mut found = false;
         let mut tests = 0u64;
-        self.traverse(ray, t_max, stats, |first, n, t_cur| {
-            for i in first..first + n {
-                tests += 1;
-                if self.prim_t(i, ray, &wt, *t_cur).is_some() {
-                    found = true;
-                    return true;
-                }
-            }
-            false
+        stats.nodes_visited += self.wide.traverse::<false>(ray, t_max, |blocks, _| {
+            tests += self.leaf_hits(blocks, ray, &r4, t_max, t_max, |_, _| found = true);
+            found
         });
         stats.prim_tests += tests;
         found
@@ -235,31 +213,18 @@ impl Bvh {
         out.clear();
         let wt = WatertightRay::new(ray.o, ray.d);
         let mut tests = 0u64;
-        self.traverse(ray, t_max, stats, |first, n, t_cur| {
-            tests += n as u64;
-            for i in first..first + n {
-                shapes::intersect_all(&self.prims[i], i as u32, ray, &wt, *t_cur, out);
+        stats.nodes_visited += self.wide.traverse::<false>(ray, t_max, |blocks, _| {
+            for b in blocks {
+                tests += b.lanes as u64;
+                for i in b.first..b.first + b.lanes {
+                    shapes::intersect_all(&self.prims[i as usize], i, ray, &wt, t_max, out);
+                }
             }
             false
         });
         stats.prim_tests += tests;
         sort_hits(out);
     }
-}
-
-/// Ask for the far child's cache line while the near subtree is traversed: incoherent
-/// rays are bound by node-fetch latency once the tree outgrows L2.
-#[inline(always)]
-fn prefetch<T>(x: &T) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        // SAFETY: SSE is part of the x86_64 baseline, and a prefetch never faults or reads
-        // memory architecturally; the pointer comes from a live reference anyway.
-        unsafe { _mm_prefetch::<_MM_HINT_T0>((x as *const T).cast::<i8>()) };
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = x;
 }
 
 /// Sort by distance, ties by primitive index, so results are deterministic.

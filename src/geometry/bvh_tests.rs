@@ -4,7 +4,8 @@
 use super::*;
 use crate::geometry::shapes::intersect;
 use crate::geometry::test_util::{Rng, random_prim};
-use glam::Vec2;
+use crate::geometry::{Shape, triangle::WatertightRay};
+use glam::{Vec2, Vec3};
 
 fn brute_closest(prims: &[Primitive], ray: &Ray, t_max: f32) -> Option<Hit> {
     let mut best: Option<Hit> = None;
@@ -53,7 +54,7 @@ fn check_tree(bvh: &Bvh) {
     }
     assert_eq!(max_depth, bvh.depth());
     assert!(max_depth <= STACK_SIZE);
-    let in_tree = bvh.packed.len();
+    let in_tree = bvh.in_tree;
     assert!(seen[..in_tree].iter().all(|&s| s == 1), "a primitive is not in exactly one leaf");
     assert!(seen[in_tree..].iter().all(|&s| s == 0));
 }
@@ -235,4 +236,139 @@ fn build_is_deterministic_and_parallel_safe() {
     assert_eq!(a.nodes(), b.nodes());
     assert_eq!(a.prims(), b.prims());
     check_tree(&a);
+}
+
+/// The wide tree: every in-tree primitive in exactly one block lane with its own vertices,
+/// parents before children, every child box inside the parent's box, depth within the
+/// stack bound.
+fn check_wide(bvh: &Bvh) {
+    use crate::geometry::bvh4::INTERIOR;
+    let w = bvh.wide();
+    let mut seen = vec![0u32; bvh.in_tree()];
+    let mut check_leaf = |first: u32, count: u32, bounds: Aabb| {
+        for b in &w.blocks[first as usize..(first + count) as usize] {
+            assert!(b.lanes >= 1 && b.lanes <= 4);
+            for l in 0..b.lanes as usize {
+                let i = b.first as usize + l;
+                seen[i] += 1;
+                let pb = shapes::bounds(&bvh.prims()[i].shape);
+                assert!(bounds.union(&pb) == bounds, "leaf box does not bound its prim");
+                match bvh.prims()[i].shape {
+                    Shape::Triangle { p, two_sided, .. } => {
+                        assert_eq!(b.triangle(l), p);
+                        assert_eq!((b.tri_mask >> l & 1, b.two_sided >> l & 1), (1, two_sided as u32));
+                    }
+                    _ => assert_eq!(b.other_mask() >> l & 1, 1),
+                }
+            }
+        }
+    };
+    match w.root {
+        (_, 0) => assert_eq!(bvh.in_tree(), 0),
+        (first, count) if count != INTERIOR => check_leaf(first, count, bvh.bounds()),
+        _ => {
+            let mut stack = vec![(0usize, bvh.bounds(), 1usize)];
+            while let Some((i, parent, depth)) = stack.pop() {
+                assert!(depth <= STACK_SIZE);
+                let n = &w.nodes[i];
+                for slot in 0..4 {
+                    let b = n.bounds(slot);
+                    if b.is_empty() {
+                        assert_eq!(n.count[slot], 0, "empty slot with content");
+                        continue;
+                    }
+                    assert!(parent.union(&b) == parent, "child box outside parent");
+                    if n.count[slot] == INTERIOR {
+                        assert!(n.child[slot] as usize > i);
+                        stack.push((n.child[slot] as usize, b, depth + 1));
+                    } else {
+                        check_leaf(n.child[slot], n.count[slot], b);
+                    }
+                }
+            }
+        }
+    }
+    assert!(seen.iter().all(|&s| s == 1), "a primitive is not in exactly one block lane");
+}
+
+#[test]
+fn wide_tree_covers_every_primitive_once() {
+    let mut rng = Rng(0x4444);
+    for n in [1, 2, 5, 9, 300, 5000] {
+        let bvh = Bvh::build(random_scene(&mut rng, n));
+        check_tree(&bvh);
+        check_wide(&bvh);
+        assert!(bvh.wide().nodes.len() <= bvh.node_count() / 2 + 1);
+    }
+}
+
+/// The wide traversal and the binary reference find the same closest distance on a
+/// tessellated sphere (a closed mesh, many rays through shared edges).
+#[test]
+fn wide_and_binary_traversals_agree() {
+    let (nu, nv) = (40, 20);
+    let pos = |i: usize, j: usize| {
+        let (u, v) = (std::f32::consts::TAU * (i % nu) as f32 / nu as f32, std::f32::consts::PI * j as f32 / nv as f32);
+        Vec3::new(u.cos() * v.sin(), v.cos(), u.sin() * v.sin())
+    };
+    let mut prims = Vec::new();
+    for i in 0..nu {
+        for j in 0..nv {
+            for p in [[pos(i, j), pos(i + 1, j), pos(i + 1, j + 1)], [pos(i, j), pos(i + 1, j + 1), pos(i, j + 1)]] {
+                prims.push(Primitive { shape: Shape::Triangle { p, uv: [Vec2::ZERO; 3], two_sided: true }, material: 0 });
+            }
+        }
+    }
+    let bvh = Bvh::build(prims);
+    check_wide(&bvh);
+    let bin = bvh.binary_reference();
+    let mut rng = Rng(31);
+    let (mut st, mut st_bin) = (TraversalStats::default(), TraversalStats::default());
+    for k in 0..4000 {
+        let o = if k % 2 == 0 { rng.cube() * 0.5 } else { rng.unit() * 3.0 };
+        let ray = Ray::new(o, if k % 2 == 0 { rng.unit() } else { (rng.cube() * 0.5 - o).normalize() });
+        let wide = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+        let binary = bin.closest_hit(&ray, f32::INFINITY, &mut st_bin);
+        assert_eq!(wide.map(|h| h.t.to_bits()), binary.map(|b| b.0.to_bits()), "ray {k}");
+        // A closed two-sided mesh: every ray from inside, or aimed inside, hits it.
+        assert!(wide.is_some(), "ray {k} leaked through the mesh");
+        assert_eq!(wide, brute_closest(bvh.prims(), &ray, f32::INFINITY));
+    }
+    // The wide tree visits fewer nodes (each of them a 4-box test).
+    assert!(st.nodes_visited < st_bin.nodes_visited, "{} vs {}", st.nodes_visited, st_bin.nodes_visited);
+}
+
+/// Rays straight down onto a grid of two-sided triangles, through shared vertices and
+/// edges: several triangles are hit at exactly the same `t`, and the BVH must return the
+/// same one (the lowest index) as brute force, whatever order it visits leaves in; and no
+/// ray falls through the grid.
+#[test]
+fn ties_go_to_the_lowest_primitive_like_brute_force() {
+    let mut prims = Vec::new();
+    let n = 24;
+    for i in 0..n {
+        for j in 0..n {
+            let v = |a: usize, b: usize| Vec3::new(a as f32 * 0.25, 0.0, b as f32 * 0.25);
+            let (a, b, c, d) = (v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1));
+            for p in [[a, b, c], [a, c, d]] {
+                prims.push(Primitive { shape: Shape::Triangle { p, uv: [Vec2::ZERO; 3], two_sided: true }, material: 0 });
+            }
+        }
+    }
+    let bvh = Bvh::build(prims);
+    let mut st = TraversalStats::default();
+    let mut ties = 0;
+    for i in 0..=4 * n {
+        for j in (0..=4 * n).step_by(3) {
+            let o = Vec3::new(i as f32 * 0.0625, 2.0, j as f32 * 0.0625);
+            let ray = Ray::new(o, Vec3::NEG_Y);
+            let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+            assert!(got.is_some(), "fell through at {o}");
+            assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY), "o={o}");
+            let mut all = vec![];
+            bvh.all_hits(&ray, f32::INFINITY, &mut st, &mut all);
+            ties += (all.len() > 1) as usize;
+        }
+    }
+    assert!(ties > 100, "too few ties to test anything: {ties}");
 }

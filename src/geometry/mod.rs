@@ -10,12 +10,16 @@ use glam::{Vec2, Vec3};
 
 pub mod aabb;
 pub mod bvh;
+pub mod bvh4;
+mod bvh4_build;
+pub mod bvh_binary;
 mod bvh_build;
 pub mod offset;
 pub mod quadrics;
 pub mod shapes;
 #[cfg(test)]
 mod test_util;
+pub mod tri4;
 pub mod triangle;
 
 pub use aabb::Aabb;

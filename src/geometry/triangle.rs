@@ -13,17 +13,22 @@
 //! `(p1 − p0) × (p2 − p1)` points to (`d · n < 0`).
 use glam::{DVec3, Vec2, Vec3};
 
-/// Per-ray constants of the watertight test: axis permutation and shear (paper §3), stored
-/// as the three rows of the permute-and-shear matrix so the hot loop needs no dynamic
-/// indexing: `x' = v[kx] − Sx·v[kz]` is `mx · v` with `mx = e_kx − Sx·e_kz` (the zero entry
-/// and the 1 make the dot product round exactly like the paper's expression).
+/// Per-ray constants of the watertight test (paper §3): the axis permutation `(kx, ky, kz)`
+/// that makes `kz` the ray's dominant axis, and the shear `(Sx, Sy, Sz)`. A vertex `v`
+/// relative to the origin maps to `x' = v[kx] − Sx·v[kz]`, `y' = v[ky] − Sy·v[kz]`,
+/// `z' = Sz·v[kz]` exactly as in the paper, so the scalar test here and the 4-wide test of
+/// [`super::tri4`] run the same operations in the same order and agree to the bit.
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
     pub o: Vec3,
-    pub mx: Vec3,
-    pub my: Vec3,
-    /// `Sz · e_kz`.
-    pub mz: Vec3,
+    pub kx: usize,
+    pub ky: usize,
+    pub kz: usize,
+    /// `d[kx] / d[kz]`, computed as `d[kx] · (1 / d[kz])`.
+    pub sx: f32,
+    pub sy: f32,
+    /// `1 / d[kz]`.
+    pub sz: f32,
 }
 
 impl WatertightRay {
@@ -46,12 +51,16 @@ impl WatertightRay {
         }
         let sz = 1.0 / d[kz];
         let (sx, sy) = (d[kx] * sz, d[ky] * sz);
-        let e = |k: usize, s: f32| {
-            let mut v = Vec3::ZERO;
-            v[k] = s;
-            v
-        };
-        WatertightRay { o, mx: e(kx, 1.0) + e(kz, -sx), my: e(ky, 1.0) + e(kz, -sy), mz: e(kz, sz) }
+        WatertightRay { o, kx, ky, kz, sx, sy, sz }
+    }
+
+    /// A vertex relative to the ray origin, permuted and sheared: `(x', y', v[kz])`. The
+    /// `z'` scale is applied later, only for hits.
+    #[inline(always)]
+    fn shear(&self, p: Vec3) -> (f32, f32, f32) {
+        let a = (p - self.o).to_array();
+        let z = a[self.kz];
+        (a[self.kx] - self.sx * z, a[self.ky] - self.sy * z, z)
     }
 }
 
@@ -69,12 +78,9 @@ pub struct TriangleHit {
 /// ([`is_degenerate`]); a NaN anywhere rejects the hit.
 #[inline(always)]
 pub fn intersect_triangle(p: &[Vec3; 3], two_sided: bool, r: &WatertightRay, t_max: f32) -> Option<TriangleHit> {
-    let a = p[0] - r.o;
-    let b = p[1] - r.o;
-    let c = p[2] - r.o;
-    let (ax, ay) = (r.mx.dot(a), r.my.dot(a));
-    let (bx, by) = (r.mx.dot(b), r.my.dot(b));
-    let (cx, cy) = (r.mx.dot(c), r.my.dot(c));
+    let (ax, ay, az) = r.shear(p[0]);
+    let (bx, by, bz) = r.shear(p[1]);
+    let (cx, cy, cz) = r.shear(p[2]);
     let mut u = cx * by - cy * bx;
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
@@ -93,7 +99,7 @@ pub fn intersect_triangle(p: &[Vec3; 3], two_sided: bool, r: &WatertightRay, t_m
     if det == 0.0 {
         return None;
     }
-    let tz = u * r.mz.dot(a) + v * r.mz.dot(b) + w * r.mz.dot(c);
+    let tz = u * (r.sz * az) + v * (r.sz * bz) + w * (r.sz * cz);
     let inv_det = 1.0 / det;
     let t = tz * inv_det;
     if !(t > 0.0 && t < t_max) {
