@@ -3,9 +3,10 @@
 //! Built as a binary SAH tree (`bvh_build`), flattened depth first into 32-byte
 //! [`LinearBvhNode`]s as in pbrt-v4 (§7.3) and kept for inspection ([`Bvh::nodes`]); the
 //! queries run on the same tree collapsed to 4-wide nodes with SIMD box tests and leaves of
-//! [`Tri4`](super::tri4::Tri4) blocks ([`super::bvh4`]), which is ~2–3x faster for
-//! incoherent rays (docs/bvh.md). Primitives are reordered into leaf order and owned by the
-//! BVH. The binary traversal stays available as [`Bvh::binary_reference`] for comparison.
+//! [`Tri4`](super::tri4::Tri4) blocks ([`super::bvh4`]): 4x fewer node visits per ray and
+//! 1.1–1.3x the binary traversal's throughput as measured in docs/bvh.md. Primitives are
+//! reordered into leaf order and owned by the BVH. The binary traversal stays available
+//! as [`Bvh::binary_reference`] for comparison.
 //!
 //! Queries never allocate. Closest-hit traversal only tracks `(t, primitive)`, breaking
 //! ties in `t` towards the lower primitive index, so the winner does not depend on the

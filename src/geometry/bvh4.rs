@@ -123,7 +123,9 @@ impl Bvh4 {
     /// Depth-first traversal of the nodes the ray enters within `[0, t_cur]`.
     /// `leaf(blocks, t_cur)` tests a leaf, may shrink `t_cur` (closest hit), and returns true
     /// to stop (any hit). With `ORDERED`, hit children are visited near to far and stacked
-    /// subtrees entered beyond `t_cur` are skipped. Returns the number of nodes visited.
+    /// subtrees entered beyond `t_cur` are skipped. Returns the number of nodes visited:
+    /// wide nodes box-tested, or 1 when the whole tree is one leaf (as the binary tree
+    /// counts its single leaf node).
     #[inline(always)]
     pub fn traverse<const ORDERED: bool>(&self, ray: &Ray, mut t_cur: f32, mut leaf: impl FnMut(&[Tri4], &mut f32) -> bool) -> u64 {
         if !(t_cur > 0.0) {
@@ -133,7 +135,7 @@ impl Bvh4 {
         let mut stack: [MaybeUninit<Entry>; STACK4] = [const { MaybeUninit::uninit() }; STACK4];
         let mut sp = 0usize;
         let (mut child, mut count) = self.root;
-        let mut visited = 0u64;
+        let mut visited = (count != INTERIOR && count > 0) as u64;
         loop {
             if count == INTERIOR {
                 let node = &self.nodes[child as usize];

@@ -13,8 +13,17 @@ use glam::Vec3;
 const N_BINS: usize = 16;
 /// Leaves hold at most this many primitives (the SAH decides below it).
 pub const MAX_LEAF: usize = 8;
-/// Cost of a traversal step relative to one primitive test (SAH constant `C_trav`).
+/// Cost of a traversal step relative to one leaf-block test (SAH constant `C_trav`).
 const TRAVERSAL_COST: f64 = 1.0;
+/// Leaves are tested four primitives at a time ([`super::tri4::Tri4`]): the SAH counts a
+/// leaf's cost in blocks, `⌈n/4⌉` (Embree's block-size SAH), so leaves fill their blocks
+/// instead of splitting down to one or two primitives.
+const BLOCK: usize = 4;
+
+#[inline]
+fn blocks(n: usize) -> f64 {
+    n.div_ceil(BLOCK) as f64
+}
 /// Subtrees larger than this are built on two rayon tasks.
 const PARALLEL_MIN: usize = 4096;
 /// Past this depth, splits are object medians, which halve the count: with the SAH above,
@@ -151,7 +160,7 @@ fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<SahCh
         for b in (1..N_BINS).rev() {
             rb = rb.union(&boxes[b]);
             rc += counts[b];
-            right_cost[b] = rb.surface_area_f64() * rc as f64;
+            right_cost[b] = rb.surface_area_f64() * blocks(rc);
         }
         let (mut lb, mut lc) = (Aabb::empty(), 0usize);
         for b in 1..N_BINS {
@@ -160,7 +169,7 @@ fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<SahCh
             if lc == 0 || lc == n {
                 continue;
             }
-            let cost = lb.surface_area_f64() * lc as f64 + right_cost[b];
+            let cost = lb.surface_area_f64() * blocks(lc) + right_cost[b];
             if best.is_none_or(|(c, ..)| cost < c) {
                 best = Some((cost, axis, b, scale, lo));
             }
@@ -169,7 +178,7 @@ fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<SahCh
     let (cost, axis, bin, scale, lo) = best?;
     let area = bounds.surface_area_f64();
     let split_cost = if area > 0.0 { TRAVERSAL_COST + cost / area } else { f64::INFINITY };
-    if n <= MAX_LEAF && !(split_cost < n as f64) { Some(SahChoice::Leaf) } else { Some(SahChoice::Split { axis, bin, scale, lo }) }
+    if n <= MAX_LEAF && !(split_cost < blocks(n)) { Some(SahChoice::Leaf) } else { Some(SahChoice::Split { axis, bin, scale, lo }) }
 }
 
 /// In-place partition: elements satisfying `pred` first; returns their count.
