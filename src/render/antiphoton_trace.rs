@@ -60,10 +60,7 @@ pub fn trace_antiphoton(
         // Continue from the first hit with the same Russian roulette as standard casting.
         let h = first;
         let bsdf = scene.bsdf(&h);
-        let pd = bsdf.kd.element_sum() / 3.0;
-        let ps = bsdf.ks.element_sum() / 3.0;
-        let total = pd + ps;
-        let (pd, ps) = if total > 1.0 { (pd / total, ps / total) } else { (pd, ps) };
+        let (pd, ps) = super::photon_trace::roulette_probabilities(bsdf.kd, bsdf.ks, power);
         let u = rng.f32();
         let scattered = if u < pd {
             specular_path = false;

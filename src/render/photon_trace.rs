@@ -57,6 +57,30 @@ pub fn emit(scene: &Scene, n: u64, rng: &mut Rng) -> Option<Emission> {
     Some(Emission { ray: Ray::new(offset_ray_origin(p, t.n), d), power, light: t.light_id })
 }
 
+/// Russian-roulette probabilities of a diffuse and a specular bounce for a photon of
+/// `power` at a surface with diffuse reflectance `kd` and specular reflectance `ks`
+/// (Jensen 2001 §5.2.2, Eqs. 5.9–5.10): P_d = max_c(kd_c Φ_c) / max_c Φ_c, and P_s alike;
+/// the caller scales the power by reflectance / P of the lobe taken.
+///
+/// Weighting by the photon's own power keeps the largest channel of the scaled power
+/// equal to the incoming one, so power never grows along a path. The plain mean
+/// reflectance (kd_r + kd_g + kd_b) / 3 looks the same in expectation but multiplied the
+/// red channel by 2.5 at each bounce off a red wall (kd ≈ (0.63, 0.07, 0.05)): paths
+/// bouncing red–white–red–white carried 15x the emitted power, and a few such photons
+/// made blotches of radiance 14 instead of 1 on the Cornell box's red wall (seed 7).
+/// Antiphotons carry negative power: the magnitude counts.
+pub fn roulette_probabilities(kd: Vec3, ks: Vec3, power: Vec3) -> (f32, f32) {
+    let phi = power.abs();
+    let m = phi.max_element();
+    if !(m > 0.0) || !m.is_finite() {
+        return (0.0, 0.0);
+    }
+    let pd = (kd * phi).max_element() / m;
+    let ps = (ks * phi).max_element() / m;
+    let total = pd + ps;
+    if total > 1.0 { (pd / total, ps / total) } else { (pd.max(0.0), ps.max(0.0)) }
+}
+
 /// Traces one photon path, calling `store` for each landing the pass keeps.
 pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounces: u32, rng: &mut Rng, c: &mut RayCounters, store: &mut impl FnMut(Landing)) {
     let Emission { mut ray, mut power, light } = emission;
@@ -89,12 +113,7 @@ pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounc
         if bounce == max_bounces {
             return;
         }
-        // Russian roulette on the mean reflectance of each lobe (Jensen 2001 §5.2.2):
-        // survive into a lobe with probability P, scale power by reflectance / P.
-        let pd = bsdf.kd.element_sum() / 3.0;
-        let ps = bsdf.ks.element_sum() / 3.0;
-        let total = pd + ps;
-        let (pd, ps) = if total > 1.0 { (pd / total, ps / total) } else { (pd, ps) };
+        let (pd, ps) = roulette_probabilities(bsdf.kd, bsdf.ks, power);
         let u = rng.f32();
         let wo = -ray.d;
         let scattered = if u < pd {
@@ -170,4 +189,42 @@ pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassK
         sink(&batch);
     }
     counters
+}
+
+#[cfg(test)]
+mod tests {
+    use super::roulette_probabilities;
+    use glam::Vec3;
+
+    #[test]
+    fn roulette_follows_the_photons_power() {
+        // Grey surface: P_d is its reflectance whatever the photon's colour.
+        let (pd, ps) = roulette_probabilities(Vec3::splat(0.5), Vec3::ZERO, Vec3::new(1.0, 0.2, 0.1));
+        assert!((pd - 0.5).abs() < 1e-6 && ps == 0.0);
+        // Mirror + diffuse summing above 1: normalised.
+        let (pd, ps) = roulette_probabilities(Vec3::splat(0.6), Vec3::splat(0.6), Vec3::ONE);
+        assert!((pd - 0.5).abs() < 1e-6 && (ps - 0.5).abs() < 1e-6);
+        // Zero, NaN or negative (antiphoton) power: finite probabilities in [0, 1].
+        for p in [Vec3::ZERO, Vec3::NAN, Vec3::new(-1.0, -0.5, -0.2)] {
+            let (pd, ps) = roulette_probabilities(Vec3::splat(0.7), Vec3::splat(0.1), p);
+            assert!(pd.is_finite() && ps.is_finite() && (0.0..=1.0).contains(&(pd + ps)), "{p}: {pd} {ps}");
+        }
+    }
+
+    /// Bouncing between coloured walls never grows the photon's largest channel (the bug
+    /// the mean-reflectance roulette had: red power x2.5 per bounce off a red wall).
+    #[test]
+    fn power_never_grows_along_a_path() {
+        let walls = [Vec3::new(0.63, 0.065, 0.05), Vec3::splat(0.73), Vec3::new(0.05, 0.05, 0.6), Vec3::new(0.14, 0.45, 0.09)];
+        for start in [Vec3::ONE, Vec3::new(1.0, 0.8, 0.6)] {
+            let mut power = start;
+            for bounce in 0..64 {
+                let kd = walls[bounce % walls.len()];
+                let (pd, _) = roulette_probabilities(kd, Vec3::ZERO, power);
+                power *= kd / pd;
+                assert!(power.max_element() <= start.max_element() * (1.0 + 1e-5), "bounce {bounce}: {power}");
+                assert!(power.min_element() >= 0.0 && power.is_finite());
+            }
+        }
+    }
 }
