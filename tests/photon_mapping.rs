@@ -64,8 +64,17 @@ fn relmse_for(shade: &str, photons: u64) -> (f64, Vec3, Vec3) {
 /// the independent path-traced reference, and close means at the largest count.
 #[test]
 fn photon_shaders_converge_to_the_reference() {
-    for shade in ["photon_direct_vis(spp: 16, shadow_samples: 4)", "final_gather(spp: 4, gather_rays: 64, shadow_samples: 4)"] {
-        let errs: Vec<(f64, Vec3, Vec3)> = [10_000u64, 100_000, 1_000_000].iter().map(|&n| relmse_for(shade, n)).collect();
+    // Final gather averages the global map over many gather rays, so its photon error is
+    // small next to its camera-sample noise at 32x32: beyond ~20k photons its relMSE sits
+    // on that floor (4 spp x 64 gather rays: 0.0659, 0.0657, 0.0657 at 10k/100k/1M once the
+    // photon roulette stopped inflating power). 16 spp x 16 gather rays (the same gather
+    // rays per pixel) lowers the floor, and 2k..200k photons keep the photon term visible:
+    // 0.0135, 0.0116, 0.0113.
+    for (shade, counts) in [
+        ("photon_direct_vis(spp: 16, shadow_samples: 4)", [10_000u64, 100_000, 1_000_000]),
+        ("final_gather(spp: 16, gather_rays: 16, shadow_samples: 4)", [2_000, 20_000, 200_000]),
+    ] {
+        let errs: Vec<(f64, Vec3, Vec3)> = counts.iter().map(|&n| relmse_for(shade, n)).collect();
         let e: Vec<f64> = errs.iter().map(|x| x.0).collect();
         assert!(e[0] > e[1] && e[1] > e[2], "{shade}: relMSE did not fall with photons: {e:?}");
         let (_, mean, want) = errs[2];
