@@ -67,10 +67,12 @@ fn scaled_cornell_box_matches_unit_scale() {
             // 0.109, mean within 0.13 %) once photon roulette became power-weighted, and
             // 0 at 1e-4; why only the large scale is left open (docs/extreme.md).
             let max_over = if name.contains("radiance_photons") { 26 } else { 12 };
-            // OPEN BUG (docs/extreme.md): `radiance_photons` with `photon_direct_vis` at
-            // 1e4 differs on 99 of 256 pixels (worst 0.44) since the power-weighted photon
-            // roulette, while its mean still matches (checked above). Until it is found,
-            // its per-pixel check is reported, not asserted, at 1e4 only.
+            // OPEN BUG (docs/extreme.md): at 1e4 one photon path of 16,933 stores differently
+            // (16,932 stored), and radiance photons, chosen as every 8th photon in spawn
+            // order, all shift after it: a different entry set, so `photon_direct_vis`
+            // differs on 99 of 256 pixels (worst 0.44) while its mean matches (checked
+            // above). Until both are fixed its per-pixel check is reported, not asserted,
+            // at 1e4 only.
             let known_open = name.contains("radiance_photons") && s > 1.0;
             if known_open {
                 eprintln!("{what}: KNOWN OPEN per-pixel difference, {over} pixels over 5 %, worst {worst}");
