@@ -12,9 +12,8 @@
 use super::photon_trace::{Emission, Landing, emit};
 use crate::ecs::RayCounters;
 use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
-use crate::sampling::{Frame, Rng, cosine_hemisphere};
+use crate::sampling::Rng;
 use crate::scene::Scene;
-use glam::Vec3;
 
 /// A deposit: a landing (an antiphoton has negative power) and whether it lies behind the
 /// ray's first hit. Both the +Φ and the −Φ deposit behind the first hit are shadow
@@ -60,19 +59,10 @@ pub fn trace_antiphoton(
         // Continue from the first hit with the same Russian roulette as standard casting.
         let h = first;
         let bsdf = scene.bsdf(&h);
-        let (pd, ps) = super::photon_trace::roulette_probabilities(bsdf.kd, bsdf.ks, power);
-        let u = rng.f32();
-        let scattered = if u < pd {
+        let Some((wi, scale, diffuse)) = super::photon_trace::roulette_scatter(bsdf, h.ng, -ray.d, power, rng) else { return };
+        if diffuse {
             specular_path = false;
-            let wi = Frame::from_normal(h.ng).to_world(cosine_hemisphere(rng.vec2())).normalize_or(h.ng);
-            Some((wi, bsdf.kd / pd))
-        } else if u < pd + ps {
-            let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
-            spec.sample(-ray.d, h.ng, 0.5, rng.vec2()).map(|s| (s.wi, s.weight / ps))
-        } else {
-            None
-        };
-        let Some((wi, scale)) = scattered else { return };
+        }
         power *= scale;
         if !(power.max_element() > 0.0) || !power.is_finite() {
             return;

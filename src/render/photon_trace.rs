@@ -81,6 +81,26 @@ pub fn roulette_probabilities(kd: Vec3, ks: Vec3, power: Vec3) -> (f32, f32) {
     if total > 1.0 { (pd / total, ps / total) } else { (pd.max(0.0), ps.max(0.0)) }
 }
 
+/// The photon's next bounce by Russian roulette over the lobes ([`roulette_probabilities`]):
+/// `(wi, power scale, took the diffuse lobe)`, or `None` when the photon is absorbed.
+/// Draws one number for the roulette, then the lobe's direction.
+pub fn roulette_scatter(bsdf: crate::material::Bsdf, ng: Vec3, wo: Vec3, power: Vec3, rng: &mut Rng) -> Option<(Vec3, Vec3, bool)> {
+    let (pd, ps) = roulette_probabilities(bsdf.kd, bsdf.ks, power);
+    let u = rng.f32();
+    if u < pd {
+        let wi = Frame::from_normal(ng).to_world(cosine_hemisphere(rng.vec2())).normalize_or(ng);
+        Some((wi, bsdf.kd / pd, true))
+    } else if u < pd + ps {
+        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
+        // The specular-only BSDF picks its lobe with probability 1, so `weight` is its
+        // reflectance-weighted throughput; the roulette probability replaces the lobe's
+        // own mean reflectance.
+        spec.sample(wo, ng, 0.5, rng.vec2()).map(|s| (s.wi, s.weight / ps, false))
+    } else {
+        None
+    }
+}
+
 /// Traces one photon path, calling `store` for each landing the pass keeps.
 pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounces: u32, rng: &mut Rng, c: &mut RayCounters, store: &mut impl FnMut(Landing)) {
     let Emission { mut ray, mut power, light } = emission;
@@ -113,26 +133,13 @@ pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounc
         if bounce == max_bounces {
             return;
         }
-        let (pd, ps) = roulette_probabilities(bsdf.kd, bsdf.ks, power);
-        let u = rng.f32();
-        let wo = -ray.d;
-        let scattered = if u < pd {
+        let Some((wi, scale, diffuse)) = roulette_scatter(bsdf, h.ng, -ray.d, power, rng) else { return };
+        if diffuse {
             if matches!(kind, PassKind::Caustic) {
                 return; // caustic paths end at their first diffuse bounce
             }
-            let wi = Frame::from_normal(h.ng).to_world(cosine_hemisphere(rng.vec2())).normalize_or(h.ng);
             specular_path = false;
-            Some((wi, bsdf.kd / pd))
-        } else if u < pd + ps {
-            let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
-            // The specular-only BSDF picks its lobe with probability 1, so `weight` is
-            // its reflectance-weighted throughput; the roulette probability replaces the
-            // lobe's own mean reflectance.
-            spec.sample(wo, h.ng, 0.5, rng.vec2()).map(|s| (s.wi, s.weight / ps))
-        } else {
-            None
-        };
-        let Some((wi, scale)) = scattered else { return };
+        }
         power *= scale;
         if !(power.max_element() > 0.0) || !power.is_finite() {
             return;
