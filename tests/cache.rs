@@ -77,7 +77,9 @@ fn radiance_photons_keep_the_final_gather_error_and_cut_gather_work() {
     let (c_off, c_rp) = (&off.report.counters, &rp.report.counters);
     let entries = c_rp["cache_entries"];
     let stored = c_rp["tree_photons_global"];
-    assert_eq!(entries, stored / 8, "an eighth of {stored} global photons");
+    // Each photon is taken with probability 1/8 (a per-photon hash): binomial, 4 sigma.
+    let (want, sigma) = (stored as f64 / 8.0, (stored as f64 * 0.125 * 0.875).sqrt());
+    assert!((entries as f64 - want).abs() < 4.0 * sigma, "{entries} entries, want an eighth of {stored} global photons");
     assert_eq!(c_off.get("cache_entries"), None);
     // Shading work: one k = 1 lookup per gather hit instead of a k = 50 gather.
     for key in ["tree_nodes_visited", "photons_tested"] {

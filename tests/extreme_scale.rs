@@ -62,21 +62,15 @@ fn scaled_cornell_box_matches_unit_scale() {
             // flip moves a few neighbouring pixels; acne speckles the image and a leak
             // lights a whole corner edge (16+ pixels here). So: at most 12 of the 256
             // pixels (5 %) over 5 %, none over 50 %.
-            // Radiance photons, the most flip-prone (a gather ray's nearest entry), get 10 %:
-            // `radiance_photons/final_gather` at 1e4 measured 18 pixels over 5 % (worst
-            // 0.109, mean within 0.13 %) once photon roulette became power-weighted, and
-            // 0 at 1e-4; why only the large scale is left open (docs/extreme.md).
+            // Radiance photons, the most flip-prone (a gather ray reads one nearest entry),
+            // get 10 %: long photon paths diverge with rounding at another scale (a
+            // photon's 6th bounce lands 1e-4 away, a 7th differs; 16,932 vs 16,933 stored
+            // at 1e4), so a few entries differ and the Voronoi cells around them change
+            // (measured 13 pixels at 1e-4, 21 at 1e4 for `photon_direct_vis`, worst 0.26).
+            // Until entries were chosen per photon (`radiance_photons::chosen`), one such
+            // photon shifted every later choice: 99 pixels at 1e4, worst 0.44.
             let max_over = if name.contains("radiance_photons") { 26 } else { 12 };
-            // OPEN BUG (docs/extreme.md): at 1e4 one photon path of 16,933 stores differently
-            // (16,932 stored), and radiance photons, chosen as every 8th photon in spawn
-            // order, all shift after it: a different entry set, so `photon_direct_vis`
-            // differs on 99 of 256 pixels (worst 0.44) while its mean matches (checked
-            // above). Until both are fixed its per-pixel check is reported, not asserted,
-            // at 1e4 only.
-            let known_open = name.contains("radiance_photons") && s > 1.0;
-            if known_open {
-                eprintln!("{what}: KNOWN OPEN per-pixel difference, {over} pixels over 5 %, worst {worst}");
-            } else if name != "sppm" {
+            if name != "sppm" {
                 assert!(over <= max_over && worst <= 0.5, "{what}: {over} pixels differ by over 5 % from unit scale, worst {worst} (acne or a leak)");
             }
             // No lost photons: the same number stored at every scale.

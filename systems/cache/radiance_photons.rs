@@ -7,10 +7,12 @@
 //! of `photon_direct_vis`) takes the nearest entry with a compatible normal instead of a
 //! k-nearest density estimate. See `src/render/radiance_cache.rs` for the method.
 //!
-//! The entries are chosen without randomness: the j-th eligible photon in spawn order
-//! is taken when ⌊(j+1)·f⌋ > ⌊j·f⌋, which takes exactly ⌊n·f⌋ of n, evenly through
-//! the order. Photon order is random in space (each photon its own random path), so
-//! this is a uniform subsample of the photon density, as Christensen's "every fourth".
+//! Each photon is taken or not by a hash of its own quantised direction, surface normal
+//! and bounce ([`chosen`]): a uniform subsample of fraction f of the photon density, as
+//! Christensen's "every fourth", decided photon by photon. An earlier rule took every
+//! k-th photon in spawn order; then one photon more or less anywhere (long photon paths
+//! diverge with rounding, e.g. when the scene is scaled by 1e4) shifted every later
+//! choice and gave a different entry set everywhere (tests/extreme_scale.rs found it).
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -45,9 +47,19 @@ impl Default for Params {
     }
 }
 
-/// Indices `j < n` the rule of the module docs takes for fraction `f`.
-pub fn chosen(j: u64, f: f64) -> bool {
-    ((j + 1) as f64 * f).floor() > (j as f64 * f).floor()
+/// Is this photon a radiance photon at fraction `f`? A SplitMix64 hash of its
+/// octahedral-quantised direction and normal (16 bits per coordinate: rounding moves a
+/// unit vector across a cell boundary for well under 1 % of photons) and its bounce,
+/// compared with f: independent of every other photon and of the spawn order.
+pub fn chosen(direction: Vec3, normal: Vec3, bounce: u8, f: f64) -> bool {
+    let [d0, d1] = crate::photon_map::octahedral::encode(direction);
+    let [n0, n1] = crate::photon_map::octahedral::encode(normal);
+    let key = (d0 as u64) | (d1 as u64) << 16 | (n0 as u64) << 32 | (n1 as u64) << 48;
+    let mut z = key ^ (bounce as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    ((z >> 11) as f64 / (1u64 << 53) as f64) < f
 }
 
 fn select(world: &mut World) {
@@ -55,9 +67,8 @@ fn select(world: &mut World) {
     let mut q = world.query_filtered::<&Photon, (With<Global>, Without<Caustic>, Without<ShadowPhoton>)>();
     let entries: Vec<CacheEntry> = q
         .iter(world)
-        .enumerate()
-        .filter(|(j, _)| chosen(*j as u64, f))
-        .map(|(_, p)| CacheEntry { position: p.position, normal: p.normal, irradiance: Vec3::ZERO, irradiance_indirect: Vec3::ZERO })
+        .filter(|p| chosen(p.direction, p.normal, p.bounce, f))
+        .map(|p| CacheEntry { position: p.position, normal: p.normal, irradiance: Vec3::ZERO, irradiance_indirect: Vec3::ZERO })
         .collect();
     world.spawn_batch(entries);
 }
@@ -82,16 +93,27 @@ impl StageSystem for Params {
 mod tests {
     use super::*;
 
+    /// The hash takes the fraction of photons asked for, over random photons, and its
+    /// choice for a photon does not depend on any other photon.
     #[test]
-    fn takes_exactly_the_fraction_evenly() {
-        for (n, f) in [(1000u64, 0.125), (999, 0.25), (10, 1.0), (10, 0.0), (7, 0.5)] {
-            let taken: Vec<u64> = (0..n).filter(|&j| chosen(j, f)).collect();
-            assert_eq!(taken.len() as u64, (n as f64 * f).floor() as u64, "n {n} f {f}");
-            // Gaps between taken indices differ by at most one.
-            let gaps: Vec<u64> = taken.windows(2).map(|w| w[1] - w[0]).collect();
-            if let (Some(lo), Some(hi)) = (gaps.iter().min(), gaps.iter().max()) {
-                assert!(hi - lo <= 1, "{gaps:?}");
-            }
+    fn takes_the_fraction_photon_by_photon() {
+        let mut rng = crate::sampling::Rng::new(5, crate::sampling::StreamKey::Other { purpose: 93, index: 0 });
+        let mut unit = || {
+            let (z, a) = (2.0 * rng.f32() - 1.0, std::f32::consts::TAU * rng.f32());
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            Vec3::new(r * a.cos(), r * a.sin(), z)
+        };
+        let photons: Vec<(Vec3, Vec3, u8)> = (0..40_000).map(|i| (unit(), unit(), (i % 5) as u8)).collect();
+        for f in [0.125, 0.25, 0.5] {
+            let taken = photons.iter().filter(|(d, n, b)| chosen(*d, *n, *b, f)).count() as f64;
+            let want = photons.len() as f64 * f;
+            // Binomial: 4 standard deviations.
+            assert!((taken - want).abs() < 4.0 * (want * (1.0 - f)).sqrt(), "f {f}: took {taken}, want {want}");
         }
+        assert!(photons.iter().all(|(d, n, b)| !chosen(*d, *n, *b, 0.0) && chosen(*d, *n, *b, 1.0)));
+        // The same photon, its direction nudged by rounding-sized amounts: the same choice
+        // for almost all photons.
+        let kept = photons.iter().filter(|(d, n, b)| chosen(*d, *n, *b, 0.25) == chosen((*d * (1.0 + 3e-7)).normalize(), *n, *b, 0.25)).count();
+        assert!(kept as f64 > 0.99 * photons.len() as f64, "{kept} of {}", photons.len());
     }
 }
