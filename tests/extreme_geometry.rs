@@ -91,11 +91,7 @@ fn assert_black_inside(desc: &SceneDesc, what: &str) {
         assert_sane(&b, &large.name);
         let (la, lb) = (mean(&a), mean(&b));
         eprintln!("{what}, {:40} leak mean {la:.5} at 4000, {lb:.5} at 32000", small.name);
-        // Radiance photons read the nearest entry within a fixed `lookup_radius` (scene
-        // units), which does not shrink with photons: their leak only has to fall
-        // (measured 0.058 -> 0.032 in the closed mesh; open defect, docs/extreme.md).
-        let factor = if small.name.contains("radiance_photons") { 0.9 } else { 0.5 };
-        assert!(lb <= (factor * la).max(1e-4), "{what}, {}: the leak does not shrink with photons: {la} at 4000, {lb} at 32000", small.name);
+        assert!(lb <= (0.5 * la).max(1e-4), "{what}, {}: the leak does not shrink with photons: {la} at 4000, {lb} at 32000", small.name);
     }
 }
 

@@ -156,7 +156,17 @@ pub fn build_radiance_cache(world: &mut World) {
     };
     let all: Arc<dyn PhotonTree> = Arc::from((builder.0)(to_photons(|e| e.irradiance)));
     let indirect: Option<Arc<dyn PhotonTree>> = indirect_too.then(|| Arc::from((builder.0)(to_photons(|e| e.irradiance_indirect))));
-    let cache = RadianceCache { all, indirect, has_direct, max_r2: req.lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
+    let lookup_radius = if req.lookup_radius > 0.0 {
+        req.lookup_radius
+    } else {
+        // Four mean nearest-neighbour distances of a Poisson process of density ρ on the
+        // surfaces (1/(2√ρ)): an entry lies that close to almost every point (the chance
+        // of none is e^(−4π) ≈ 3e-6), and the radius falls like 1/√n with photons.
+        let area = world.resource::<crate::ecs::SceneRes>().0.features.surface_area.max(1e-30);
+        let density = all.photons().len() as f64 / area;
+        if density > 0.0 { (4.0 * 0.5 / density.sqrt()) as f32 } else { 0.0 }
+    };
+    let cache = RadianceCache { all, indirect, has_direct, max_r2: lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
     let (n, bytes) = (cache.len() as u64, cache.memory_bytes() as u64);
     if let Some(mut maps) = world.get_resource_mut::<PhotonMaps>() {
         maps.radiance = Some(Arc::new(cache));

@@ -28,7 +28,10 @@ pub struct Params {
     /// smaller is faster to precompute and blurrier).
     pub fraction: f32,
     /// Largest distance from a lookup to its entry, scene units; farther lookups fall
-    /// back to the full density estimate.
+    /// back to the full density estimate. 0 (the default): automatic, four times the
+    /// mean nearest-entry distance 1/(2√ρ) at the entries' density ρ, so it shrinks as
+    /// photons grow and follows the scene's scale (a fixed radius let lookups read entries
+    /// across thin closed shells at any photon count: tests/extreme_geometry.rs).
     pub lookup_radius: f32,
     /// Largest angle between the lookup normal and the entry's normal, degrees.
     pub max_normal_angle_deg: f32,
@@ -43,7 +46,7 @@ pub struct Params {
 
 impl Default for Params {
     fn default() -> Self {
-        Params { fraction: 0.125, lookup_radius: 0.25, max_normal_angle_deg: 45.0, kernel: Kernel::Box, indirect_entries: false }
+        Params { fraction: 0.125, lookup_radius: 0.0, max_normal_angle_deg: 45.0, kernel: Kernel::Box, indirect_entries: false }
     }
 }
 

@@ -41,7 +41,8 @@ pub fn photon_variants(photons: u64, spp: u32, radius: f32) -> Vec<Variant> {
     for cache in [
         format!("merge_sum(radius: {})", 0.02 * radius),
         format!("merge_average(radius: {})", 0.02 * radius),
-        format!("radiance_photons(lookup_radius: {}, indirect_entries: true)", 0.25 * radius),
+        // Automatic lookup radius: it follows the scale and the photon count.
+        "radiance_photons(indirect_entries: true)".to_string(),
     ] {
         let name = cache.split('(').next().unwrap_or("cache").to_string();
         out.push(v(format!("cache {name}/final_gather"), format!("{}, cache: {cache}, {fg}", cast("standard"))));
