@@ -97,7 +97,7 @@ fn all_photons_at_one_point_through_the_pipeline() {
 
 /// 0 and 1 photon in each map (global, caustic, sppm pass), every variant, on the seed's
 /// Cornell box with the mirror sphere (so the caustic map exists): finite, non-negative
-/// images, the emitted count reported as asked; `sppm` with 0 photons per pass is an error.
+/// images, the emitted count reported as asked; `sppm` with 0 photons per pass renders direct light.
 #[test]
 fn zero_and_one_photon_every_variant() {
     let scene = seed_scene("cornell_box_reflective_sphere.obj");
@@ -108,20 +108,15 @@ fn zero_and_one_photon_every_variant() {
                 .replace("count: 1, caustic_count: 1", &format!("count: {global}, caustic_count: {caustic}"))
                 .replace("photons_per_pass: 1", &format!("photons_per_pass: {global}"));
             let exp = experiment(&scene, 12, 12, &stages, "");
-            if v.name == "sppm" && global == 0 {
-                // sppm divides by the photons of each pass (Hachisuka et al. 2008, Eq. 10):
-                // 0 is refused with a message, not rendered as NaN.
-                let (s, t) = photonlab::run::load_scene(&exp).unwrap_or_else(|e| panic!("{e:#}"));
-                match photonlab::run::execute(&exp, s, t, &Default::default()) {
-                    Ok(_) => panic!("sppm ran with 0 photons per pass"),
-                    Err(e) => assert!(format!("{e:#}").contains("photons_per_pass"), "{e:#}"),
-                }
-                continue;
-            }
             let out = render(&exp);
             assert_sane(&out, &format!("{} with {global} + {caustic} photons", v.name));
             if !v.name.starts_with("sppm") {
                 assert_eq!(counter(&out, "photons_emitted_global"), global, "{}: {:?}", v.name, out.report.counters);
+            } else if global == 0 {
+                // No photon per pass: no landing, and the image is the camera paths' direct
+                // light, so it is not black (the box's light reaches the walls).
+                assert_eq!(counter(&out, "sppm_photon_landings"), 0);
+                assert!(out.film.mean().max_element() > 0.0, "sppm with 0 photons rendered black");
             }
         }
     }

@@ -100,8 +100,11 @@ fn shade(
         errors.0.push(format!("sppm: alpha must be in (0, 1), got {}", params.alpha));
         return;
     }
-    if params.photons_per_pass == 0 || params.photons_per_pass > u32::MAX as u64 {
-        errors.0.push(format!("sppm: photons_per_pass must be in 1..=2^32-1, got {}", params.photons_per_pass));
+    // 0 is allowed: no photon is found, each pixel's statistics stay at their initial
+    // radius (`PixelStats::update` ignores passes without photons) and the image is the
+    // camera paths' own radiance (emitted + direct), like a photon map with no photons.
+    if params.photons_per_pass > u32::MAX as u64 {
+        errors.0.push(format!("sppm: photons_per_pass must be in 0..=2^32-1, got {}", params.photons_per_pass));
         return;
     }
     let t0 = Instant::now();
