@@ -79,6 +79,18 @@ impl RayCounters {
     }
 }
 
+/// Joins the per-chunk results of a parallel pass (in chunk order, so the result does not
+/// depend on the thread count) and sums their counters.
+pub fn concat_parts<T>(parts: Vec<(Vec<T>, RayCounters)>) -> (Vec<T>, RayCounters) {
+    let mut all = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+    let mut counters = RayCounters::default();
+    for (v, c) in parts {
+        all.extend(v);
+        counters += c;
+    }
+    (all, counters)
+}
+
 /// Runs `f` on each row (`width` items) in parallel on the current rayon pool, one
 /// tracing span per row, and returns the summed counters.
 pub fn par_rows<T, F>(items: &mut [T], width: usize, stage: &'static str, progress: Option<&ProgressBar>, f: F) -> RayCounters

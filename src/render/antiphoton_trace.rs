@@ -92,11 +92,5 @@ pub fn cast_antiphoton_pass(scene: &Scene, seed: u64, n: u64, store_direct: bool
             (out, c)
         })
         .collect();
-    let mut all = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
-    let mut counters = RayCounters::default();
-    for (v, c) in parts {
-        all.extend(v);
-        counters += c;
-    }
-    (all, counters)
+    crate::ecs::rows::concat_parts(parts)
 }

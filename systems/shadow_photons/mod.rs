@@ -95,13 +95,7 @@ pub fn cast(scene: &Scene, seed: u64, n: u64, keep_direct: bool, method: &dyn Hi
             (out, c)
         })
         .collect();
-    let mut all = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
-    let mut counters = RayCounters::default();
-    for (v, c) in parts {
-        all.extend(v);
-        counters += c;
-    }
-    (all, counters)
+    crate::ecs::rows::concat_parts(parts)
 }
 
 /// The stage's system for a variant: casts, spawns `ShadowPhoton` (and, for `full`
