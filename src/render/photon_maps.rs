@@ -3,7 +3,7 @@
 //! The photon-tree stage turns the `Photon` entities of each map into a compact tree
 //! (a [`PhotonTree`] in tree order); the shading stage reads the trees through a
 //! [`Gatherer`] chosen by the `gather` slot.
-use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Photon, RayCounters, ShadowPhoton};
+use crate::ecs::{Counters, MemoryUsage, RayCounters};
 use crate::photon_map::{GatherScratch, Gathered, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
 use bevy_ecs::prelude::*;
 use glam::Vec3;
@@ -135,21 +135,16 @@ pub fn radiance_estimate(
     kd * FRAC_1_PI * sum / (kernel.normalisation() * std::f32::consts::PI * g.r2)
 }
 
-/// The photon-tree stage's system: copies each map's photon components into compact
-/// map photons and builds the chosen tree over them.
-///
-/// The photon entities are *not* despawned afterwards, although the trees now hold their
-/// data: bevy 0.20 never returns a table's memory (despawning only swap-removes rows), and
-/// despawning one by one made the process peak grow by a further ~73 B per photon
-/// (measured with `memory_bytes.process_peak_rss_after_*` at 5 M photons: 1.33 GB with the
-/// despawn, 0.97 GB without), from the removed-component messages each despawn records.
-/// They go when the run's world is dropped.
+/// The photon-tree stage's system: moves each map's photons out of the
+/// [`PhotonStore`](crate::render::photon_store::PhotonStore) the casting systems drained
+/// their photon entities into, and builds the chosen tree over them in place (no copy;
+/// the shadow map, when asked for, is the one copy: its photons are picked from both).
 pub fn build_photon_maps(world: &mut World) {
     let Some(builder) = world.get_resource::<TreeBuilder>().cloned() else { return };
-    let global = collect::<Global>(world, 0);
-    let caustic = collect::<Caustic>(world, flags::CAUSTIC);
+    let store = world.remove_resource::<crate::render::photon_store::PhotonStore>().unwrap_or_default();
+    let shadow = shadow_map(world, &store);
+    let crate::render::photon_store::PhotonStore { global, caustic, .. } = store;
     let (ng, nc) = (global.len(), caustic.len());
-    let shadow = collect_shadow_map(world);
     let ns = shadow.as_ref().map_or(0, |v| v.len());
     let mut maps = world.remove_resource::<PhotonMaps>().unwrap_or_default();
     let mut mem = 0u64;
@@ -196,10 +191,10 @@ pub fn build_photon_maps(world: &mut World) {
 /// The shadow-photon map's photons, if the shadow-photon stage ran: shadow photons, and
 /// the direct photons (of the global map or stored for the test alone) when the `full`
 /// test counts them.
-fn collect_shadow_map(world: &mut World) -> Option<Vec<MapPhoton>> {
+fn shadow_map(world: &World, store: &crate::render::photon_store::PhotonStore) -> Option<Vec<MapPhoton>> {
     world.get_resource::<crate::render::shadow_classify::ShadowPhotonsCast>()?;
     let with_direct = world.get_resource::<crate::render::shadow_classify::ShadowTest>().is_some_and(|t| t.needs_direct_photons());
-    Some(if with_direct { collect_where::<Or<(With<ShadowPhoton>, With<Direct>)>>(world, 0) } else { collect_where::<With<ShadowPhoton>>(world, 0) })
+    Some(store.shadow_map(with_direct))
 }
 
 /// Neighbours whose distance measures the local photon density in [`local_density`].
@@ -241,32 +236,6 @@ pub fn local_density(tree: &dyn PhotonTree) -> Option<f64> {
     let mid = d.len() / 2;
     let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
     Some(*m)
-}
-
-fn collect<M: Component>(world: &mut World, extra: u8) -> Vec<MapPhoton> {
-    collect_where::<With<M>>(world, extra)
-}
-
-fn collect_where<F: bevy_ecs::query::QueryFilter>(world: &mut World, extra: u8) -> Vec<MapPhoton> {
-    let mut q = world.query_filtered::<(&Photon, Option<&LightId>, Has<Direct>, Has<ShadowPhoton>, Has<CausticPath>), F>();
-    q.iter(world)
-        .map(|(p, l, direct, shadow, caustic_path)| {
-            let mut f = extra;
-            if caustic_path {
-                f |= flags::CAUSTIC;
-            }
-            if direct {
-                f |= flags::DIRECT;
-            }
-            if shadow {
-                f |= flags::SHADOW;
-            }
-            if p.power.min_element() < 0.0 {
-                f |= flags::ANTI;
-            }
-            MapPhoton::new(p.position, p.direction, p.normal, p.power, f, l.map_or(0, |l| l.0), p.bounce)
-        })
-        .collect()
 }
 
 /// Why a photon-map consumer (tree build, gather) has nothing to do, if it has not.

@@ -15,7 +15,9 @@
 //! photons' per-light direct test), so each filtered subset keeps its own total power.
 //! Caustic photons (seed: "the caustics would be compromised"), shadow photons (no
 //! power) and antiphotons (negative power) are never merged and never receive power.
-use crate::ecs::{Caustic, Counters, Direct, Global, LightId, MemoryUsage, Photon, ShadowPhoton};
+use crate::ecs::{Counters, MemoryUsage, Photon};
+use crate::photon_map::MapPhoton;
+use crate::render::photon_store::PhotonStore;
 use bevy_ecs::prelude::*;
 use glam::{DVec3, Vec3};
 
@@ -74,6 +76,13 @@ pub struct WorkPhoton {
 }
 
 impl WorkPhoton {
+    /// A store photon (its light and `DIRECT` flag give the class).
+    pub fn from_map(p: &MapPhoton) -> WorkPhoton {
+        let power = p.power();
+        let photon = Photon { position: p.position(), direction: p.dir(), power, normal: p.normal(), bounce: p.bounce };
+        WorkPhoton::new(&photon, p.light, p.has(MapPhoton::FLAG_DIRECT))
+    }
+
     pub fn new(p: &Photon, light: u16, direct: bool) -> WorkPhoton {
         WorkPhoton {
             position: p.position,
@@ -102,40 +111,37 @@ pub struct MergeStats {
 /// A merge rule: edits `work` in place (marking merged photons dead).
 pub type MergeRule = fn(&mut [WorkPhoton], &Similarity) -> MergeStats;
 
-/// The cache stage's system for a merge rule: copies the mergeable global photons out of
-/// the ECS, runs `rule` over them in spawn order, writes the kept ones back and
-/// despawns the merged ones.
+/// The cache stage's system for a merge rule: copies the mergeable global photons (not
+/// shadow photons, not antiphotons, finite) out of the photon store, runs `rule` over
+/// them in store order, writes the kept ones back and drops the merged ones.
 pub fn run_merge(world: &mut World, sim: Similarity, rule: MergeRule, name: &'static str) {
-    type Mergeable = (With<Global>, Without<Caustic>, Without<ShadowPhoton>);
-    let mut q = world.query_filtered::<(Entity, &Photon, Option<&LightId>, Has<Direct>), Mergeable>();
-    let (ents, mut work): (Vec<Entity>, Vec<WorkPhoton>) = q
-        .iter(world)
-        .filter(|(_, p, _, _)| p.power.min_element() >= 0.0 && p.power.is_finite() && p.position.is_finite())
-        .map(|(e, p, l, d)| (e, WorkPhoton::new(p, l.map_or(0, |l| l.0), d)))
-        .unzip();
+    let Some(mut store) = world.remove_resource::<PhotonStore>() else { return };
+    let mergeable = |p: &MapPhoton| !p.has(MapPhoton::FLAG_SHADOW) && p.power().min_element() >= 0.0 && p.power().is_finite() && p.position().is_finite();
+    let mut work: Vec<WorkPhoton> = store.global.iter().filter(|p| mergeable(p)).map(WorkPhoton::from_map).collect();
     let stats = {
         let _span = tracing::info_span!("merge", rule = name, photons = work.len()).entered();
         rule(&mut work, &sim)
     };
-    for (e, w) in ents.iter().zip(&work) {
-        if !w.alive {
-            world.despawn(*e);
-        } else if let Some(mut p) = world.get_mut::<Photon>(*e) {
-            p.position = w.position;
-            p.normal = w.normal;
-            p.direction = w.direction;
-            p.power = w.power.as_vec3();
+    let mut merged = work.iter();
+    store.global.retain_mut(|p| {
+        if !mergeable(p) {
+            return true;
         }
-    }
-    let remaining = world.query_filtered::<(), With<Photon>>().iter(world).count() as u64;
+        let Some(w) = merged.next() else { return true };
+        if w.alive {
+            *p = MapPhoton::new(w.position, w.direction, w.normal, w.power.as_vec3(), p.flags(), p.light, p.bounce);
+        }
+        w.alive
+    });
+    let remaining = store.global.len() + store.caustic.len() + store.shadow_only.len();
+    world.insert_resource(store);
     let mut counters = world.resource_mut::<Counters>();
     counters.add("photons_merged", stats.merged);
     counters.add("cache_entries", stats.kept);
     counters.add("cache_photons_tested", stats.tested);
     let mut memory = world.resource_mut::<MemoryUsage>();
     memory.set("merge_grid", stats.grid_bytes);
-    let entity_bytes = size_of::<Photon>() + size_of::<LightId>() + size_of::<Entity>();
-    memory.set("photon_entities_after_cache", remaining * entity_bytes as u64);
+    memory.set("photon_store_after_cache", (remaining * size_of::<MapPhoton>()) as u64);
 }
 
 /// Total power per class, in f64 (what merging must conserve).

@@ -17,7 +17,8 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{CacheEntry, Caustic, Global, Photon, PlanContext, ShadowPhoton, Stage, StageSystem};
+use crate::ecs::{CacheEntry, PlanContext, Stage, StageSystem};
+use crate::photon_map::MapPhoton;
 use crate::render::photon_maps::Kernel;
 use crate::render::radiance_cache::RadianceCacheRequest;
 
@@ -67,11 +68,13 @@ pub fn chosen(direction: Vec3, normal: Vec3, bounce: u8, f: f64) -> bool {
 
 fn select(world: &mut World) {
     let f = world.resource::<Params>().fraction.clamp(0.0, 1.0) as f64;
-    let mut q = world.query_filtered::<&Photon, (With<Global>, Without<Caustic>, Without<ShadowPhoton>)>();
-    let entries: Vec<CacheEntry> = q
-        .iter(world)
-        .filter(|p| chosen(p.direction, p.normal, p.bounce, f))
-        .map(|p| CacheEntry { position: p.position, normal: p.normal, irradiance: Vec3::ZERO, irradiance_indirect: Vec3::ZERO })
+    let Some(store) = world.get_resource::<crate::render::photon_store::PhotonStore>() else { return };
+    let entries: Vec<CacheEntry> = store
+        .global
+        .iter()
+        .filter(|p| !p.has(MapPhoton::FLAG_SHADOW))
+        .filter(|p| chosen(p.dir(), p.normal(), p.bounce, f))
+        .map(|p| CacheEntry { position: p.position(), normal: p.normal(), irradiance: Vec3::ZERO, irradiance_indirect: Vec3::ZERO })
         .collect();
     world.spawn_batch(entries);
 }

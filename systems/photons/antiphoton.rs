@@ -11,8 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::standard;
 use crate::ecs::{
-    Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Photon, PlanContext, RunSettings, SceneRes, ShadowPhoton, Stage, StageErrors,
-    StageSystem,
+    Caustic, CausticPath, Counters, Direct, Global, LightId, Photon, PlanContext, RunSettings, SceneRes, ShadowPhoton, Stage, StageErrors, StageSystem,
 };
 use crate::render::antiphoton_trace::{Deposit, cast_antiphoton_pass};
 use crate::render::photon_trace::{PassKind, cast_pass};
@@ -101,6 +100,7 @@ pub fn cast_antiphotons(world: &mut World) {
     let comp_l =
         |l: &crate::render::photon_trace::Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
     world.spawn_batch(caustic.iter().map(|l| (comp_l(l), Caustic, LightId(l.light))).collect::<Vec<_>>());
+    crate::render::photon_store::drain_photon_entities(world);
     // The deposits behind first hits are shadow photons with power: with a shadow test
     // on, the photon-tree stage builds the shadow map from them (no shadow-photon pass).
     if world.get_resource::<crate::render::shadow_classify::ShadowTest>().is_some() {
@@ -114,6 +114,4 @@ pub fn cast_antiphotons(world: &mut World) {
     counters.add("photons_stored_caustic", caustic.len() as u64);
     counters.add("photon_rays", cg.secondary_rays + cc.secondary_rays);
     counters.add("bvh_nodes_visited", cg.bvh_nodes_visited + cc.bvh_nodes_visited);
-    let entity_bytes = std::mem::size_of::<Photon>() + std::mem::size_of::<LightId>() + std::mem::size_of::<Entity>();
-    world.resource_mut::<MemoryUsage>().set("photon_entities", ((deposits.len() + caustic.len()) * entity_bytes) as u64);
 }

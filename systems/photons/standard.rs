@@ -6,9 +6,8 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{
-    Caustic, CausticPath, Counters, Direct, Global, LightId, MemoryUsage, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem,
-};
+use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem};
+use crate::render::photon_store::drain_photon_entities;
 use crate::render::photon_trace::{Landing, PassKind, cast_pass_batched};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
@@ -115,7 +114,9 @@ pub fn cast_photons(world: &mut World) {
         return;
     }
     // Each batch of landings becomes entities at once (sorted by map marker so every
-    // spawn_batch gets an exact-size run), so the full landing array never exists.
+    // spawn_batch gets an exact-size run), which are then drained into the photon store:
+    // neither the full landing array nor all photons as entities ever exist
+    // (`render::photon_store` says why).
     let spawn = |world: &mut World, batch: &[Landing], caustic_pass: bool| {
         let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
         let class = |l: &Landing| {
@@ -140,6 +141,7 @@ pub fn cast_photons(world: &mut World) {
         world.spawn_batch(run(1).iter().map(|l| (comp(l), Global, LightId(l.light))));
         world.spawn_batch(run(2).iter().map(|l| (comp(l), Global, CausticPath, LightId(l.light))));
         world.spawn_batch(run(3).iter().map(|l| (comp(l), Caustic, LightId(l.light))));
+        drain_photon_entities(world);
     };
     let (mut n_global, mut n_caustic) = (0usize, 0usize);
     let cg = cast_pass_batched(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct }, p.max_bounces, |b| {
@@ -161,8 +163,6 @@ pub fn cast_photons(world: &mut World) {
     counters.add("photons_stored_caustic", n_caustic as u64);
     counters.add("photon_rays", cg.secondary_rays + cc.secondary_rays);
     counters.add("bvh_nodes_visited", cg.bvh_nodes_visited + cc.bvh_nodes_visited);
-    let entity_bytes = std::mem::size_of::<Photon>() + std::mem::size_of::<LightId>() + std::mem::size_of::<Entity>();
-    world.resource_mut::<MemoryUsage>().set("photon_entities", ((n_global + n_caustic) * entity_bytes) as u64);
     if p.caustic_count == 0 && scene.features.has_specular {
         world.resource_mut::<Notes>().0.push("no caustic map: caustics come from the global map's specular-path photons".into());
     }

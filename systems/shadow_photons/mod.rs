@@ -114,8 +114,9 @@ pub fn run(world: &mut World, method: &dyn HitsAlongRay) {
     world.spawn_batch(shadow.iter().map(|s| (s.photon, ShadowPhoton, LightId(s.light))).collect::<Vec<_>>());
     world.spawn_batch(direct.iter().map(|s| (s.photon, Direct, LightId(s.light))).collect::<Vec<_>>());
     world.insert_resource(ShadowPhotonsCast);
-    let entity_bytes = std::mem::size_of::<Photon>() + std::mem::size_of::<LightId>() + std::mem::size_of::<Entity>();
+    let entity_bytes = crate::render::photon_store::ENTITY_COMPONENT_BYTES;
     world.resource_mut::<MemoryUsage>().set("shadow_photon_entities", ((shadow.len() + direct.len()) * entity_bytes) as u64);
+    crate::render::photon_store::drain_photon_entities(world);
     let mut counters = world.resource_mut::<Counters>();
     counters.add("shadow_photons_stored", shadow.len() as u64);
     counters.add("shadow_test_direct_photons_stored", direct.len() as u64);
