@@ -60,6 +60,7 @@ pub const ENTITY_COMPONENT_BYTES: usize = size_of::<Photon>() + size_of::<LightI
 /// Moves every photon entity into the world's [`PhotonStore`] (created if absent) and
 /// despawns it. Casting systems call it after each batch they spawn.
 pub fn drain_photon_entities(world: &mut World) {
+    let _span = tracing::info_span!("drain_photon_entities").entered();
     let mut store = world.remove_resource::<PhotonStore>().unwrap_or_default();
     let mut entities = Vec::new();
     drain_into::<With<Global>>(world, 0, &mut store.global, &mut entities);

@@ -167,12 +167,15 @@ const CHUNKS_PER_BATCH: u64 = 16;
 /// of returning them all: the caller can move each batch into its own storage (the ECS
 /// world) and the full landing array never exists. This is what keeps peak memory per
 /// photon near the ECS's own cost (issue #3).
-pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32, mut sink: impl FnMut(&[Landing])) -> RayCounters {
+///
+/// `sink` runs on the calling thread while the pool traces the next batch
+/// (`rayon::join`): the ECS insertion is serial, and run after the tracing it held 2-thread
+/// casting well under 2x (it was ~25 % of casting's CPU time on the ring). The batches
+/// still reach `sink` in order and hold the same photons whatever the thread count.
+pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32, mut sink: impl FnMut(&[Landing]) + Send) -> RayCounters {
     use rayon::prelude::*;
     let chunks = n.div_ceil(CHUNK);
-    let mut counters = RayCounters::default();
-    let mut batch: Vec<Landing> = Vec::new();
-    for first in (0..chunks).step_by(CHUNKS_PER_BATCH as usize) {
+    let trace_batch = |first: u64| -> (Vec<Landing>, RayCounters) {
         let parts: Vec<(Vec<Landing>, RayCounters)> = (first..(first + CHUNKS_PER_BATCH).min(chunks))
             .into_par_iter()
             .map(|ci| {
@@ -188,12 +191,24 @@ pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassK
                 (out, c)
             })
             .collect();
-        batch.clear();
-        for (v, c) in parts {
-            batch.extend(v);
-            counters += c;
-        }
-        sink(&batch);
+        crate::ecs::rows::concat_parts(parts)
+    };
+    let mut counters = RayCounters::default();
+    let mut pending: Option<Vec<Landing>> = None;
+    for first in (0..chunks).step_by(CHUNKS_PER_BATCH as usize) {
+        let (_, (batch, c)) = rayon::join(
+            || {
+                if let Some(b) = pending.take() {
+                    sink(&b);
+                }
+            },
+            || trace_batch(first),
+        );
+        counters += c;
+        pending = Some(batch);
+    }
+    if let Some(b) = pending {
+        sink(&b);
     }
     counters
 }

@@ -130,6 +130,7 @@ pub fn cast_photons(world: &mut World) {
                 1
             }
         };
+        let _span = tracing::info_span!("spawn_photon_entities", photons = batch.len()).entered();
         let mut order: Vec<&Landing> = batch.iter().collect();
         order.sort_by_key(|l| class(l));
         let run = |c: u8| {
