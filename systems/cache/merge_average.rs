@@ -16,8 +16,8 @@ use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::merge_grid::MergeGrid;
-use super::merge_pass::{MergeStats, Similarity, WorkPhoton, run_merge};
-use crate::ecs::{PlanContext, Stage, StageSystem};
+use super::merge_pass::{MergeStats, Similarity, WorkPhoton, install_rule};
+use crate::ecs::{PlanContext, StageSystem};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
@@ -93,18 +93,13 @@ pub fn merge(work: &mut [WorkPhoton], sim: &Similarity) -> MergeStats {
     stats
 }
 
-fn run(world: &mut World) {
-    let sim = world.resource::<Params>().similarity();
-    run_merge(world, sim, merge, "merge_average");
-}
-
 impl StageSystem for Params {
     fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
         crate::render::photon_maps::photon_consumer_skip_reason(ctx)
     }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         world.insert_resource(self.clone());
-        schedule.add_systems(run.in_set(Stage::Cache));
+        install_rule(schedule, self.similarity(), merge, "merge_average");
     }
 }
 
@@ -113,11 +108,10 @@ mod tests {
     use super::super::merge_pass::test_util::*;
     use super::super::merge_pass::{Similarity, power_by_class};
     use super::*;
-    use crate::ecs::Photon;
     use glam::{DVec3, Vec3};
 
     fn photon(p: Vec3, power: Vec3) -> WorkPhoton {
-        WorkPhoton::new(&Photon { position: p, direction: -Vec3::Z, power, normal: Vec3::Z, bounce: 1 }, 0, false)
+        photon_at(p, power)
     }
 
     #[test]

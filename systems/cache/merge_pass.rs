@@ -144,6 +144,12 @@ pub fn run_merge(world: &mut World, sim: Similarity, rule: MergeRule, name: &'st
     memory.set("photon_store_after_cache", (remaining * size_of::<MapPhoton>()) as u64);
 }
 
+/// Installs `rule` as the cache stage's system with the similarity `sim` (what every
+/// merge variant's `StageSystem::install` does).
+pub fn install_rule(schedule: &mut Schedule, sim: Similarity, rule: MergeRule, name: &'static str) {
+    schedule.add_systems((move |world: &mut World| run_merge(world, sim, rule, name)).in_set(crate::ecs::Stage::Cache));
+}
+
 /// Total power per class, in f64 (what merging must conserve).
 pub fn power_by_class(work: &[WorkPhoton]) -> std::collections::BTreeMap<u32, DVec3> {
     let mut m = std::collections::BTreeMap::new();
@@ -160,6 +166,11 @@ pub(crate) mod test_util {
     /// `n` photons of roughly equal power (±20 %) on each of two perpendicular unit
     /// squares meeting at the edge x = 0 (floor z = 0, normal +z; wall x = 0, normal +x),
     /// half direct and half indirect.
+    /// An indirect photon of light 0 at `position` on a +z-facing surface.
+    pub fn photon_at(position: Vec3, power: Vec3) -> WorkPhoton {
+        WorkPhoton::new(&Photon { position, direction: -Vec3::Z, power, normal: Vec3::Z, bounce: 1 }, 0, false)
+    }
+
     pub fn corner(n: usize, seed: u64) -> Vec<WorkPhoton> {
         let mut rng = crate::sampling::Rng::new(seed, crate::sampling::StreamKey::Other { purpose: 91, index: 0 });
         (0..2 * n)
