@@ -113,13 +113,14 @@ pub fn cast_photons(world: &mut World) {
         ));
         return;
     }
-    // Each batch of landings becomes entities at once (sorted by map marker so every
-    // spawn_batch gets an exact-size run), which are then drained into the photon store:
+    // Each batch of landings becomes entities at once (one spawn_batch per marker set, the
+    // table rows freed by the previous batch's drain are reused), which are then drained
+    // into the photon store:
     // neither the full landing array nor all photons as entities ever exist
     // (`render::photon_store` says why).
     let spawn = |world: &mut World, batch: &[Landing], caustic_pass: bool| {
         let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
-        let class = |l: &Landing| {
+        let class = |l: &Landing| -> u8 {
             if caustic_pass {
                 3
             } else if l.bounce == 0 {
@@ -130,18 +131,32 @@ pub fn cast_photons(world: &mut World) {
                 1
             }
         };
+        if batch.is_empty() {
+            return;
+        }
         let _span = tracing::info_span!("spawn_photon_entities", photons = batch.len()).entered();
-        let mut order: Vec<&Landing> = batch.iter().collect();
-        order.sort_by_key(|l| class(l));
-        let run = |c: u8| {
-            let lo = order.partition_point(|l| class(l) < c);
-            let hi = order.partition_point(|l| class(l) <= c);
-            &order[lo..hi]
-        };
-        world.spawn_batch(run(0).iter().map(|l| (comp(l), Global, Direct, LightId(l.light))));
-        world.spawn_batch(run(1).iter().map(|l| (comp(l), Global, LightId(l.light))));
-        world.spawn_batch(run(2).iter().map(|l| (comp(l), Global, CausticPath, LightId(l.light))));
-        world.spawn_batch(run(3).iter().map(|l| (comp(l), Caustic, LightId(l.light))));
+        // Grouped by class with a counting sort: exact-size runs (bevy 0.20's spawn_batch
+        // hands out wrong entity generations for an iterator whose size it cannot know
+        // once despawned ids are being reused).
+        let mut start = [0usize; 5];
+        for l in batch {
+            start[class(l) as usize + 1] += 1;
+        }
+        for c in 1..5 {
+            start[c] += start[c - 1];
+        }
+        let mut fill = start;
+        let mut order: Vec<&Landing> = vec![&batch[0]; batch.len()];
+        for l in batch {
+            let c = class(l) as usize;
+            order[fill[c]] = l;
+            fill[c] += 1;
+        }
+        let run = |c: usize| order[start[c]..start[c + 1]].iter().copied();
+        world.spawn_batch(run(0).map(|l| (comp(l), Global, Direct, LightId(l.light))));
+        world.spawn_batch(run(1).map(|l| (comp(l), Global, LightId(l.light))));
+        world.spawn_batch(run(2).map(|l| (comp(l), Global, CausticPath, LightId(l.light))));
+        world.spawn_batch(run(3).map(|l| (comp(l), Caustic, LightId(l.light))));
         drain_photon_entities(world);
     };
     let (mut n_global, mut n_caustic) = (0usize, 0usize);
