@@ -86,20 +86,58 @@ fn random_rays(n: usize, lo: Vec3, hi: Vec3) -> Vec<Ray> {
         .collect()
 }
 
-/// Which traversal to measure.
+/// Which traversal to measure: the binary tree, then the wide tree with the refinements of
+/// `photonlab::geometry::tuning` added one step at a time (each row of the table is compared
+/// with the row before it in the same rounds).
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Layout {
-    Wide,
     Binary,
+    /// The 4-wide tree as first measured (stacked interior children prefetched).
+    Wide4,
+    /// + every accepted child prefetched, leaf blocks included.
+    PrefetchChildren,
+    /// + the winner's primitive prefetched.
+    PrefetchPrim,
+    /// + nodes, blocks and primitives on 2 MiB pages (= `Bvh::closest_hit` on `Bvh::build`).
+    HugePages,
 }
 
-fn trace_all(bvh: &Bvh, bin: &BinaryBvh, layout: Layout, rays: &[Ray]) -> (usize, TraversalStats) {
+const LAYOUTS: [Layout; 5] = [Layout::Binary, Layout::Wide4, Layout::PrefetchChildren, Layout::PrefetchPrim, Layout::HugePages];
+
+impl Layout {
+    fn name(self) -> &'static str {
+        match self {
+            Layout::Binary => "binary",
+            Layout::Wide4 => "wide4",
+            Layout::PrefetchChildren => "+prefetch",
+            Layout::PrefetchPrim => "+prim",
+            Layout::HugePages => "+hugepages",
+        }
+    }
+}
+
+/// The trees measured: `huge` as `Bvh::build` makes it, `small` its copy on 4 KiB pages.
+struct Trees<'a> {
+    huge: &'a Bvh,
+    small: &'a Bvh,
+    bin: &'a BinaryBvh<'a>,
+}
+
+fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalStats) {
+    let Trees { huge, small: bvh, bin } = trees;
+    use photonlab::geometry::tuning::*;
     rays.par_chunks(1024)
         .map(|chunk| {
             let mut st = TraversalStats::default();
+            let st_ref = &mut st;
             let hits = match layout {
-                Layout::Wide => chunk.iter().filter(|r| bvh.closest_hit(r, f32::INFINITY, &mut st).is_some()).count(),
-                Layout::Binary => chunk.iter().filter(|r| bin.closest_hit(r, f32::INFINITY, &mut st).is_some()).count(),
+                Layout::Binary => chunk.iter().filter(|r| bin.closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
+                Layout::Wide4 => chunk.iter().filter(|r| bvh.closest_hit_tuned::<0>(r, f32::INFINITY, st_ref).is_some()).count(),
+                Layout::PrefetchChildren => chunk.iter().filter(|r| bvh.closest_hit_tuned::<PREFETCH_CHILDREN>(r, f32::INFINITY, st_ref).is_some()).count(),
+                Layout::PrefetchPrim => {
+                    chunk.iter().filter(|r| bvh.closest_hit_tuned::<{ PREFETCH_CHILDREN | PREFETCH_PRIM }>(r, f32::INFINITY, st_ref).is_some()).count()
+                }
+                Layout::HugePages => chunk.iter().filter(|r| huge.closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
             };
             (hits, st)
         })
@@ -115,6 +153,13 @@ fn trace_all(bvh: &Bvh, bin: &BinaryBvh, layout: Layout, rays: &[Ray]) -> (usize
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// `AnonHugePages` of `/proc/self/smaps_rollup` (Linux), in kB.
+fn anon_huge_kb() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/smaps_rollup").ok()?;
+    let line = s.lines().find(|l| l.starts_with("AnonHugePages:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 /// User + system CPU time of this process (Linux `/proc/self/stat`, 100 Hz ticks).
@@ -141,6 +186,9 @@ fn bench(c: &mut Criterion) {
         bvh.memory_bytes() as f64 / 1e6
     );
     let bin = bvh.binary_reference();
+    let small = bvh.on_small_pages();
+    let trees = Trees { huge: &bvh, small: &small, bin: &bin };
+    println!("{} kB of this process on transparent huge pages (AnonHugePages)", anon_huge_kb().map_or("?".to_string(), |k| k.to_string()));
     let cases = [("coherent", camera_rays(512, 512)), ("incoherent", random_rays(1 << 18, b.min, b.max))];
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let pools: Vec<(usize, rayon::ThreadPool)> = [1, all]
@@ -151,17 +199,29 @@ fn bench(c: &mut Criterion) {
         })
         .collect();
     println!("medians of {ROUNDS} alternating rounds; M rays/s wall | M rays per CPU-second; counters per ray");
+    // `BVH_CASES=incoherent` (or `coherent`, `1t`, `incoherent/1t`, ...) restricts the table,
+    // e.g. for profiling one case with `perf record`.
+    let only = std::env::var("BVH_CASES").unwrap_or_default();
+    // `BVH_LAYOUTS=wide4,+prim` restricts (and orders) the layouts compared.
+    let pick = std::env::var("BVH_LAYOUTS").unwrap_or_default();
+    let layouts: Vec<Layout> =
+        if pick.is_empty() { LAYOUTS.to_vec() } else { pick.split(',').filter_map(|n| LAYOUTS.into_iter().find(|l| l.name() == n)).collect() };
+    assert!(!layouts.is_empty(), "BVH_LAYOUTS={pick}: none of {:?}", LAYOUTS.map(Layout::name));
     for (name, rays) in &cases {
         for (threads, pool) in &pools {
-            let mut wall = [vec![], vec![]];
-            let mut per_cpu = [vec![], vec![]];
-            let mut last = [(0, TraversalStats::default()); 2];
+            if !only.is_empty() && !only.split(',').any(|f| f == *name || f == format!("{threads}t") || f == format!("{name}/{threads}t")) {
+                continue;
+            }
+            let n_layouts = layouts.len();
+            let mut wall = vec![vec![]; n_layouts];
+            let mut per_cpu = vec![vec![]; n_layouts];
+            let mut last = vec![(0, TraversalStats::default()); n_layouts];
             for _ in 0..ROUNDS {
-                for (k, layout) in [Layout::Binary, Layout::Wide].into_iter().enumerate() {
+                for (k, &layout) in layouts.iter().enumerate() {
                     let (t, cpu) = (Instant::now(), cpu_seconds());
                     let mut reps = 0;
                     while reps < 1 || t.elapsed() < ROUND_TIME {
-                        last[k] = pool.install(|| trace_all(&bvh, &bin, layout, rays));
+                        last[k] = pool.install(|| trace_all(&trees, layout, rays));
                         reps += 1;
                     }
                     let n = (rays.len() * reps) as f64;
@@ -171,29 +231,34 @@ fn bench(c: &mut Criterion) {
                     }
                 }
             }
-            assert_eq!(last[0].0, last[1].0, "binary and wide BVH disagree on the number of hits");
-            for (k, layout) in ["binary", "wide"].iter().enumerate() {
+            for (k, layout) in layouts.iter().enumerate() {
+                assert_eq!(last[k].0, last[0].0, "{} and {} disagree on the number of hits", layout.name(), layouts[0].name());
                 let st = last[k].1;
                 let cpu = if per_cpu[k].is_empty() { "?".to_string() } else { format!("{:.2}", median(per_cpu[k].clone())) };
+                let step = if k == 0 {
+                    String::new()
+                } else {
+                    let ratio: Vec<f64> = wall[k].iter().zip(&wall[k - 1]).map(|(w, b)| w / b).collect();
+                    format!("  {:.2}x vs {}", median(ratio), layouts[k - 1].name())
+                };
                 println!(
-                    "{name:>10} {threads}t {layout:>6}: {:6.2} | {cpu:>6} M rays/s  ({:.0}% hit, {:.1} nodes, {:.1} prim tests)",
+                    "{name:>10} {threads}t {:>10}: {:6.2} | {cpu:>6} M rays/s  ({:.0}% hit, {:.1} nodes, {:.1} prim tests){step}",
+                    layout.name(),
                     median(wall[k].clone()),
                     100.0 * last[k].0 as f64 / rays.len() as f64,
                     st.nodes_visited as f64 / rays.len() as f64,
                     st.prim_tests as f64 / rays.len() as f64
                 );
             }
-            let ratio: Vec<f64> = wall[1].iter().zip(&wall[0]).map(|(w, b)| w / b).collect();
-            println!("{name:>10} {threads}t  wide/binary: {:.2}x (median of per-round ratios)", median(ratio));
         }
     }
     let mut group = c.benchmark_group("bvh_closest_hit");
     for (name, rays) in &cases {
         group.throughput(Throughput::Elements(rays.len() as u64));
         for (threads, pool) in &pools {
-            for layout in [Layout::Wide, Layout::Binary] {
-                let id = format!("{}/{name}/{threads}t", if layout == Layout::Wide { "wide" } else { "binary" });
-                group.bench_function(id, |bch| bch.iter(|| pool.install(|| trace_all(&bvh, &bin, layout, rays)).0));
+            for &layout in &[Layout::Binary, *LAYOUTS.last().unwrap_or(&Layout::Binary)] {
+                let id = format!("{}/{name}/{threads}t", if layout == Layout::Binary { "binary" } else { "wide" });
+                group.bench_function(id, |bch| bch.iter(|| pool.install(|| trace_all(&trees, layout, rays)).0));
             }
         }
     }

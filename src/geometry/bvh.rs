@@ -14,8 +14,9 @@
 //! brute-force loop over [`shapes::intersect`] runs, so both agree to the bit.
 use super::bvh_binary::BinaryBvh;
 use super::bvh_build::{BuildPrim, build_nodes};
-use super::bvh4::Bvh4;
+use super::bvh4::{Bvh4, prefetch_bytes};
 use super::bvh4_build::collapse;
+use super::huge_pages::PageBuf;
 use super::shapes::{self, is_degenerate_shape};
 use super::tri4::{Tri4, Tri4Ray};
 use super::triangle::WatertightRay;
@@ -24,6 +25,17 @@ use glam::Vec3;
 
 /// Traversal stack depth. The builder bounds the tree depth below this (see `bvh_build`).
 pub const STACK_SIZE: usize = 64;
+
+/// Traversal refinements of [`Bvh::closest_hit_tuned`], as bits; measured one by one in
+/// docs/bvh.md (`cargo bench --bench bvh`).
+pub mod tuning {
+    /// Prefetch every child a node's box test accepts (nodes and leaf blocks).
+    pub const PREFETCH_CHILDREN: u32 = 1;
+    /// Prefetch the `Primitive` of each new closest hit, read once after the traversal.
+    pub const PREFETCH_PRIM: u32 = 2;
+    /// What [`super::Bvh::closest_hit`] uses.
+    pub const BEST: u32 = PREFETCH_CHILDREN | PREFETCH_PRIM;
+}
 
 /// Counters of one or more queries, for the run report.
 #[derive(Default, Clone, Copy, Debug)]
@@ -65,7 +77,7 @@ pub struct Bvh {
     nodes: Vec<LinearBvhNode>,
     wide: Bvh4,
     /// Leaf order; then the primitives that can never be hit (degenerate), outside the tree.
-    prims: Vec<Primitive>,
+    prims: PageBuf<Primitive>,
     /// Number of primitives in the tree (the first `in_tree` of `prims`).
     in_tree: usize,
     depth: usize,
@@ -90,8 +102,16 @@ impl Bvh {
         debug_assert!(depth <= STACK_SIZE);
         let order = items.iter().map(|b| b.index).chain(dead);
         let prims: Vec<Primitive> = order.map(|i| prims[i as usize]).collect();
-        let wide = collapse(&nodes, &prims);
-        Bvh { nodes, wide, prims, in_tree: items.len(), depth }
+        let wide = collapse(&nodes, &prims, true);
+        Bvh { nodes, wide, prims: PageBuf::new(&prims, true), in_tree: items.len(), depth }
+    }
+
+    /// A copy of this BVH whose arrays are on ordinary (4 KiB) pages, to measure what huge
+    /// pages gain (`huge_pages`); queries give the same results.
+    #[doc(hidden)]
+    pub fn on_small_pages(&self) -> Bvh {
+        let wide = Bvh4 { nodes: PageBuf::new(&self.wide.nodes, false), blocks: PageBuf::new(&self.wide.blocks, false), root: self.wide.root };
+        Bvh { nodes: self.nodes.clone(), wide, prims: PageBuf::new(&self.prims, false), in_tree: self.in_tree, depth: self.depth }
     }
 
     /// The primitives in BVH order; [`Hit::prim`] indexes this.
@@ -132,7 +152,7 @@ impl Bvh {
 
     /// Heap bytes held: binary and wide nodes, primitives and the leaf blocks.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<LinearBvhNode>() + self.prims.capacity() * std::mem::size_of::<Primitive>() + self.wide.memory_bytes()
+        self.nodes.capacity() * std::mem::size_of::<LinearBvhNode>() + self.prims.capacity_bytes() + self.wide.memory_bytes()
     }
 
     /// Bounds of everything that can be hit (empty for an empty scene).
@@ -171,15 +191,31 @@ impl Bvh {
     /// The closest hit with `t ∈ (0, t_max)`. Among hits at the same distance, the one with
     /// the lowest primitive index wins (as in a brute-force loop in BVH order).
     pub fn closest_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
+        self.closest_hit_tuned::<{ tuning::BEST }>(ray, t_max, stats)
+    }
+
+    /// [`Bvh::closest_hit`] with the traversal refinements of [`tuning`] chosen one by one,
+    /// so the benchmark can measure each step against the previous one in the same run.
+    /// Every choice returns the same hit, bit for bit.
+    #[doc(hidden)]
+    pub fn closest_hit_tuned<const TUNE: u32>(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
         let r4 = Tri4Ray::new(WatertightRay::new(ray.o, ray.d));
         let (mut best, mut t_best) = (u32::MAX, t_max);
         let mut tests = 0u64;
-        stats.nodes_visited += self.wide.traverse::<true>(ray, t_max, |blocks, t_cur| {
+        const { assert!(TUNE & !tuning::BEST == 0) };
+        stats.nodes_visited += self.wide.traverse::<true, TUNE>(ray, t_max, |blocks, t_cur| {
             tests += self.leaf_hits(blocks, ray, &r4, t_max, *t_cur, |i, t| {
                 // Lanes report t ≤ t_best: a tie goes to the lower index.
                 if t < t_best || (t == t_best && i < best) {
                     t_best = t;
                     best = i;
+                    if TUNE & tuning::PREFETCH_PRIM != 0
+                        && let Some(p) = self.prims.get(i as usize)
+                    {
+                        // The winner's `Primitive` is read once, after the traversal: ask
+                        // for it now so the miss overlaps the rest of the traversal.
+                        prefetch_bytes(p, &[0, size_of::<Primitive>() - 1]);
+                    }
                 }
             });
             *t_cur = t_best;
@@ -198,7 +234,7 @@ impl Bvh {
         let r4 = Tri4Ray::new(WatertightRay::new(ray.o, ray.d));
         let mut found = false;
         let mut tests = 0u64;
-        stats.nodes_visited += self.wide.traverse::<false>(ray, t_max, |blocks, _| {
+        stats.nodes_visited += self.wide.traverse::<false, { tuning::BEST }>(ray, t_max, |blocks, _| {
             tests += self.leaf_hits(blocks, ray, &r4, t_max, t_max, |_, _| found = true);
             found
         });
@@ -214,7 +250,7 @@ impl Bvh {
         out.clear();
         let wt = WatertightRay::new(ray.o, ray.d);
         let mut tests = 0u64;
-        stats.nodes_visited += self.wide.traverse::<false>(ray, t_max, |blocks, _| {
+        stats.nodes_visited += self.wide.traverse::<false, { tuning::BEST }>(ray, t_max, |blocks, _| {
             for b in blocks {
                 tests += b.lanes as u64;
                 for i in b.first..b.first + b.lanes {

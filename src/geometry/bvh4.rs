@@ -14,6 +14,7 @@
 //! entry distance) and skips stacked subtrees whose entry lies beyond the closest hit.
 use super::Ray;
 use super::aabb::gamma;
+use super::huge_pages::PageBuf;
 use super::tri4::Tri4;
 use glam::{Vec3, Vec4};
 use std::mem::MaybeUninit;
@@ -109,15 +110,15 @@ struct Entry {
 /// The wide tree: nodes (root first, parents before children) and leaf blocks.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh4 {
-    pub nodes: Vec<Bvh4Node>,
-    pub blocks: Vec<Tri4>,
+    pub nodes: PageBuf<Bvh4Node>,
+    pub blocks: PageBuf<Tri4>,
     /// `(child, count)` of the root: a node, a single leaf, or `(0, 0)` for an empty tree.
     pub root: (u32, u32),
 }
 
 impl Bvh4 {
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity() * size_of::<Bvh4Node>() + self.blocks.capacity() * size_of::<Tri4>()
+        self.nodes.capacity_bytes() + self.blocks.capacity_bytes()
     }
 
     /// Depth-first traversal of the nodes the ray enters within `[0, t_cur]`.
@@ -127,7 +128,14 @@ impl Bvh4 {
     /// wide nodes box-tested, or 1 when the whole tree is one leaf (as the binary tree
     /// counts its single leaf node).
     #[inline(always)]
-    pub fn traverse<const ORDERED: bool>(&self, ray: &Ray, mut t_cur: f32, mut leaf: impl FnMut(&[Tri4], &mut f32) -> bool) -> u64 {
+    ///
+    /// With [`super::bvh::tuning::PREFETCH_CHILDREN`] in `TUNE`, every child the ray enters is prefetched as soon as the node's box
+    /// test is done — leaf blocks as well as nodes, the child visited next as well as the
+    /// stacked ones — so that the (mostly cache-missing) loads of siblings overlap instead
+    /// of following one another (memory-level parallelism). Without it only stacked
+    /// interior children are prefetched (the layout measured first in docs/bvh.md).
+    pub fn traverse<const ORDERED: bool, const TUNE: u32>(&self, ray: &Ray, mut t_cur: f32, mut leaf: impl FnMut(&[Tri4], &mut f32) -> bool) -> u64 {
+        let prefetch_all = TUNE & super::bvh::tuning::PREFETCH_CHILDREN != 0;
         if !(t_cur > 0.0) {
             return 0;
         }
@@ -141,6 +149,14 @@ impl Bvh4 {
                 let node = &self.nodes[child as usize];
                 visited += 1;
                 let (t0, mut mask) = node.intersect(&r, t_cur);
+                if prefetch_all {
+                    let mut m = mask;
+                    while m != 0 {
+                        let i = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        self.prefetch_child(node.child[i], node.count[i]);
+                    }
+                }
                 if mask != 0 {
                     let i = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
@@ -168,7 +184,7 @@ impl Bvh4 {
                     }
                     // `hits` is sorted far to near: stack all but the last, visit the last.
                     for e in &hits[..n - 1] {
-                        if e.count == INTERIOR {
+                        if !prefetch_all && e.count == INTERIOR {
                             prefetch(&self.nodes[e.child as usize]);
                         }
                         stack[sp].write(*e);
@@ -201,6 +217,44 @@ impl Bvh4 {
         }
         visited
     }
+}
+
+impl Bvh4 {
+    /// Prefetch a child slot's data: both lines of a node, or the first leaf block (its
+    /// three lines) and the start of the second.
+    #[inline(always)]
+    fn prefetch_child(&self, child: u32, count: u32) {
+        if count == INTERIOR {
+            if let Some(n) = self.nodes.get(child as usize) {
+                prefetch(n);
+            }
+        } else if let Some(b) = self.blocks.get(child as usize) {
+            prefetch_bytes(b, &[0, 64, size_of::<Tri4>() - 1]);
+            if count > 1
+                && let Some(b) = self.blocks.get(child as usize + 1)
+            {
+                prefetch_bytes(b, &[0, 64, size_of::<Tri4>() - 1]);
+            }
+        }
+    }
+}
+
+/// Prefetch the cache lines holding the given byte offsets of `*x` into all cache levels.
+#[inline(always)]
+pub fn prefetch_bytes<T>(x: &T, offsets: &[usize]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = (x as *const T).cast::<i8>();
+        for &o in offsets {
+            debug_assert!(o < size_of::<T>());
+            // SAFETY: SSE is part of the x86_64 baseline; a prefetch never faults and
+            // reads no memory architecturally; `o` lies inside `*x`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(o)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (x, offsets);
 }
 
 /// Ask for both cache lines of a stacked node while the nearer subtree is traversed.

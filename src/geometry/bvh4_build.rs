@@ -7,22 +7,27 @@
 //! leaves unchanged, their primitives packed four to a [`Tri4`] block in leaf order.
 use super::bvh::LinearBvhNode;
 use super::bvh4::{Bvh4, Bvh4Node, INTERIOR};
+use super::huge_pages::PageBuf;
 use super::tri4::Tri4;
 use super::{Primitive, Shape};
 
 /// Collapses `bin` (depth-first binary nodes with absolute second-child offsets, leaves
 /// indexing `prims`) into a wide tree.
-pub fn collapse(bin: &[LinearBvhNode], prims: &[Primitive]) -> Bvh4 {
-    let mut out = Bvh4 { nodes: Vec::with_capacity(bin.len() / 2 + 1), blocks: Vec::with_capacity(prims.len() / 3 + 1), root: (0, 0) };
-    if bin.is_empty() {
-        return out;
-    }
-    out.root = child_ref(bin, 0, prims, &mut out);
-    out
+/// The arrays are then copied to huge pages when `huge` (see `huge_pages`).
+pub fn collapse(bin: &[LinearBvhNode], prims: &[Primitive], huge: bool) -> Bvh4 {
+    let mut out = Wide { nodes: Vec::with_capacity(bin.len() / 2 + 1), blocks: Vec::with_capacity(prims.len() / 3 + 1) };
+    let root = if bin.is_empty() { (0, 0) } else { child_ref(bin, 0, prims, &mut out) };
+    Bvh4 { nodes: PageBuf::new(&out.nodes, huge), blocks: PageBuf::new(&out.blocks, huge), root }
+}
+
+/// The wide tree's arrays while they grow.
+struct Wide {
+    nodes: Vec<Bvh4Node>,
+    blocks: Vec<Tri4>,
 }
 
 /// The `(child, count)` slot for binary node `i`: a new wide node, or a leaf's blocks.
-fn child_ref(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Bvh4) -> (u32, u32) {
+fn child_ref(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Wide) -> (u32, u32) {
     let n = &bin[i];
     if n.n_prims > 0 {
         return leaf_blocks(n.offset as usize, n.n_prims as usize, prims, out);
@@ -32,7 +37,7 @@ fn child_ref(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Bvh
 
 /// Builds the wide node replacing binary interior node `i` and its subtree; returns its
 /// index.
-fn wide_node(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Bvh4) -> u32 {
+fn wide_node(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Wide) -> u32 {
     let mut kids: Vec<usize> = Vec::with_capacity(4);
     kids.extend([i + 1, bin[i].offset as usize]);
     while kids.len() < 4 {
@@ -61,7 +66,7 @@ fn wide_node(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Bvh
 }
 
 /// Packs primitives `first..first + n` into consecutive blocks of four.
-fn leaf_blocks(first: usize, n: usize, prims: &[Primitive], out: &mut Bvh4) -> (u32, u32) {
+fn leaf_blocks(first: usize, n: usize, prims: &[Primitive], out: &mut Wide) -> (u32, u32) {
     let start = out.blocks.len();
     for base in (first..first + n).step_by(4) {
         let mut block = Tri4::new(base as u32);

@@ -14,6 +14,7 @@ pub mod bvh4;
 mod bvh4_build;
 pub mod bvh_binary;
 mod bvh_build;
+pub mod huge_pages;
 pub mod offset;
 pub mod quadrics;
 pub mod shapes;
@@ -23,6 +24,7 @@ pub mod tri4;
 pub mod triangle;
 
 pub use aabb::Aabb;
+pub use bvh::tuning;
 pub use bvh::{Bvh, TraversalStats};
 pub use offset::offset_ray_origin;
 
