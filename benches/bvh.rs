@@ -100,9 +100,11 @@ enum Layout {
     PrefetchPrim,
     /// + nodes, blocks and primitives on 2 MiB pages (= `Bvh::closest_hit` on `Bvh::build`).
     HugePages,
+    /// + `STREAM_WIDTH` rays interleaved per thread (`Bvh::closest_hits` on chunks of 1024).
+    Stream,
 }
 
-const LAYOUTS: [Layout; 5] = [Layout::Binary, Layout::Wide4, Layout::PrefetchChildren, Layout::PrefetchPrim, Layout::HugePages];
+const LAYOUTS: [Layout; 6] = [Layout::Binary, Layout::Wide4, Layout::PrefetchChildren, Layout::PrefetchPrim, Layout::HugePages, Layout::Stream];
 
 impl Layout {
     fn name(self) -> &'static str {
@@ -112,6 +114,7 @@ impl Layout {
             Layout::PrefetchChildren => "+prefetch",
             Layout::PrefetchPrim => "+prim",
             Layout::HugePages => "+hugepages",
+            Layout::Stream => "+stream",
         }
     }
 }
@@ -138,6 +141,11 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                     chunk.iter().filter(|r| bvh.closest_hit_tuned::<{ PREFETCH_CHILDREN | PREFETCH_PRIM }>(r, f32::INFINITY, st_ref).is_some()).count()
                 }
                 Layout::HugePages => chunk.iter().filter(|r| huge.closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
+                Layout::Stream => {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    huge.closest_hits(chunk, f32::INFINITY, st_ref, &mut out);
+                    out.iter().filter(|h| h.is_some()).count()
+                }
             };
             (hits, st)
         })

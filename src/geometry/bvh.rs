@@ -199,34 +199,12 @@ impl Bvh {
     /// Every choice returns the same hit, bit for bit.
     #[doc(hidden)]
     pub fn closest_hit_tuned<const TUNE: u32>(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
-        let r4 = Tri4Ray::new(WatertightRay::new(ray.o, ray.d));
-        let (mut best, mut t_best) = (u32::MAX, t_max);
-        let mut tests = 0u64;
-        const { assert!(TUNE & !tuning::BEST == 0) };
+        let mut c = Closest::new(ray, t_max);
         stats.nodes_visited += self.wide.traverse::<true, TUNE>(ray, t_max, |blocks, t_cur| {
-            tests += self.leaf_hits(blocks, ray, &r4, t_max, *t_cur, |i, t| {
-                // Lanes report t ≤ t_best: a tie goes to the lower index.
-                if t < t_best || (t == t_best && i < best) {
-                    t_best = t;
-                    best = i;
-                    if TUNE & tuning::PREFETCH_PRIM != 0
-                        && let Some(p) = self.prims.get(i as usize)
-                    {
-                        // The winner's `Primitive` is read once, after the traversal: ask
-                        // for it now so the miss overlaps the rest of the traversal.
-                        prefetch_bytes(p, &[0, size_of::<Primitive>() - 1]);
-                    }
-                }
-            });
-            *t_cur = t_best;
+            c.leaf::<TUNE>(self, blocks, ray, t_max, t_cur);
             false
         });
-        stats.prim_tests += tests;
-        if best == u32::MAX {
-            return None;
-        }
-        // Same arithmetic as the hot loop, so the same root is found below next_up(t).
-        shapes::intersect_with(&self.prims[best as usize], best, ray, &r4.wt, t_best.next_up())
+        c.finish(self, ray, stats)
     }
 
     /// Whether anything is hit with `t ∈ (0, t_max)` (occlusion); stops at the first hit.
@@ -264,10 +242,62 @@ impl Bvh {
     }
 }
 
+/// The closest-hit search state of one ray: only `(t, primitive)` of the best hit so far;
+/// the full [`Hit`] is built once, at the end ([`Closest::finish`]).
+#[derive(Clone, Copy)]
+pub(super) struct Closest {
+    r4: Tri4Ray,
+    best: u32,
+    t_best: f32,
+    tests: u64,
+}
+
+impl Closest {
+    #[inline(always)]
+    pub(super) fn new(ray: &Ray, t_max: f32) -> Closest {
+        Closest { r4: Tri4Ray::new(WatertightRay::new(ray.o, ray.d)), best: u32::MAX, t_best: t_max, tests: 0 }
+    }
+
+    /// Tests a leaf's blocks and shrinks `t_cur` to the closest hit so far.
+    #[inline(always)]
+    pub(super) fn leaf<const TUNE: u32>(&mut self, bvh: &Bvh, blocks: &[Tri4], ray: &Ray, t_max: f32, t_cur: &mut f32) {
+        const { assert!(TUNE & !tuning::BEST == 0) };
+        let (best, t_best) = (&mut self.best, &mut self.t_best);
+        self.tests += bvh.leaf_hits(blocks, ray, &self.r4, t_max, *t_cur, |i, t| {
+            // Lanes report t ≤ t_best: a tie goes to the lower index.
+            if t < *t_best || (t == *t_best && i < *best) {
+                *t_best = t;
+                *best = i;
+                if TUNE & tuning::PREFETCH_PRIM != 0
+                    && let Some(p) = bvh.prims.get(i as usize)
+                {
+                    // The winner's `Primitive` is read once, after the traversal: ask for
+                    // it now so the miss overlaps the rest of the traversal.
+                    prefetch_bytes(p, &[0, size_of::<Primitive>() - 1]);
+                }
+            }
+        });
+        *t_cur = self.t_best;
+    }
+
+    /// The full [`Hit`] of the winner, built by the scalar code; adds the primitive tests.
+    #[inline(always)]
+    pub(super) fn finish(self, bvh: &Bvh, ray: &Ray, stats: &mut TraversalStats) -> Option<Hit> {
+        stats.prim_tests += self.tests;
+        let prim = bvh.prims.get(self.best as usize)?;
+        // Same arithmetic as the hot loop, so the same root is found below next_up(t).
+        shapes::intersect_with(prim, self.best, ray, &self.r4.wt, self.t_best.next_up())
+    }
+}
+
 /// Sort by distance, ties by primitive index, so results are deterministic.
 pub fn sort_hits(hits: &mut [Hit]) {
     hits.sort_unstable_by(|a, b| a.t.total_cmp(&b.t).then(a.prim.cmp(&b.prim)));
 }
+
+#[path = "bvh_stream.rs"]
+mod stream;
+pub use stream::STREAM_WIDTH;
 
 #[cfg(test)]
 #[path = "bvh_tests.rs"]

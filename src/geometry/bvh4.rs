@@ -126,96 +126,132 @@ impl Bvh4 {
     /// to stop (any hit). With `ORDERED`, hit children are visited near to far and stacked
     /// subtrees entered beyond `t_cur` are skipped. Returns the number of nodes visited:
     /// wide nodes box-tested, or 1 when the whole tree is one leaf (as the binary tree
-    /// counts its single leaf node).
+    /// counts its single leaf node). `TUNE` holds bits of [`super::bvh::tuning`].
     #[inline(always)]
-    ///
-    /// With [`super::bvh::tuning::PREFETCH_CHILDREN`] in `TUNE`, every child the ray enters is prefetched as soon as the node's box
-    /// test is done — leaf blocks as well as nodes, the child visited next as well as the
-    /// stacked ones — so that the (mostly cache-missing) loads of siblings overlap instead
-    /// of following one another (memory-level parallelism). Without it only stacked
-    /// interior children are prefetched (the layout measured first in docs/bvh.md).
-    pub fn traverse<const ORDERED: bool, const TUNE: u32>(&self, ray: &Ray, mut t_cur: f32, mut leaf: impl FnMut(&[Tri4], &mut f32) -> bool) -> u64 {
-        let prefetch_all = TUNE & super::bvh::tuning::PREFETCH_CHILDREN != 0;
-        if !(t_cur > 0.0) {
-            return 0;
+    pub fn traverse<const ORDERED: bool, const TUNE: u32>(&self, ray: &Ray, t_cur: f32, mut leaf: impl FnMut(&[Tri4], &mut f32) -> bool) -> u64 {
+        let mut w = Walk::idle();
+        if w.start(self, ray, t_cur) {
+            while w.step::<ORDERED, TUNE>(self, &mut leaf) {}
         }
-        let r = BoxRay::new(ray);
-        let mut stack: [MaybeUninit<Entry>; STACK4] = [const { MaybeUninit::uninit() }; STACK4];
-        let mut sp = 0usize;
-        let (mut child, mut count) = self.root;
-        let mut visited = (count != INTERIOR && count > 0) as u64;
-        loop {
-            if count == INTERIOR {
-                let node = &self.nodes[child as usize];
-                visited += 1;
-                let (t0, mut mask) = node.intersect(&r, t_cur);
-                if prefetch_all {
-                    let mut m = mask;
-                    while m != 0 {
-                        let i = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        self.prefetch_child(node.child[i], node.count[i]);
-                    }
+        w.visited
+    }
+}
+
+/// One ray's depth-first traversal of a [`Bvh4`], advanced one node or leaf at a time by
+/// [`Walk::step`]: [`Bvh4::traverse`] runs one walk to the end, the ray streams of
+/// `bvh_stream` interleave several so that one ray's cache misses overlap the others' work.
+pub struct Walk {
+    r: BoxRay,
+    stack: [MaybeUninit<Entry>; STACK4],
+    sp: usize,
+    /// The node or leaf the next step visits.
+    child: u32,
+    count: u32,
+    /// The far end of the ray's range still searched.
+    pub t_cur: f32,
+    /// Nodes visited so far (as [`Bvh4::traverse`] counts them).
+    pub visited: u64,
+}
+
+impl Walk {
+    /// A walk with nothing to do; [`Walk::start`] gives it a ray. The stack is left
+    /// uninitialised (no 2 KB memset per ray).
+    pub fn idle() -> Walk {
+        let r = BoxRay { o: [Vec4::ZERO; 3], inv_d: [Vec4::ZERO; 3], near: [0, 2, 4] };
+        Walk { r, stack: [const { MaybeUninit::uninit() }; STACK4], sp: 0, child: 0, count: 0, t_cur: 0.0, visited: 0 }
+    }
+
+    /// Restarts the walk at the root for `ray` within `[0, t_cur]`; false when there is
+    /// nothing to search (`t_cur ≤ 0` or NaN).
+    #[inline(always)]
+    pub fn start(&mut self, tree: &Bvh4, ray: &Ray, t_cur: f32) -> bool {
+        self.visited = 0;
+        self.sp = 0;
+        if !(t_cur > 0.0) {
+            return false;
+        }
+        self.r = BoxRay::new(ray);
+        self.t_cur = t_cur;
+        (self.child, self.count) = tree.root;
+        self.visited = (self.count != INTERIOR && self.count > 0) as u64;
+        true
+    }
+
+    /// Visits the current node (box test, children stacked) or leaf (`leaf` as in
+    /// [`Bvh4::traverse`]) and moves to the next one; false when the walk is over.
+    #[inline(always)]
+    pub fn step<const ORDERED: bool, const TUNE: u32>(&mut self, tree: &Bvh4, leaf: &mut impl FnMut(&[Tri4], &mut f32) -> bool) -> bool {
+        // With PREFETCH_CHILDREN, every child the ray enters is prefetched as soon as the
+        // node's box test is done — leaf blocks as well as nodes, the child visited next as
+        // well as the stacked ones — so the (mostly cache-missing) loads of siblings overlap
+        // (memory-level parallelism). Without it only stacked interior children are
+        // prefetched (the layout measured first in docs/bvh.md).
+        let prefetch_all = TUNE & super::bvh::tuning::PREFETCH_CHILDREN != 0;
+        if self.count == INTERIOR {
+            let node = &tree.nodes[self.child as usize];
+            self.visited += 1;
+            let (t0, mut mask) = node.intersect(&self.r, self.t_cur);
+            if prefetch_all {
+                let mut m = mask;
+                while m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    tree.prefetch_child(node.child[i], node.count[i]);
                 }
-                if mask != 0 {
+            }
+            if mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if mask == 0 {
+                    (self.child, self.count) = (node.child[i], node.count[i]);
+                    return true;
+                }
+                // Two to four children hit: visit the nearest next, stack the others far
+                // to near (insertion sort of at most four entries).
+                let mut hits = [Entry { child: node.child[i], count: node.count[i], t: t0[i] }; 4];
+                let mut n = 1;
+                while mask != 0 {
                     let i = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
-                    if mask == 0 {
-                        (child, count) = (node.child[i], node.count[i]);
-                        continue;
-                    }
-                    // Two to four children hit: visit the nearest now, stack the others
-                    // far to near (insertion sort of at most four entries).
-                    let mut hits = [Entry { child: node.child[i], count: node.count[i], t: t0[i] }; 4];
-                    let mut n = 1;
-                    while mask != 0 {
-                        let i = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let e = Entry { child: node.child[i], count: node.count[i], t: t0[i] };
-                        let mut k = n;
-                        if ORDERED {
-                            while k > 0 && hits[k - 1].t < e.t {
-                                hits[k] = hits[k - 1];
-                                k -= 1;
-                            }
+                    let e = Entry { child: node.child[i], count: node.count[i], t: t0[i] };
+                    let mut k = n;
+                    if ORDERED {
+                        while k > 0 && hits[k - 1].t < e.t {
+                            hits[k] = hits[k - 1];
+                            k -= 1;
                         }
-                        hits[k] = e;
-                        n += 1;
                     }
-                    // `hits` is sorted far to near: stack all but the last, visit the last.
-                    for e in &hits[..n - 1] {
-                        if !prefetch_all && e.count == INTERIOR {
-                            prefetch(&self.nodes[e.child as usize]);
-                        }
-                        stack[sp].write(*e);
-                        sp += 1;
+                    hits[k] = e;
+                    n += 1;
+                }
+                // `hits` is sorted far to near: stack all but the last, visit the last.
+                for e in &hits[..n - 1] {
+                    if !prefetch_all && e.count == INTERIOR {
+                        prefetch(&tree.nodes[e.child as usize]);
                     }
-                    (child, count) = (hits[n - 1].child, hits[n - 1].count);
-                    continue;
+                    self.stack[self.sp].write(*e);
+                    self.sp += 1;
                 }
-            } else {
-                let first = child as usize;
-                if leaf(&self.blocks[first..first + count as usize], &mut t_cur) {
-                    break;
-                }
+                (self.child, self.count) = (hits[n - 1].child, hits[n - 1].count);
+                return true;
             }
-            // Pop the next subtree the ray can still reach.
-            let mut next = None;
-            while sp > 0 {
-                sp -= 1;
-                // SAFETY: entries below `sp` were all written by the pushes above.
-                let e = unsafe { stack[sp].assume_init() };
-                if !ORDERED || e.t <= t_cur {
-                    next = Some(e);
-                    break;
-                }
-            }
-            match next {
-                Some(e) => (child, count) = (e.child, e.count),
-                None => break,
+        } else {
+            let first = self.child as usize;
+            if leaf(&tree.blocks[first..first + self.count as usize], &mut self.t_cur) {
+                return false;
             }
         }
-        visited
+        // Pop the next subtree the ray can still reach.
+        while self.sp > 0 {
+            self.sp -= 1;
+            // SAFETY: entries below `sp` were all written by the pushes above.
+            let e = unsafe { self.stack[self.sp].assume_init() };
+            if !ORDERED || e.t <= self.t_cur {
+                (self.child, self.count) = (e.child, e.count);
+                return true;
+            }
+        }
+        false
     }
 }
 

@@ -372,3 +372,30 @@ fn ties_go_to_the_lowest_primitive_like_brute_force() {
     }
     assert!(ties > 100, "too few ties to test anything: {ties}");
 }
+
+/// The interleaved ray stream returns exactly the hits (and counters) of one `closest_hit`
+/// per ray, and brute force's, on random scenes of every shape kind, for batches shorter
+/// and longer than the stream width, with limits that end some rays before they start.
+#[test]
+fn stream_matches_single_rays_and_brute_force() {
+    let mut rng = Rng(0x57e4);
+    let mut out = Vec::new();
+    let mut hits = 0;
+    for (scene, &n) in [0usize, 1, 40, 2500].iter().enumerate() {
+        let bvh = Bvh::build(random_scene(&mut rng, n));
+        for (j, batch) in [0usize, 1, 3, STREAM_WIDTH, 1000, 1001].into_iter().enumerate() {
+            let rays: Vec<Ray> = (0..batch).map(|_| Ray::new(rng.cube() * 12.0, rng.unit())).collect();
+            let t_max = [f32::INFINITY, 6.0, 0.0, -1.0, f32::INFINITY, 6.0][j];
+            let (mut st1, mut st2) = (TraversalStats::default(), TraversalStats::default());
+            let single: Vec<Option<Hit>> = rays.iter().map(|r| bvh.closest_hit(r, t_max, &mut st1)).collect();
+            bvh.closest_hits(&rays, t_max, &mut st2, &mut out);
+            assert_eq!(out, single, "scene {scene} batch {batch}");
+            assert_eq!((st1.nodes_visited, st1.prim_tests), (st2.nodes_visited, st2.prim_tests), "scene {scene} batch {batch}");
+            for (r, h) in rays.iter().zip(&out) {
+                assert_eq!(*h, brute_closest(bvh.prims(), r, t_max));
+                hits += h.is_some() as usize;
+            }
+        }
+    }
+    assert!(hits > 100, "hits {hits}");
+}
