@@ -1,12 +1,14 @@
 //! BVH closest-hit throughput on a ~100k-triangle torus: coherent pinhole-camera rays and
-//! incoherent random rays, on 1 thread and on all threads, for the 4-wide BVH the queries
-//! use and the binary traversal it replaced ([`Bvh::binary_reference`]), side by side.
+//! incoherent random rays, on 1 thread and on all threads: the binary traversal
+//! ([`Bvh::binary_reference`]), then the 4-wide BVH with each refinement of docs/bvh.md
+//! added in turn, ending with `Bvh::closest_hit` and the ray stream `Bvh::closest_hits`.
 //!
-//! `cargo bench --bench bvh` (~1 min). First prints a table: for each case the two layouts
-//! are run in alternation, `ROUNDS` times each, and the medians of rays/s (wall) and of rays
-//! per CPU-second (process CPU time: the per-core figure on a shared machine) are printed
-//! with their ratio. Then criterion measures the same cases (`-- wide` or `-- binary`
-//! filters them).
+//! `cargo bench --bench bvh` (~2 min). First prints a table: for each case the layouts are
+//! run in alternation, `ROUNDS` times each, and the medians of rays/s (wall) and of rays per
+//! CPU-second (process CPU time: the per-core figure on a shared machine) are printed, with
+//! each row's gain over the row before (median of per-round ratios). `BVH_CASES` and
+//! `BVH_LAYOUTS` restrict the table (see `bench`). Then criterion measures binary, `wide`
+//! (`closest_hit`) and `stream` (`closest_hits`); `-- nomatch` skips it.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
 use photonlab::geometry::bvh_binary::BinaryBvh;
@@ -102,9 +104,16 @@ enum Layout {
     HugePages,
     /// + `STREAM_WIDTH` rays interleaved per thread (`Bvh::closest_hits` on chunks of 1024).
     Stream,
+    /// `+stream` with 4 and 16 rays in flight instead of `STREAM_WIDTH` (not steps: only
+    /// `BVH_LAYOUTS=+stream,stream4,stream16` shows them).
+    Stream4,
+    Stream16,
 }
 
-const LAYOUTS: [Layout; 6] = [Layout::Binary, Layout::Wide4, Layout::PrefetchChildren, Layout::PrefetchPrim, Layout::HugePages, Layout::Stream];
+const LAYOUTS: [Layout; 8] =
+    [Layout::Binary, Layout::Wide4, Layout::PrefetchChildren, Layout::PrefetchPrim, Layout::HugePages, Layout::Stream, Layout::Stream4, Layout::Stream16];
+/// The table's default rows.
+const STEPS: usize = 6;
 
 impl Layout {
     fn name(self) -> &'static str {
@@ -115,6 +124,8 @@ impl Layout {
             Layout::PrefetchPrim => "+prim",
             Layout::HugePages => "+hugepages",
             Layout::Stream => "+stream",
+            Layout::Stream4 => "stream4",
+            Layout::Stream16 => "stream16",
         }
     }
 }
@@ -141,9 +152,13 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                     chunk.iter().filter(|r| bvh.closest_hit_tuned::<{ PREFETCH_CHILDREN | PREFETCH_PRIM }>(r, f32::INFINITY, st_ref).is_some()).count()
                 }
                 Layout::HugePages => chunk.iter().filter(|r| huge.closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
-                Layout::Stream => {
+                Layout::Stream | Layout::Stream4 | Layout::Stream16 => {
                     let mut out = Vec::with_capacity(chunk.len());
-                    huge.closest_hits(chunk, f32::INFINITY, st_ref, &mut out);
+                    match layout {
+                        Layout::Stream4 => huge.closest_hits_width::<4>(chunk, f32::INFINITY, st_ref, &mut out),
+                        Layout::Stream16 => huge.closest_hits_width::<16>(chunk, f32::INFINITY, st_ref, &mut out),
+                        _ => huge.closest_hits(chunk, f32::INFINITY, st_ref, &mut out),
+                    }
                     out.iter().filter(|h| h.is_some()).count()
                 }
             };
@@ -213,7 +228,7 @@ fn bench(c: &mut Criterion) {
     // `BVH_LAYOUTS=wide4,+prim` restricts (and orders) the layouts compared.
     let pick = std::env::var("BVH_LAYOUTS").unwrap_or_default();
     let layouts: Vec<Layout> =
-        if pick.is_empty() { LAYOUTS.to_vec() } else { pick.split(',').filter_map(|n| LAYOUTS.into_iter().find(|l| l.name() == n)).collect() };
+        if pick.is_empty() { LAYOUTS[..STEPS].to_vec() } else { pick.split(',').filter_map(|n| LAYOUTS.into_iter().find(|l| l.name() == n)).collect() };
     assert!(!layouts.is_empty(), "BVH_LAYOUTS={pick}: none of {:?}", LAYOUTS.map(Layout::name));
     for (name, rays) in &cases {
         for (threads, pool) in &pools {
@@ -264,8 +279,8 @@ fn bench(c: &mut Criterion) {
     for (name, rays) in &cases {
         group.throughput(Throughput::Elements(rays.len() as u64));
         for (threads, pool) in &pools {
-            for &layout in &[Layout::Binary, *LAYOUTS.last().unwrap_or(&Layout::Binary)] {
-                let id = format!("{}/{name}/{threads}t", if layout == Layout::Binary { "binary" } else { "wide" });
+            for (id, layout) in [("binary", Layout::Binary), ("wide", Layout::HugePages), ("stream", Layout::Stream)] {
+                let id = format!("{id}/{name}/{threads}t");
                 group.bench_function(id, |bch| bch.iter(|| pool.install(|| trace_all(&trees, layout, rays)).0));
             }
         }

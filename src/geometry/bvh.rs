@@ -4,7 +4,10 @@
 //! [`LinearBvhNode`]s as in pbrt-v4 (§7.3) and kept for inspection ([`Bvh::nodes`]); the
 //! queries run on the same tree collapsed to 4-wide nodes with SIMD box tests and leaves of
 //! [`Tri4`](super::tri4::Tri4) blocks ([`super::bvh4`]): 4x fewer node visits per ray and
-//! 1.1–1.3x the binary traversal's throughput as measured in docs/bvh.md. Primitives are
+//! 1.1–1.3x the binary traversal's throughput as measured in docs/bvh.md. Its nodes, leaf
+//! blocks and primitives live on 2 MiB pages (`huge_pages`), and
+//! [`Bvh::closest_hits`] traces a batch with several rays' traversals interleaved, which
+//! hides most cache misses of incoherent rays (`bvh_stream.rs`). Primitives are
 //! reordered into leaf order and owned by the BVH. The binary traversal stays available
 //! as [`Bvh::binary_reference`] for comparison.
 //!

@@ -32,11 +32,18 @@ impl Bvh {
     /// rays. `out` is cleared first; reuse it across calls to avoid allocation. Sequential:
     /// callers split large batches over the rayon pool themselves (e.g. `par_chunks`).
     pub fn closest_hits(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>) {
+        self.closest_hits_width::<STREAM_WIDTH>(rays, t_max, stats, out);
+    }
+
+    /// [`Bvh::closest_hits`] with `W` rays in flight, to measure the choice of
+    /// [`STREAM_WIDTH`]; the same results for every `W ≥ 1`.
+    #[doc(hidden)]
+    pub fn closest_hits_width<const W: usize>(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>) {
         const TUNE: u32 = tuning::BEST;
         out.clear();
         out.resize(rays.len(), None);
         let idle = Closest::new(&Ray::new(glam::Vec3::ZERO, glam::Vec3::X), 0.0);
-        let mut slots: [Slot; STREAM_WIDTH] = std::array::from_fn(|_| Slot { walk: Walk::idle(), closest: idle, ray: usize::MAX });
+        let mut slots: [Slot; W] = std::array::from_fn(|_| Slot { walk: Walk::idle(), closest: idle, ray: usize::MAX });
         let mut next = 0usize;
         // Give a slot the next ray that has something to search; rays that have not
         // (t_max ≤ 0) are finished on the spot, as `closest_hit` finishes them. False when
@@ -55,7 +62,7 @@ impl Bvh {
             }
             false
         };
-        let mut live = [false; STREAM_WIDTH];
+        let mut live = [false; W];
         for (l, s) in live.iter_mut().zip(slots.iter_mut()) {
             *l = refill(s, &mut next, stats, out);
         }
