@@ -7,6 +7,7 @@ pub mod photon_maps;
 pub mod photon_store;
 pub mod photon_trace;
 pub mod pixel_loop;
+pub mod projection_map;
 pub mod radiance_cache;
 pub mod shadow_classify;
 pub mod shadow_rays_image;

@@ -17,6 +17,10 @@ pub enum PassKind {
     Global { store_direct: bool },
     /// The caustic map: L S+ D paths only, ending at their first diffuse surface.
     Caustic,
+    /// [`PassKind::Caustic`] with photons emitted toward the specular objects only
+    /// ([`ProjectionMap`](crate::render::projection_map::ProjectionMap)): same expected
+    /// map, far fewer photons wasted on diffuse first hits.
+    CausticProjected,
 }
 
 /// A photon landing on a diffuse surface.
@@ -116,7 +120,7 @@ pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounc
         if bsdf.has_diffuse() {
             let landing = Landing { position: h.p, direction: ray.d, power, normal: h.ng, bounce: bounce.min(255) as u8, light, specular_path };
             match kind {
-                PassKind::Caustic => {
+                PassKind::Caustic | PassKind::CausticProjected => {
                     // The diffuse part of the surface receives the caustic; a specular
                     // part may still carry the photon on (chosen by roulette below).
                     if bounce > 0 && specular_path {
@@ -135,7 +139,7 @@ pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounc
         }
         let Some((wi, scale, diffuse)) = roulette_scatter(bsdf, h.ng, -ray.d, power, rng) else { return };
         if diffuse {
-            if matches!(kind, PassKind::Caustic) {
+            if matches!(kind, PassKind::Caustic | PassKind::CausticProjected) {
                 return; // caustic paths end at their first diffuse bounce
             }
             specular_path = false;
@@ -175,6 +179,7 @@ const CHUNKS_PER_BATCH: u64 = 16;
 pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32, mut sink: impl FnMut(&[Landing]) + Send) -> RayCounters {
     use rayon::prelude::*;
     let chunks = n.div_ceil(CHUNK);
+    let projection = (kind == PassKind::CausticProjected).then(|| crate::render::projection_map::ProjectionMap::new(scene));
     let trace_batch = |first: u64| -> (Vec<Landing>, RayCounters) {
         let parts: Vec<(Vec<Landing>, RayCounters)> = (first..(first + CHUNKS_PER_BATCH).min(chunks))
             .into_par_iter()
@@ -184,7 +189,11 @@ pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassK
                 let mut c = RayCounters::default();
                 for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
                     let mut rng = Rng::new(seed, crate::sampling::StreamKey::Photon { map, pass: 0, index: i });
-                    if let Some(e) = emit(scene, n, &mut rng) {
+                    let e = match &projection {
+                        Some(targets) => targets.emit(scene, n, &mut rng),
+                        None => emit(scene, n, &mut rng),
+                    };
+                    if let Some(e) = e {
                         trace_photon(scene, e, kind, max_bounces, &mut rng, &mut c, &mut |l| out.push(l));
                     }
                 }

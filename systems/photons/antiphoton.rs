@@ -14,7 +14,7 @@ use crate::ecs::{
     Caustic, CausticPath, Counters, Direct, Global, LightId, Photon, PlanContext, RunSettings, SceneRes, ShadowPhoton, Stage, StageErrors, StageSystem,
 };
 use crate::render::antiphoton_trace::{Deposit, cast_antiphoton_pass};
-use crate::render::photon_trace::{PassKind, cast_pass};
+use crate::render::photon_trace::cast_pass;
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
@@ -25,19 +25,39 @@ pub struct Params {
     pub caustic_count: u64,
     pub max_bounces: u32,
     pub store_direct: bool,
+    /// Caustic photons toward the specular objects only (see `standard`).
+    pub caustic_projection: bool,
 }
 
 impl Default for Params {
     fn default() -> Self {
         let s = standard::Params::default();
-        Params { count: s.count, caustic_count: s.caustic_count, max_bounces: s.max_bounces, store_direct: s.store_direct }
+        Params {
+            count: s.count,
+            caustic_count: s.caustic_count,
+            max_bounces: s.max_bounces,
+            store_direct: s.store_direct,
+            caustic_projection: s.caustic_projection,
+        }
+    }
+}
+
+impl Params {
+    /// The same light paths as standard casting with these parameters.
+    fn standard(&self) -> standard::Params {
+        standard::Params {
+            count: self.count,
+            caustic_count: self.caustic_count,
+            max_bounces: self.max_bounces,
+            store_direct: self.store_direct,
+            caustic_projection: self.caustic_projection,
+        }
     }
 }
 
 impl StageSystem for Params {
     fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
-        standard::Params { count: self.count, caustic_count: self.caustic_count, max_bounces: self.max_bounces, store_direct: self.store_direct }
-            .skip_reason(ctx)
+        self.standard().skip_reason(ctx)
     }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         let mut p = self.clone();
@@ -66,7 +86,7 @@ pub fn cast_antiphotons(world: &mut World) {
     }
     let (deposits, cg) = cast_antiphoton_pass(&scene, settings.seed, p.count, p.store_direct, p.max_bounces);
     let (caustic, cc) = if p.caustic_count > 0 {
-        cast_pass(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces)
+        cast_pass(&scene, settings.seed, 1, p.caustic_count, p.standard().caustic_pass(), p.max_bounces)
     } else {
         (Vec::new(), Default::default())
     };

@@ -24,11 +24,22 @@ pub struct Params {
     /// them (gather rays read the full radiance there); shadow-ray direct lighting at the
     /// first hit does not.
     pub store_direct: bool,
+    /// Emit caustic photons toward the specular objects only (projection maps, Jensen
+    /// 1996; `render::projection_map`): the same expected caustic map from far fewer
+    /// wasted photons. `false`: cosine emission over the whole hemisphere, as the seed did.
+    pub caustic_projection: bool,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { count: 200_000, caustic_count: 100_000, max_bounces: 16, store_direct: true }
+        Params { count: 200_000, caustic_count: 100_000, max_bounces: 16, store_direct: true, caustic_projection: true }
+    }
+}
+
+impl Params {
+    /// The caustic pass these parameters ask for.
+    pub fn caustic_pass(&self) -> PassKind {
+        if self.caustic_projection { PassKind::CausticProjected } else { PassKind::Caustic }
     }
 }
 
@@ -36,9 +47,10 @@ impl Default for Params {
 pub const CAUSTIC_UNREACHABLE: &str =
     "no specular surface can be lit straight from a light (every mirror/glossy primitive lies behind all one-sided lights): no caustic paths";
 
-/// Bytes a stored photon costs while it is both an ECS entity and in a tree (measured:
-/// bevy entities ~105–120 B for a 48-byte component, plus the compact map photon).
-pub const BYTES_PER_STORED_PHOTON: u64 = 160;
+/// Peak bytes per stored photon, for the memory budget: the 36-B store photon, the
+/// trees' nodes, and (amortised) one batch of photon entities and two of landings
+/// (measured 58–90 B per stored photon at 4–8 M photons, `peak_bytes_per_photon`).
+pub const BYTES_PER_STORED_PHOTON: u64 = 96;
 
 impl Params {
     /// `caustic_reachable`: some specular surface can be lit straight from a light
@@ -165,7 +177,7 @@ pub fn cast_photons(world: &mut World) {
         spawn(world, b, false)
     });
     let cc = if p.caustic_count > 0 {
-        cast_pass_batched(&scene, settings.seed, 1, p.caustic_count, PassKind::Caustic, p.max_bounces, |b| {
+        cast_pass_batched(&scene, settings.seed, 1, p.caustic_count, p.caustic_pass(), p.max_bounces, |b| {
             n_caustic += b.len();
             spawn(world, b, true)
         })
