@@ -16,7 +16,7 @@
 
 use glam::Vec3;
 
-use super::tree::{MAX_DEPTH, StackEntry, box_dist2, dist2};
+use super::tree::{MAX_DEPTH, SCAN_BATCH, StackEntry, batch_dist2, box_dist2};
 use super::{Bounds, KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
 
 /// One node, 8 bytes. Interior: `a` = split plane (f32 bits), `b` = right child << 2 |
@@ -40,6 +40,12 @@ impl KdNode {
     pub fn leaf(first: usize, count: usize) -> KdNode {
         debug_assert!(first <= u32::MAX as usize && count <= Self::MAX_INDEX);
         KdNode { a: first as u32, b: ((count as u32) << 2) | 3 }
+    }
+
+    /// The node moved into a node array `by` slots further on (a subtree built on its
+    /// own and appended): an interior node's right child moves with it.
+    pub fn offset(self, by: usize) -> KdNode {
+        if self.is_leaf() { self } else { KdNode::interior(self.axis(), self.split(), self.right() as usize + by) }
     }
 
     #[inline(always)]
@@ -147,10 +153,14 @@ impl BucketKdTree {
                 if n.is_leaf() {
                     let (first, count) = n.leaf_range();
                     tested += count as u64;
-                    for (j, p) in photons[first..first + count].iter().enumerate() {
-                        let d2 = dist2(&p.pos, &q);
-                        if d2 <= heap.bound() && (!FILTERED || filter.accepts(p)) {
-                            heap.push(d2, (first + j) as u32);
+                    let mut d = [0.0f32; SCAN_BATCH];
+                    for (b, chunk) in photons[first..first + count].chunks(SCAN_BATCH).enumerate() {
+                        batch_dist2(chunk, &q, &mut d);
+                        let base = first + b * SCAN_BATCH;
+                        for (j, (&d2, p)) in d.iter().zip(chunk).enumerate() {
+                            if d2 <= heap.bound() && (!FILTERED || filter.accepts(p)) {
+                                heap.push(d2, (base + j) as u32);
+                            }
                         }
                     }
                     break;
@@ -219,10 +229,14 @@ impl PhotonTree for BucketKdTree {
                 if n.is_leaf() {
                     let (first, count) = n.leaf_range();
                     stats.photons_tested += count as u64;
-                    for (j, p) in photons[first..first + count].iter().enumerate() {
-                        let d2 = dist2(&p.pos, &q);
-                        if d2 <= r2 {
-                            f((first + j) as u32, d2);
+                    let mut d = [0.0f32; SCAN_BATCH];
+                    for (b, chunk) in photons[first..first + count].chunks(SCAN_BATCH).enumerate() {
+                        batch_dist2(chunk, &q, &mut d);
+                        let base = first + b * SCAN_BATCH;
+                        for (j, &d2) in d[..chunk.len()].iter().enumerate() {
+                            if d2 <= r2 {
+                                f((base + j) as u32, d2);
+                            }
                         }
                     }
                     break;

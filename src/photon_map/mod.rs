@@ -5,6 +5,7 @@
 pub mod bounds;
 pub mod brute;
 pub mod bucket_tree;
+pub mod build_point;
 pub mod filter;
 pub mod gather;
 pub mod knn_heap;
@@ -19,6 +20,7 @@ pub(crate) mod conformance;
 
 pub use bounds::Bounds;
 pub use bucket_tree::{BucketKdTree, KdNode};
+pub use build_point::BuildPoint;
 pub use filter::PhotonFilter;
 pub use gather::{GatherScratch, Gathered};
 pub use knn_heap::{KnnHeap, Neighbor};

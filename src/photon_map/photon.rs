@@ -102,6 +102,12 @@ impl MapPhoton {
 /// no query can find them, and a NaN split plane would hide the valid photons beside
 /// it. Returns how many were dropped, for the run report.
 pub fn drop_non_finite(photons: &mut Vec<MapPhoton>) -> usize {
+    use rayon::prelude::*;
+    // The common case has none: a parallel read-only check spares the sequential
+    // `retain` pass over every photon.
+    if photons.par_iter().with_min_len(4096).all(|p| p.position().is_finite()) {
+        return 0;
+    }
     let before = photons.len();
     photons.retain(|p| p.position().is_finite());
     before - photons.len()

@@ -75,6 +75,22 @@ pub(crate) fn box_dist2(off: &[f32; 3]) -> f32 {
     off[0] * off[0] + off[1] * off[1] + off[2] * off[2]
 }
 
+/// Photons whose distances a leaf scan computes in one batch before offering any to the
+/// heap. The distance loop has no data-dependent branch, so the out-of-order core issues
+/// the loads of all the batch's photons at once instead of stalling on one cache miss
+/// after each mispredicted heap branch: `perf record -e cpu-clock` on benches/kdtree.rs
+/// put ~50 % of the kNN time on the first use of a photon's position in the old
+/// one-photon-at-a-time loop (docs/kdtree.md).
+pub(crate) const SCAN_BATCH: usize = 32;
+
+/// Squared distances from `q` to each of `photons` (at most [`SCAN_BATCH`]) into `out`.
+#[inline(always)]
+pub(crate) fn batch_dist2(photons: &[MapPhoton], q: &[f32; 3], out: &mut [f32; SCAN_BATCH]) {
+    for (d, p) in out.iter_mut().zip(photons) {
+        *d = dist2(&p.pos, q);
+    }
+}
+
 /// A pending subtree of an iterative traversal.
 #[derive(Clone, Copy)]
 pub(crate) struct StackEntry {

@@ -123,13 +123,15 @@ fn auto_cell_size(n: usize, e: Vec3) -> f32 {
     s as f32
 }
 
-/// `(cell key, photon index)` sorted by key (a stable sort: the order does not depend
-/// on the thread count).
+/// `(cell key, photon index)` sorted by key, ties by index: the stable order, so it does
+/// not depend on the thread count, but from rayon's unstable (pattern-defeating
+/// quicksort) parallel sort of the unique pairs, which needs no merge buffer and measured
+/// faster than the stable merge sort (docs/kdtree.md).
 fn keys(photons: &[MapPhoton], origin: Vec3, cell_size: f32, extent: Vec3) -> Vec<(u64, u32)> {
     let inv = 1.0 / cell_size;
     let dims = extent.to_array().map(|e| (((e * inv).floor() as i64) + 1).clamp(1, MAX_CELLS_PER_AXIS));
     let mut k: Vec<(u64, u32)> = photons.par_iter().enumerate().map(|(i, p)| (pack(cell_of(p.position(), origin, inv, dims)), i as u32)).collect();
-    k.par_sort_by_key(|&(key, _)| key);
+    k.par_sort_unstable();
     k
 }
 

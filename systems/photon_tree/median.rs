@@ -16,7 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::photon_map::photon::drop_non_finite;
-use crate::photon_map::{Bounds, BucketKdTree, KdNode, MapPhoton};
+use crate::photon_map::{Bounds, BucketKdTree, BuildPoint, KdNode, MapPhoton, build_point};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -36,7 +36,8 @@ impl Default for Params {
 const PARALLEL_MIN: usize = 32 * 1024;
 
 /// Builds the tree; photons with non-finite positions are dropped (see
-/// [`drop_non_finite`]).
+/// [`drop_non_finite`]). The selections run on 16-byte [`BuildPoint`]s and the photons
+/// are permuted into tree order once at the end.
 pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     drop_non_finite(&mut photons);
     assert!(photons.len() <= u32::MAX as usize, "more than 2^32 photons");
@@ -45,9 +46,11 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     if n == 0 {
         return BucketKdTree::from_parts("median", photons, Vec::new(), Bounds::EMPTY, 0);
     }
-    let bounds = Bounds::of_points(photons.iter().map(MapPhoton::position));
+    let mut points = build_point::points_of(&photons);
+    let bounds = build_point::bounds(&points);
     let mut nodes = vec![KdNode::default(); node_count(n, leaf)];
-    build_cell(&mut photons, 0, &mut nodes, 0, leaf);
+    build_cell(&mut points, 0, &mut nodes, 0, leaf);
+    let photons = build_point::permute(&photons, &points);
     BucketKdTree::from_parts("median", photons, nodes, bounds, depth(n, leaf))
 }
 
@@ -81,17 +84,17 @@ pub fn depth(n: usize, leaf: usize) -> usize {
     d
 }
 
-/// Builds the cell over `photons` (tree positions `first..`) into `nodes`, whose first
+/// Builds the cell over `points` (tree positions `first..`) into `nodes`, whose first
 /// element has global index `base`.
-fn build_cell(photons: &mut [MapPhoton], first: usize, nodes: &mut [KdNode], base: usize, leaf: usize) {
-    let n = photons.len();
+fn build_cell(points: &mut [BuildPoint], first: usize, nodes: &mut [KdNode], base: usize, leaf: usize) {
+    let n = points.len();
     if n <= leaf {
         nodes[0] = KdNode::leaf(first, n);
         return;
     }
-    let axis = Bounds::of_points(photons.iter().map(MapPhoton::position)).longest_axis();
+    let axis = build_point::bounds(points).longest_axis();
     let mid = n / 2;
-    let (lo, median, _) = photons.select_nth_unstable_by(mid, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
+    let (lo, median, _) = points.select_nth_unstable_by(mid, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
     // Between the two medians: the largest coordinate left and the smallest right.
     let hi_min = median.pos[axis];
     let lo_max = lo.iter().fold(f32::NEG_INFINITY, |m, p| m.max(p.pos[axis]));
@@ -101,7 +104,7 @@ fn build_cell(photons: &mut [MapPhoton], first: usize, nodes: &mut [KdNode], bas
     }
     let left_nodes = node_count(mid, leaf);
     nodes[0] = KdNode::interior(axis, split, base + 1 + left_nodes);
-    let (lp, rp) = photons.split_at_mut(mid);
+    let (lp, rp) = points.split_at_mut(mid);
     let (ln, rn) = nodes[1..].split_at_mut(left_nodes);
     if n >= PARALLEL_MIN {
         rayon::join(|| build_cell(lp, first, ln, base + 1, leaf), || build_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf));
@@ -161,6 +164,47 @@ mod tests {
         let b = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| build(photons, &Params::default()));
         assert_eq!(a.nodes(), b.nodes());
         assert_eq!(a.photons(), b.photons());
+    }
+
+    /// The pre-[`BuildPoint`] build, moving the photons themselves: the point build
+    /// must give exactly this tree.
+    fn reference_cell(photons: &mut [MapPhoton], first: usize, nodes: &mut [KdNode], base: usize, leaf: usize) {
+        let n = photons.len();
+        if n <= leaf {
+            nodes[0] = KdNode::leaf(first, n);
+            return;
+        }
+        let axis = Bounds::of_points(photons.iter().map(MapPhoton::position)).longest_axis();
+        let mid = n / 2;
+        let (lo, median, _) = photons.select_nth_unstable_by(mid, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
+        let hi_min = median.pos[axis];
+        let lo_max = lo.iter().fold(f32::NEG_INFINITY, |m, p| m.max(p.pos[axis]));
+        let mut split = lo_max + (hi_min - lo_max) * 0.5;
+        if !(split >= lo_max && split <= hi_min) {
+            split = hi_min;
+        }
+        let left_nodes = node_count(mid, leaf);
+        nodes[0] = KdNode::interior(axis, split, base + 1 + left_nodes);
+        let (lp, rp) = photons.split_at_mut(mid);
+        let (ln, rn) = nodes[1..].split_at_mut(left_nodes);
+        reference_cell(lp, first, ln, base + 1, leaf);
+        reference_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf);
+    }
+
+    #[test]
+    fn point_build_gives_the_photon_moving_tree() {
+        for (what, photons) in conformance::distributions().into_iter().chain([("surfaces 100k", synthetic::on_surfaces(100_000, 8))]) {
+            if photons.is_empty() {
+                continue;
+            }
+            let leaf = Params::default().leaf_size;
+            let tree = build(photons.clone(), &Params::default());
+            let mut want = photons;
+            let mut nodes = vec![KdNode::default(); node_count(want.len(), leaf)];
+            reference_cell(&mut want, 0, &mut nodes, 0, leaf);
+            assert_eq!(tree.nodes(), &nodes[..], "{what}");
+            assert_eq!(tree.photons(), &want[..], "{what}");
+        }
     }
 
     #[test]

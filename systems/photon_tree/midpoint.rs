@@ -11,14 +11,16 @@
 //! - a split would leave every photon on one side and the photons all coincide, or
 //! - the depth reaches [`MAX_DEPTH`](crate::photon_map::tree::MAX_DEPTH).
 //!
-//! Built sequentially: its node count is data-dependent, and as the baseline it should
-//! stay the simple algorithm.
+//! Built on 16-byte [`BuildPoint`]s, the photons permuted into tree order once at the
+//! end. Cells of at least [`PARALLEL_MIN`] points build their halves in parallel, each
+//! into its own node array appended afterwards, so the node order (depth first) and
+//! the tree are the same as a sequential build's.
 
 use serde::{Deserialize, Serialize};
 
 use crate::photon_map::photon::drop_non_finite;
 use crate::photon_map::tree::MAX_DEPTH;
-use crate::photon_map::{Bounds, BucketKdTree, KdNode, MapPhoton};
+use crate::photon_map::{Bounds, BucketKdTree, BuildPoint, KdNode, MapPhoton, build_point};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -34,6 +36,9 @@ impl Default for Params {
     }
 }
 
+/// Cells at least this big build their halves in parallel.
+pub const PARALLEL_MIN: usize = 32 * 1024;
+
 /// Builds the tree; photons with non-finite positions are dropped (see
 /// [`drop_non_finite`]).
 pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
@@ -43,9 +48,11 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     if photons.is_empty() {
         return BucketKdTree::from_parts("midpoint", photons, Vec::new(), Bounds::EMPTY, 0);
     }
-    let bounds = Bounds::of_points(photons.iter().map(MapPhoton::position));
-    let mut b = Builder { leaf, nodes: Vec::with_capacity(2 * photons.len() / leaf + 1), depth: 0 };
-    b.cell(&mut photons, 0, bounds, 1);
+    let mut points = build_point::points_of(&photons);
+    let bounds = build_point::bounds(&points);
+    let mut b = Builder::new(leaf, points.len());
+    b.cell(&mut points, 0, bounds, 1);
+    let photons = build_point::permute(&photons, &points);
     let Builder { nodes, depth, .. } = b;
     BucketKdTree::from_parts("midpoint", photons, nodes, bounds, depth)
 }
@@ -57,8 +64,12 @@ struct Builder {
 }
 
 impl Builder {
-    fn cell(&mut self, photons: &mut [MapPhoton], first: usize, cell: Bounds, depth: usize) {
-        let n = photons.len();
+    fn new(leaf: usize, n: usize) -> Builder {
+        Builder { leaf, nodes: Vec::with_capacity(2 * n / leaf + 1), depth: 0 }
+    }
+
+    fn cell(&mut self, points: &mut [BuildPoint], first: usize, cell: Bounds, depth: usize) {
+        let n = points.len();
         let me = self.nodes.len();
         self.nodes.push(KdNode::leaf(first, n));
         self.depth = self.depth.max(depth);
@@ -71,28 +82,45 @@ impl Builder {
         if !(split > lo && split < hi) {
             return; // zero extent, or float precision exhausted
         }
-        // Photons below the plane to the front (left: < split, right: >= split).
+        // Points below the plane to the front (left: < split, right: >= split).
         let mut m = 0;
         for j in 0..n {
-            if photons[j].pos[axis] < split {
-                photons.swap(j, m);
+            if points[j].pos[axis] < split {
+                points.swap(j, m);
                 m += 1;
             }
         }
-        if (m == 0 || m == n) && all_coincident(photons) {
+        if (m == 0 || m == n) && all_coincident(points) {
             return;
         }
         let (lc, hc) = cell.split(axis, split);
-        let (lp, rp) = photons.split_at_mut(m);
-        self.cell(lp, first, lc, depth + 1);
-        let right = self.nodes.len();
-        self.cell(rp, first + m, hc, depth + 1);
+        let (lp, rp) = points.split_at_mut(m);
+        let right = if n >= PARALLEL_MIN {
+            let (mut a, mut b) = (Builder::new(self.leaf, lp.len()), Builder::new(self.leaf, rp.len()));
+            rayon::join(|| a.cell(lp, first, lc, depth + 1), || b.cell(rp, first + m, hc, depth + 1));
+            self.append(a);
+            let right = self.nodes.len();
+            self.append(b);
+            right
+        } else {
+            self.cell(lp, first, lc, depth + 1);
+            let right = self.nodes.len();
+            self.cell(rp, first + m, hc, depth + 1);
+            right
+        };
         self.nodes[me] = KdNode::interior(axis, split, right);
+    }
+
+    /// Appends a subtree built by another builder (its node indices start at 0).
+    fn append(&mut self, sub: Builder) {
+        let base = self.nodes.len();
+        self.depth = self.depth.max(sub.depth);
+        self.nodes.extend(sub.nodes.into_iter().map(|n| n.offset(base)));
     }
 }
 
-fn all_coincident(photons: &[MapPhoton]) -> bool {
-    photons.split_first().is_none_or(|(a, rest)| rest.iter().all(|p| p.pos == a.pos))
+fn all_coincident(points: &[BuildPoint]) -> bool {
+    points.split_first().is_none_or(|(a, rest)| rest.iter().all(|p| p.pos == a.pos))
 }
 
 #[cfg(test)]
@@ -127,6 +155,51 @@ mod tests {
         tree.validate().unwrap();
         assert!(tree.depth() <= MAX_DEPTH);
         conformance::check_all(&tree, "duplicated");
+    }
+
+    #[test]
+    fn parallel_point_build_gives_the_sequential_photon_moving_tree() {
+        // The pre-BuildPoint sequential build, moving photons.
+        fn reference(photons: &mut [MapPhoton], first: usize, cell: Bounds, depth: usize, leaf: usize, nodes: &mut Vec<KdNode>) {
+            let n = photons.len();
+            let me = nodes.len();
+            nodes.push(KdNode::leaf(first, n));
+            if n <= leaf || depth >= MAX_DEPTH {
+                return;
+            }
+            let axis = cell.longest_axis();
+            let (lo, hi) = (cell.min[axis], cell.max[axis]);
+            let split = lo + (hi - lo) * 0.5;
+            if !(split > lo && split < hi) {
+                return;
+            }
+            let mut m = 0;
+            for j in 0..n {
+                if photons[j].pos[axis] < split {
+                    photons.swap(j, m);
+                    m += 1;
+                }
+            }
+            if (m == 0 || m == n) && photons.iter().all(|p| p.pos == photons[0].pos) {
+                return;
+            }
+            let (lc, hc) = cell.split(axis, split);
+            let (lp, rp) = photons.split_at_mut(m);
+            reference(lp, first, lc, depth + 1, leaf, nodes);
+            let right = nodes.len();
+            reference(rp, first + m, hc, depth + 1, leaf, nodes);
+            nodes[me] = KdNode::interior(axis, split, right);
+        }
+        for photons in [synthetic::on_surfaces(150_000, 2), synthetic::clustered(100_000, 3, 5)] {
+            let tree = build(photons.clone(), &Params::default());
+            tree.validate().unwrap();
+            let mut want = photons;
+            let mut nodes = Vec::new();
+            let bounds = Bounds::of_points(want.iter().map(MapPhoton::position));
+            reference(&mut want, 0, bounds, 1, Params::default().leaf_size, &mut nodes);
+            assert_eq!(tree.nodes(), &nodes[..]);
+            assert_eq!(tree.photons(), &want[..]);
+        }
     }
 
     #[test]
