@@ -16,7 +16,7 @@
 
 use glam::Vec3;
 
-use super::tree::{MAX_DEPTH, SCAN_BATCH, StackEntry, batch_dist2, box_dist2};
+use super::tree::{MAX_DEPTH, SCAN_BATCH, StackEntry, batch_dist2, box_dist2, prefetch};
 use super::{Bounds, KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
 
 /// One node, 8 bytes. Interior: `a` = split plane (f32 bits), `b` = right child << 2 |
@@ -174,12 +174,23 @@ impl BucketKdTree {
                 if far_rd <= heap.bound() {
                     stack[top] = StackEntry { node: far, rd: far_rd, off: far_off };
                     top += 1;
+                    self.prefetch_if_leaf(far);
                 }
                 node = near;
             }
         }
         stats.nodes_visited += visited;
         stats.photons_tested += tested;
+    }
+
+    /// Starts loading a pending far child's photons if it is a leaf (see [`prefetch`]).
+    #[inline(always)]
+    fn prefetch_if_leaf(&self, node: u32) {
+        let n = self.nodes[node as usize];
+        if n.is_leaf() {
+            let (first, count) = n.leaf_range();
+            prefetch(&self.photons[first..first + count]);
+        }
     }
 
     fn leaf_boxes_rec(&self, i: usize, cell: Bounds, out: &mut Vec<Bounds>) {
@@ -250,6 +261,7 @@ impl PhotonTree for BucketKdTree {
                 if far_rd <= r2 {
                     stack[top] = StackEntry { node: far, rd: far_rd, off: far_off };
                     top += 1;
+                    self.prefetch_if_leaf(far);
                 }
                 node = near;
             }

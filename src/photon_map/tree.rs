@@ -91,6 +91,33 @@ pub(crate) fn batch_dist2(photons: &[MapPhoton], q: &[f32; 3], out: &mut [f32; S
     }
 }
 
+/// Asks the memory system for the cache lines of `photons` (a leaf's first
+/// [`SCAN_BATCH`] at most) without waiting for them. A traversal calls it for the far
+/// leaf of a node whose near child it is about to scan, so that leaf's lines are in
+/// flight during the near scan instead of missing one after the other when the far
+/// leaf is popped (the profile's dominant stall; docs/kdtree.md).
+#[inline(always)]
+pub(crate) fn prefetch(photons: &[MapPhoton]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let photons = &photons[..photons.len().min(SCAN_BATCH)];
+        let Some(last) = photons.last() else { return };
+        let end = (last as *const MapPhoton as usize) + size_of::<MapPhoton>();
+        let mut line = photons.as_ptr() as usize & !63;
+        while line < end {
+            // SAFETY: a prefetch is only a hint: it never faults, reads nothing into the
+            // program and writes nothing, whatever the address (Intel SDM, PREFETCHh).
+            #[allow(unused_unsafe)]
+            unsafe {
+                core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(line as *const i8)
+            };
+            line += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = photons;
+}
+
 /// A pending subtree of an iterative traversal.
 #[derive(Clone, Copy)]
 pub(crate) struct StackEntry {
