@@ -75,6 +75,49 @@ pub(crate) fn box_dist2(off: &[f32; 3]) -> f32 {
     off[0] * off[0] + off[1] * off[1] + off[2] * off[2]
 }
 
+/// Photons whose distances a leaf scan computes in one batch before offering any to the
+/// heap. The distance loop has no data-dependent branch, so the out-of-order core issues
+/// the loads of all the batch's photons at once instead of stalling on one cache miss
+/// after each mispredicted heap branch: `perf record -e cpu-clock` on benches/kdtree.rs
+/// put ~50 % of the kNN time on the first use of a photon's position in the old
+/// one-photon-at-a-time loop (docs/kdtree.md).
+pub(crate) const SCAN_BATCH: usize = 32;
+
+/// Squared distances from `q` to each of `photons` (at most [`SCAN_BATCH`]) into `out`.
+#[inline(always)]
+pub(crate) fn batch_dist2(photons: &[MapPhoton], q: &[f32; 3], out: &mut [f32; SCAN_BATCH]) {
+    for (d, p) in out.iter_mut().zip(photons) {
+        *d = dist2(&p.pos, q);
+    }
+}
+
+/// Asks the memory system for the cache lines of `photons` (a leaf's first
+/// [`SCAN_BATCH`] at most) without waiting for them. A traversal calls it for the far
+/// leaf of a node whose near child it is about to scan, so that leaf's lines are in
+/// flight during the near scan instead of missing one after the other when the far
+/// leaf is popped (the profile's dominant stall; docs/kdtree.md).
+#[inline(always)]
+pub(crate) fn prefetch(photons: &[MapPhoton]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let photons = &photons[..photons.len().min(SCAN_BATCH)];
+        let Some(last) = photons.last() else { return };
+        let end = (last as *const MapPhoton as usize) + size_of::<MapPhoton>();
+        let mut line = photons.as_ptr() as usize & !63;
+        while line < end {
+            // SAFETY: a prefetch is only a hint: it never faults, reads nothing into the
+            // program and writes nothing, whatever the address (Intel SDM, PREFETCHh).
+            #[allow(unused_unsafe)]
+            unsafe {
+                core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(line as *const i8)
+            };
+            line += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = photons;
+}
+
 /// A pending subtree of an iterative traversal.
 #[derive(Clone, Copy)]
 pub(crate) struct StackEntry {
