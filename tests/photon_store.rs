@@ -6,7 +6,7 @@ use photonlab::ecs::{Counters, MemoryUsage, Photon, RunSettings};
 use photonlab::render::photon_maps::PhotonMaps;
 use photonlab::run::{load_scene, plan};
 
-/// 300k emitted photons: three casting batches (131,072 light paths each).
+/// 300k emitted photons: five casting batches (65,536 light paths each).
 const EMITTED: u64 = 300_000;
 
 #[test]

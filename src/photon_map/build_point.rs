@@ -46,8 +46,16 @@ pub fn bounds(points: &[BuildPoint]) -> Bounds {
 
 /// The photons in the order of `order` (`out[j] = photons[order[j].index]`), gathered
 /// in parallel.
-pub fn permute(photons: &[MapPhoton], order: &[BuildPoint]) -> Vec<MapPhoton> {
-    order.par_iter().with_min_len(4096).map(|b| photons[b.index as usize]).collect()
+///
+/// Takes both by value so that the peak memory of the gather is input + output photons
+/// + 4-byte indices (76 B per photon): the 16-byte points are reduced to their indices
+/// and dropped before the output is allocated, the input dropped right after. (An
+/// in-place cycle-following permutation would need no output array, but it is one
+/// dependent chain of random reads, ~100 ns per photon here.)
+pub fn permute(photons: Vec<MapPhoton>, order: Vec<BuildPoint>) -> Vec<MapPhoton> {
+    let index: Vec<u32> = order.par_iter().with_min_len(4096).map(|b| b.index).collect();
+    drop(order);
+    index.par_iter().with_min_len(4096).map(|&i| photons[i as usize]).collect()
 }
 
 #[cfg(test)]
@@ -63,7 +71,7 @@ mod tests {
         assert_eq!(bounds(&points), Bounds::of_points(photons.iter().map(MapPhoton::position)));
         assert_eq!(bounds(&points[..100]), Bounds::of_points(photons[..100].iter().map(MapPhoton::position)));
         points.reverse();
-        let permuted = permute(&photons, &points);
+        let permuted = permute(photons.clone(), points);
         let mut want = photons.clone();
         want.reverse();
         assert_eq!(permuted, want);

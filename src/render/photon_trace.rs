@@ -164,8 +164,11 @@ pub fn cast_pass(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max
 /// Photons per parallel chunk (one random stream each, so chunking never changes results).
 const CHUNK: u64 = 8192;
 /// Chunks traced in parallel before their landings go to the sink: bounds the landings
-/// alive at once (~16 chunks × 8192 photons × ~2 stores × 52 B ≈ 14 MB) whatever `n` is.
-const CHUNKS_PER_BATCH: u64 = 16;
+/// (two batches: one traced, one being stored) and photon entities (one batch) alive at
+/// once, whatever `n` is: 8 chunks × 8192 photons × up to ~4 stores per photon (closed
+/// Cornell box) ≈ 260k landings of 56 B, and as many entities of ~160 B. Still 4 chunks
+/// per thread on 2 cores for load balance.
+const CHUNKS_PER_BATCH: u64 = 8;
 
 /// [`cast_pass`] that hands the landings to `sink` batch by batch, in photon order, instead
 /// of returning them all: the caller can move each batch into its own storage (the ECS

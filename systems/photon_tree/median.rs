@@ -50,7 +50,7 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     let bounds = build_point::bounds(&points);
     let mut nodes = vec![KdNode::default(); node_count(n, leaf)];
     build_cell(&mut points, 0, &mut nodes, 0, leaf);
-    let photons = build_point::permute(&photons, &points);
+    let photons = build_point::permute(photons, points);
     BucketKdTree::from_parts("median", photons, nodes, bounds, depth(n, leaf))
 }
 

@@ -52,7 +52,7 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     let bounds = build_point::bounds(&points);
     let mut b = Builder::new(leaf, points.len());
     b.cell(&mut points, 0, bounds, 1);
-    let photons = build_point::permute(&photons, &points);
+    let photons = build_point::permute(photons, points);
     let Builder { nodes, depth, .. } = b;
     BucketKdTree::from_parts("midpoint", photons, nodes, bounds, depth)
 }
