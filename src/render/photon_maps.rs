@@ -137,8 +137,8 @@ pub fn radiance_estimate(
 
 /// The photon-tree stage's system: moves each map's photons out of the
 /// [`PhotonStore`](crate::render::photon_store::PhotonStore) the casting systems drained
-/// their photon entities into, and builds the chosen tree over them in place (no copy;
-/// the shadow map, when asked for, is the one copy: its photons are picked from both).
+/// their photon entities into, and builds the chosen tree over them (the shadow map, when
+/// asked for, is a copy: its photons are picked from the global and shadow-only arrays).
 pub fn build_photon_maps(world: &mut World) {
     let Some(builder) = world.get_resource::<TreeBuilder>().cloned() else { return };
     let store = world.remove_resource::<crate::render::photon_store::PhotonStore>().unwrap_or_default();

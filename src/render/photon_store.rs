@@ -9,7 +9,8 @@
 //! photons at the build's peak: 195 B per photon. Drained after each casting batch,
 //! the entities' table rows and entity ids are reused by the next batch: the ECS holds
 //! one batch (≤ a few hundred thousand photons) at a time, the store 36 B per photon,
-//! and the tree build then moves the store's arrays into the trees without a copy.
+//! and the tree build takes the store's arrays over (its gather into tree order, input
+//! and output photons plus 4-B indices, is then the run's peak: 76 B per photon).
 //!
 //! Photons are entities for the time of their batch: the casting systems spawn them
 //! with their map markers (`Global`, `Caustic`, `Direct`, `CausticPath`, `ShadowPhoton`)

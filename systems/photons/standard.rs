@@ -49,7 +49,7 @@ pub const CAUSTIC_UNREACHABLE: &str =
 
 /// Peak bytes per stored photon, for the memory budget: the 36-B store photon, the
 /// trees' nodes, and (amortised) one batch of photon entities and two of landings
-/// (measured 58–90 B per stored photon at 4–8 M photons, `peak_bytes_per_photon`).
+/// (measured 85–96 B per stored photon at 4–42 M photons, `peak_bytes_per_photon`).
 pub const BYTES_PER_STORED_PHOTON: u64 = 96;
 
 impl Params {
@@ -125,11 +125,10 @@ pub fn cast_photons(world: &mut World) {
         ));
         return;
     }
-    // Each batch of landings becomes entities at once (one spawn_batch per marker set, the
-    // table rows freed by the previous batch's drain are reused), which are then drained
-    // into the photon store:
-    // neither the full landing array nor all photons as entities ever exist
-    // (`render::photon_store` says why).
+    // Each batch of landings becomes entities at once (one spawn_batch per marker set,
+    // reusing the table rows the previous batch's drain freed), which are then drained
+    // into the photon store: neither the full landing array nor all photons as entities
+    // ever exist (`render::photon_store` says why).
     let spawn = |world: &mut World, batch: &[Landing], caustic_pass: bool| {
         let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
         let class = |l: &Landing| -> u8 {
@@ -147,9 +146,10 @@ pub fn cast_photons(world: &mut World) {
             return;
         }
         let _span = tracing::info_span!("spawn_photon_entities", photons = batch.len()).entered();
-        // Grouped by class with a counting sort: exact-size runs (bevy 0.20's spawn_batch
-        // hands out wrong entity generations for an iterator whose size it cannot know
-        // once despawned ids are being reused).
+        // Grouped by class with a counting sort into exact-size runs. (Spawning from a
+        // filtered iterator, whose size bevy cannot know, left the world inconsistent
+        // once despawned ids were being reused: a later despawn panicked on a stale
+        // entity generation. Not narrowed down further.)
         let mut start = [0usize; 5];
         for l in batch {
             start[class(l) as usize + 1] += 1;
