@@ -136,3 +136,33 @@ fn ring_caustic_matches_path_tracing() {
 fn mean_in_guess(f: &photonlab::film::Film) -> f64 {
     f.pixels.iter().map(|p| p.element_sum() as f64).sum::<f64>() / f.pixels.len() as f64
 }
+
+/// Tracing a chunk of photons as a wavefront (each bounce's rays through the BVH's batch
+/// query) gives exactly the landings, in the same order, and the same counters as tracing
+/// them one by one, on three seed scenes (called directly: casting itself switches to the
+/// wavefront only for BVHs over 2 MiB, `WAVEFRONT_MIN_BVH_BYTES`).
+#[test]
+fn wavefront_tracing_equals_photon_by_photon() {
+    use photonlab::ecs::RayCounters;
+    use photonlab::render::photon_trace::{PhotonPath, emit, trace_photon, trace_wavefront};
+    use photonlab::sampling::{Rng, StreamKey};
+    for file in ["scenes/reflective_ring.obj", "scenes/cornell_box_reflective_sphere.obj", "scenes/bunny_1k_test.obj"] {
+        let scene = Scene::build(photonlab::scene::load_scene(&repo().join(file)).unwrap());
+        for kind in [PassKind::Global { store_direct: true }, PassKind::Caustic] {
+            let n = 3000u64;
+            let (mut one, mut c1) = (Vec::new(), RayCounters::default());
+            let mut paths = Vec::new();
+            for i in 0..n {
+                let mut rng = Rng::new(4, StreamKey::Photon { map: 0, pass: 0, index: i });
+                let Some(e) = emit(&scene, n, &mut rng) else { continue };
+                paths.push((PhotonPath { ray: e.ray, power: e.power, light: e.light, specular_path: true, bounce: 0 }, rng.clone(), i as u32));
+                trace_photon(&scene, e, kind, 16, &mut rng, &mut c1, &mut |l| one.push(l));
+            }
+            let (mut wave, mut c2) = (Vec::new(), RayCounters::default());
+            trace_wavefront(&scene, paths, kind, 16, &mut c2, &mut wave);
+            assert!(!one.is_empty() || kind == PassKind::Caustic, "{file}: no landings");
+            assert_eq!(one, wave, "{file} {kind:?}");
+            assert_eq!((c1.secondary_rays, c1.bvh_nodes_visited, c1.prim_tests), (c2.secondary_rays, c2.bvh_nodes_visited, c2.prim_tests), "{file} {kind:?}");
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! Tracing one photon path from the lights (Jensen 2001, §5.1–5.2): emission by power,
 //! Russian roulette on the surface reflectance so stored power stays unbiased (§5.2.2).
 use crate::ecs::RayCounters;
-use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
+use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
 use crate::sampling::{Frame, Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use glam::Vec3;
@@ -105,51 +105,134 @@ pub fn roulette_scatter(bsdf: crate::material::Bsdf, ng: Vec3, wo: Vec3, power: 
     }
 }
 
+/// A photon path between two bounces: what its next bounce needs.
+#[derive(Clone, Copy, Debug)]
+pub struct PhotonPath {
+    pub ray: Ray,
+    pub power: Vec3,
+    pub light: u16,
+    /// Every bounce so far was specular (L S* so far).
+    pub specular_path: bool,
+    /// Bounces before the next hit (0 = the emitted ray).
+    pub bounce: u32,
+}
+
+impl From<Emission> for PhotonPath {
+    fn from(e: Emission) -> PhotonPath {
+        PhotonPath { ray: e.ray, power: e.power, light: e.light, specular_path: true, bounce: 0 }
+    }
+}
+
+/// One bounce of `path` at its ray's closest `hit`: stores the landing the pass keeps, and
+/// returns whether the path goes on (then `path` holds its next ray and power).
+pub fn bounce_at(
+    scene: &Scene,
+    path: &mut PhotonPath,
+    hit: Option<Hit>,
+    kind: PassKind,
+    max_bounces: u32,
+    rng: &mut Rng,
+    store: &mut impl FnMut(Landing),
+) -> bool {
+    let Some(h) = hit else { return false };
+    let bsdf = scene.bsdf(&h);
+    let bounce = path.bounce;
+    if bsdf.has_diffuse() {
+        let landing = Landing {
+            position: h.p,
+            direction: path.ray.d,
+            power: path.power,
+            normal: h.ng,
+            bounce: bounce.min(255) as u8,
+            light: path.light,
+            specular_path: path.specular_path,
+        };
+        match kind {
+            PassKind::Caustic | PassKind::CausticProjected => {
+                // The diffuse part of the surface receives the caustic; a specular
+                // part may still carry the photon on (chosen by roulette below).
+                if bounce > 0 && path.specular_path {
+                    store(landing);
+                }
+            }
+            PassKind::Global { store_direct } => {
+                if bounce > 0 || store_direct {
+                    store(landing);
+                }
+            }
+        }
+    }
+    if bounce >= max_bounces {
+        return false;
+    }
+    let Some((wi, scale, diffuse)) = roulette_scatter(bsdf, h.ng, -path.ray.d, path.power, rng) else { return false };
+    if diffuse {
+        if matches!(kind, PassKind::Caustic | PassKind::CausticProjected) {
+            return false; // caustic paths end at their first diffuse bounce
+        }
+        path.specular_path = false;
+    }
+    path.power *= scale;
+    if !(path.power.max_element() > 0.0) || !path.power.is_finite() {
+        return false;
+    }
+    path.ray = Ray::new(offset_ray_origin(h.p, h.ng), wi);
+    path.bounce += 1;
+    true
+}
+
 /// Traces one photon path, calling `store` for each landing the pass keeps.
 pub fn trace_photon(scene: &Scene, emission: Emission, kind: PassKind, max_bounces: u32, rng: &mut Rng, c: &mut RayCounters, store: &mut impl FnMut(Landing)) {
-    let Emission { mut ray, mut power, light } = emission;
-    let mut specular_path = true;
-    for bounce in 0..=max_bounces {
+    trace_path(scene, PhotonPath::from(emission), kind, max_bounces, rng, c, store)
+}
+
+/// [`trace_photon`] from a path state.
+fn trace_path(scene: &Scene, mut path: PhotonPath, kind: PassKind, max_bounces: u32, rng: &mut Rng, c: &mut RayCounters, store: &mut impl FnMut(Landing)) {
+    loop {
         let mut st = TraversalStats::default();
-        let hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+        let hit = scene.bvh.closest_hit(&path.ray, f32::INFINITY, &mut st);
         c.secondary_rays += 1;
         c.bvh_nodes_visited += st.nodes_visited;
         c.prim_tests += st.prim_tests;
-        let Some(h) = hit else { return };
-        let bsdf = scene.bsdf(&h);
-        if bsdf.has_diffuse() {
-            let landing = Landing { position: h.p, direction: ray.d, power, normal: h.ng, bounce: bounce.min(255) as u8, light, specular_path };
-            match kind {
-                PassKind::Caustic | PassKind::CausticProjected => {
-                    // The diffuse part of the surface receives the caustic; a specular
-                    // part may still carry the photon on (chosen by roulette below).
-                    if bounce > 0 && specular_path {
-                        store(landing);
-                    }
-                }
-                PassKind::Global { store_direct } => {
-                    if bounce > 0 || store_direct {
-                        store(landing);
-                    }
-                }
-            }
-        }
-        if bounce == max_bounces {
+        if !bounce_at(scene, &mut path, hit, kind, max_bounces, rng, store) {
             return;
         }
-        let Some((wi, scale, diffuse)) = roulette_scatter(bsdf, h.ng, -ray.d, power, rng) else { return };
-        if diffuse {
-            if matches!(kind, PassKind::Caustic | PassKind::CausticProjected) {
-                return; // caustic paths end at their first diffuse bounce
-            }
-            specular_path = false;
-        }
-        power *= scale;
-        if !(power.max_element() > 0.0) || !power.is_finite() {
-            return;
-        }
-        ray = Ray::new(offset_ray_origin(h.p, h.ng), wi);
     }
+}
+
+/// Traces a chunk of photon paths bounce by bounce (a wavefront): each bounce's rays go to
+/// the BVH together through [`Bvh::closest_hits`](crate::geometry::Bvh::closest_hits),
+/// which keeps several incoherent traversals in flight so their cache misses overlap
+/// (docs/bvh.md). Each path keeps its own random stream and runs the same
+/// [`bounce_at`] as [`trace_photon`]; the landings are put back in photon order (a
+/// stable sort by photon, whose own landings come bounce by bounce), so `out` receives
+/// exactly what tracing the photons one by one gives.
+pub fn trace_wavefront(scene: &Scene, mut paths: Vec<(PhotonPath, Rng, u32)>, kind: PassKind, max_bounces: u32, c: &mut RayCounters, out: &mut Vec<Landing>) {
+    let mut tagged: Vec<(u32, Landing)> = Vec::with_capacity(paths.len());
+    let mut rays: Vec<Ray> = Vec::with_capacity(paths.len());
+    let mut hits: Vec<Option<Hit>> = Vec::with_capacity(paths.len());
+    while !paths.is_empty() {
+        rays.clear();
+        rays.extend(paths.iter().map(|p| p.0.ray));
+        let mut st = TraversalStats::default();
+        scene.bvh.closest_hits(&rays, f32::INFINITY, &mut st, &mut hits);
+        c.secondary_rays += rays.len() as u64;
+        c.bvh_nodes_visited += st.nodes_visited;
+        c.prim_tests += st.prim_tests;
+        // Keep the paths that go on, in order, at the front.
+        let mut kept = 0;
+        for j in 0..paths.len() {
+            let (path, rng, index) = &mut paths[j];
+            let index = *index;
+            if bounce_at(scene, path, hits[j], kind, max_bounces, rng, &mut |l| tagged.push((index, l))) {
+                paths.swap(kept, j);
+                kept += 1;
+            }
+        }
+        paths.truncate(kept);
+    }
+    tagged.sort_by_key(|t| t.0);
+    out.extend(tagged.into_iter().map(|t| t.1));
 }
 
 /// Casts `n` photons of one pass in parallel on the current rayon pool. Photon `i` uses
@@ -160,6 +243,15 @@ pub fn cast_pass(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max
     let counters = cast_pass_batched(scene, seed, map, n, kind, max_bounces, |batch| all.extend_from_slice(batch));
     (all, counters)
 }
+
+/// Scenes whose BVH holds at least this many bytes trace photons as a wavefront
+/// ([`trace_wavefront`]). Its batched traversal overlaps cache misses, which pays once the
+/// BVH outgrows a core's 2 MiB L2 (incoherent rays 1.34–1.43x, docs/bvh.md); on the
+/// seed's scenes (a few KB of BVH, always cached) the batching only costs: Cornell box
+/// photon casting measured 0.50 → 0.55–0.60 s with it. With a 100k-triangle torus in the
+/// Cornell box (23 MB of BVH), 10⁶ photons: 2.05–2.08 s one by one, 1.90–2.15 s (median
+/// 1.90) as a wavefront — most photon rays there still hit the box's few walls.
+pub const WAVEFRONT_MIN_BVH_BYTES: usize = 2 << 20;
 
 /// Photons per parallel chunk (one random stream each, so chunking never changes results).
 const CHUNK: u64 = 8192;
@@ -183,6 +275,7 @@ pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassK
     use rayon::prelude::*;
     let chunks = n.div_ceil(CHUNK);
     let projection = (kind == PassKind::CausticProjected).then(|| crate::render::projection_map::ProjectionMap::new(scene));
+    let wavefront = scene.bvh.memory_bytes() >= WAVEFRONT_MIN_BVH_BYTES;
     let trace_batch = |first: u64| -> (Vec<Landing>, RayCounters) {
         let parts: Vec<(Vec<Landing>, RayCounters)> = (first..(first + CHUNKS_PER_BATCH).min(chunks))
             .into_par_iter()
@@ -190,14 +283,21 @@ pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassK
                 let _span = tracing::info_span!("photon_chunk", map, chunk = ci).entered();
                 let mut out = Vec::with_capacity(CHUNK as usize);
                 let mut c = RayCounters::default();
-                for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
-                    let mut rng = Rng::new(seed, crate::sampling::StreamKey::Photon { map, pass: 0, index: i });
-                    let e = match &projection {
-                        Some(targets) => targets.emit(scene, n, &mut rng),
-                        None => emit(scene, n, &mut rng),
-                    };
-                    if let Some(e) = e {
-                        trace_photon(scene, e, kind, max_bounces, &mut rng, &mut c, &mut |l| out.push(l));
+                let paths: Vec<(PhotonPath, Rng, u32)> = (ci * CHUNK..((ci + 1) * CHUNK).min(n))
+                    .filter_map(|i| {
+                        let mut rng = Rng::new(seed, crate::sampling::StreamKey::Photon { map, pass: 0, index: i });
+                        let e = match &projection {
+                            Some(targets) => targets.emit(scene, n, &mut rng),
+                            None => emit(scene, n, &mut rng),
+                        };
+                        e.map(|e| (PhotonPath::from(e), rng, (i - ci * CHUNK) as u32))
+                    })
+                    .collect();
+                if wavefront {
+                    trace_wavefront(scene, paths, kind, max_bounces, &mut c, &mut out);
+                } else {
+                    for (path, mut rng, _) in paths {
+                        trace_path(scene, path, kind, max_bounces, &mut rng, &mut c, &mut |l| out.push(l));
                     }
                 }
                 (out, c)
