@@ -59,8 +59,14 @@ mod tests {
             v[i] = 1;
         }
         std::hint::black_box(&v);
+        // Other tests of this process allocate and free concurrently, so compare with the
+        // RSS seen while the block is resident, not with the RSS at the reset.
+        let during = read().expect("procfs was readable a moment ago");
         drop(v);
         let after = read().expect("procfs was readable a moment ago");
-        assert!(after.peak_rss >= before.rss + (60 << 20), "peak {} vs start {}", after.peak_rss, before.rss);
+        assert!(during.rss >= 60 << 20, "64 MiB touched but RSS {}", during.rss);
+        // VmHWM follows the per-thread RSS counters lazily (the kernel batches them), so it
+        // may trail VmRSS by a few MiB.
+        assert!(after.peak_rss + (8 << 20) >= during.rss, "peak {} below the RSS {} seen after the reset (start {})", after.peak_rss, during.rss, before.rss);
     }
 }
