@@ -9,6 +9,8 @@
 //! each row's gain over the row before (median of per-round ratios). `BVH_CASES` and
 //! `BVH_LAYOUTS` restrict the table (see `bench`). Then criterion measures binary, `wide`
 //! (`closest_hit`) and `stream` (`closest_hits`); `-- nomatch` skips it.
+mod common;
+use common::cpu_seconds;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
 use photonlab::geometry::bvh_binary::BinaryBvh;
@@ -183,15 +185,6 @@ fn anon_huge_kb() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/smaps_rollup").ok()?;
     let line = s.lines().find(|l| l.starts_with("AnonHugePages:"))?;
     line.split_whitespace().nth(1)?.parse().ok()
-}
-
-/// User + system CPU time of this process (Linux `/proc/self/stat`, 100 Hz ticks).
-fn cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = &s[s.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
 }
 
 fn bench(c: &mut Criterion) {

@@ -13,6 +13,8 @@
 //! queries per wall second and per CPU second of this process (the per-core figure when
 //! other processes steal time), and the median of the per-round ratios to kiddo (a
 //! load change during one round hits both sides of that round's ratio alike).
+mod common;
+use common::cpu_seconds;
 use std::hint::black_box;
 use std::num::NonZero;
 use std::time::Instant;
@@ -147,15 +149,6 @@ fn median_of(mut v: Vec<f64>) -> f64 {
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
-/// User + system CPU time of this process (Linux `/proc/self/stat`, 100 Hz ticks).
-fn cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = &s[s.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
-
 /// Runs `f` once and returns (its result, wall seconds, CPU seconds if measurable).
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, Option<f64>) {
     let (t, c) = (Instant::now(), cpu_seconds());
@@ -163,6 +156,17 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, Option<f64>) {
     let wall = t.elapsed().as_secs_f64();
     let cpu = cpu_seconds().zip(c).map(|(b, a)| b - a).filter(|&c| c > 0.0);
     (r, wall, cpu)
+}
+
+/// Build rounds for `n` photons: more for small (fast, noisy) builds, one at 5·10⁶.
+fn build_rounds(n: usize, rounds: usize) -> usize {
+    if n <= 100_000 {
+        rounds.max(5)
+    } else if n <= 1_000_000 {
+        rounds.min(3)
+    } else {
+        1
+    }
 }
 
 fn env_usize(name: &str, default: usize) -> usize {
@@ -193,13 +197,7 @@ fn main() {
     let mut big: Vec<Box<dyn PhotonTree>> = Vec::new();
     for (name, build) in builders() {
         for &n in &sizes {
-            let r = if n <= 100_000 {
-                rounds.max(5)
-            } else if n <= 1_000_000 {
-                rounds.min(3)
-            } else {
-                1
-            };
+            let r = build_rounds(n, rounds);
             let (mut t1, mut t2) = (vec![], vec![]);
             let mut last = None;
             for _ in 0..r {
@@ -230,13 +228,7 @@ fn main() {
     }
     let points: Vec<[f32; 3]> = all.iter().map(|p| p.pos).collect();
     for &n in &sizes {
-        let r = if n <= 100_000 {
-            rounds.max(5)
-        } else if n <= 1_000_000 {
-            rounds.min(3)
-        } else {
-            1
-        };
+        let r = build_rounds(n, rounds);
         let (mut t1, mut t2) = (vec![], vec![]);
         for _ in 0..r {
             let (_, w, _) = timed(|| pools[0].1.install(|| ImmutableKdTree::<f32, 3>::new_from_slice(&points[..n]).expect("kiddo build")));
