@@ -49,7 +49,7 @@ pub const CAUSTIC_UNREACHABLE: &str =
 
 /// Peak bytes per stored photon, for the memory budget: the 36-B store photon, the
 /// trees' nodes, and (amortised) one batch of photon entities and two of landings
-/// (measured 85–96 B per stored photon at 4–42 M photons, `peak_bytes_per_photon`).
+/// (measured 79–96 B per stored photon at 4–42 M photons, `peak_bytes_per_photon`).
 pub const BYTES_PER_STORED_PHOTON: u64 = 96;
 
 impl Params {
