@@ -84,6 +84,16 @@ pub fn depth(n: usize, leaf: usize) -> usize {
     d
 }
 
+/// Moves the median (by coordinate `A`) to `points[mid]`, smaller ones before it, and
+/// returns (the median's coordinate, the largest coordinate before it): the two medians
+/// the split lies between. `A` is a constant so that the comparisons index the point
+/// without a bounds check (10^6 photons: see docs/kdtree.md).
+fn select_median<const A: usize>(points: &mut [BuildPoint], mid: usize) -> (f32, f32) {
+    let (lo, median, _) = points.select_nth_unstable_by(mid, |a, b| a.pos[A].total_cmp(&b.pos[A]));
+    let hi_min = median.pos[A];
+    (hi_min, lo.iter().fold(f32::NEG_INFINITY, |m, p| m.max(p.pos[A])))
+}
+
 /// Builds the cell over `points` (tree positions `first..`) into `nodes`, whose first
 /// element has global index `base`.
 fn build_cell(points: &mut [BuildPoint], first: usize, nodes: &mut [KdNode], base: usize, leaf: usize) {
@@ -94,10 +104,11 @@ fn build_cell(points: &mut [BuildPoint], first: usize, nodes: &mut [KdNode], bas
     }
     let axis = build_point::bounds(points).longest_axis();
     let mid = n / 2;
-    let (lo, median, _) = points.select_nth_unstable_by(mid, |a, b| a.pos[axis].total_cmp(&b.pos[axis]));
-    // Between the two medians: the largest coordinate left and the smallest right.
-    let hi_min = median.pos[axis];
-    let lo_max = lo.iter().fold(f32::NEG_INFINITY, |m, p| m.max(p.pos[axis]));
+    let (hi_min, lo_max) = match axis {
+        0 => select_median::<0>(points, mid),
+        1 => select_median::<1>(points, mid),
+        _ => select_median::<2>(points, mid),
+    };
     let mut split = lo_max + (hi_min - lo_max) * 0.5;
     if !(split >= lo_max && split <= hi_min) {
         split = hi_min; // rounding or overflow at extreme coordinates

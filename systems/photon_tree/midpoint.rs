@@ -57,6 +57,20 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     BucketKdTree::from_parts("midpoint", photons, nodes, bounds, depth)
 }
 
+/// Moves the points below the plane `pos[A] = split` to the front (left: < split, right:
+/// >= split) and returns how many there are. `A` is a constant so that the loop indexes
+/// the point without a bounds check.
+fn partition<const A: usize>(points: &mut [BuildPoint], split: f32) -> usize {
+    let mut m = 0;
+    for j in 0..points.len() {
+        if points[j].pos[A] < split {
+            points.swap(j, m);
+            m += 1;
+        }
+    }
+    m
+}
+
 struct Builder {
     leaf: usize,
     nodes: Vec<KdNode>,
@@ -82,14 +96,11 @@ impl Builder {
         if !(split > lo && split < hi) {
             return; // zero extent, or float precision exhausted
         }
-        // Points below the plane to the front (left: < split, right: >= split).
-        let mut m = 0;
-        for j in 0..n {
-            if points[j].pos[axis] < split {
-                points.swap(j, m);
-                m += 1;
-            }
-        }
+        let m = match axis {
+            0 => partition::<0>(points, split),
+            1 => partition::<1>(points, split),
+            _ => partition::<2>(points, split),
+        };
         if (m == 0 || m == n) && all_coincident(points) {
             return;
         }
