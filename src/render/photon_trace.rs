@@ -2,6 +2,7 @@
 //! Russian roulette on the surface reflectance so stored power stays unbiased (§5.2.2).
 use crate::ecs::RayCounters;
 use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
+use crate::material::light::LightTriangle;
 use crate::sampling::{Frame, Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use glam::Vec3;
@@ -21,6 +22,13 @@ pub enum PassKind {
     /// ([`ProjectionMap`](crate::render::projection_map::ProjectionMap)): same expected
     /// map, far fewer photons wasted on diffuse first hits.
     CausticProjected,
+}
+
+impl PassKind {
+    /// A caustic-map pass (L S+ D paths only).
+    pub fn is_caustic(self) -> bool {
+        matches!(self, PassKind::Caustic | PassKind::CausticProjected)
+    }
 }
 
 /// A photon landing on a diffuse surface.
@@ -45,18 +53,23 @@ pub struct Emission {
     pub light: u16,
 }
 
-/// Emits photon `i` of `n`: light chosen by power, point uniform by area, direction
-/// cosine-distributed about the (one-sided) emitter normal. Power Φ = Le·π·A / (p_sel·n).
-pub fn emit(scene: &Scene, n: u64, rng: &mut Rng) -> Option<Emission> {
+/// Where a photon leaves the lights: an emitting triangle chosen by power, a point on it
+/// uniform by area, and the triangle's selection probability (> 0). Shared by every
+/// emission strategy, so they draw the same numbers for the same photon.
+pub fn emission_point<'s>(scene: &'s Scene, rng: &mut Rng) -> Option<(&'s LightTriangle, Vec3, f32)> {
     let (tri, _) = scene.lights.choose(rng.f32())?;
     let t = &scene.lights.tris[tri];
     let (b0, b1) = crate::sampling::uniform_triangle(rng.vec2());
     let p = t.p0 + t.e1 * b1 + t.e2 * (1.0 - b0 - b1);
-    let d = Frame::from_normal(t.n).to_world(cosine_hemisphere(rng.vec2())).normalize_or(t.n);
     let p_sel = scene.lights.select_pdf(tri);
-    if !(p_sel > 0.0) {
-        return None;
-    }
+    (p_sel > 0.0).then_some((t, p, p_sel))
+}
+
+/// Emits photon `i` of `n`: light chosen by power, point uniform by area, direction
+/// cosine-distributed about the (one-sided) emitter normal. Power Φ = Le·π·A / (p_sel·n).
+pub fn emit(scene: &Scene, n: u64, rng: &mut Rng) -> Option<Emission> {
+    let (t, p, p_sel) = emission_point(scene, rng)?;
+    let d = Frame::from_normal(t.n).to_world(cosine_hemisphere(rng.vec2())).normalize_or(t.n);
     let power = t.le * (PI * t.area / (p_sel * n as f32));
     Some(Emission { ray: Ray::new(offset_ray_origin(p, t.n), d), power, light: t.light_id })
 }
@@ -167,7 +180,7 @@ pub fn bounce_at(
     }
     let Some((wi, scale, diffuse)) = roulette_scatter(bsdf, h.ng, -path.ray.d, path.power, rng) else { return false };
     if diffuse {
-        if matches!(kind, PassKind::Caustic | PassKind::CausticProjected) {
+        if kind.is_caustic() {
             return false; // caustic paths end at their first diffuse bounce
         }
         path.specular_path = false;

@@ -93,18 +93,15 @@ impl ProjectionMap {
     }
 
     /// Emits caustic photon `i` of `n` toward the targets (see the module docs): the light
-    /// and point as [`emit`](crate::render::photon_trace::emit), the direction from the
+    /// and point from [`emission_point`](crate::render::photon_trace::emission_point) as
+    /// for cosine emission, the direction from the
     /// cone mixture. `None` when no target is visible from the point's front side.
     pub fn emit(&self, scene: &Scene, n: u64, rng: &mut Rng) -> Option<Emission> {
-        let (tri, _) = scene.lights.choose(rng.f32())?;
-        let t = &scene.lights.tris[tri];
-        let (b0, b1) = crate::sampling::uniform_triangle(rng.vec2());
-        let x = t.p0 + t.e1 * b1 + t.e2 * (1.0 - b0 - b1);
-        let p_sel = scene.lights.select_pdf(tri);
+        let (t, x, p_sel) = crate::render::photon_trace::emission_point(scene, rng)?;
         let (u_pick, u_dir) = (rng.f32(), rng.vec2());
         let (d, pdf) = self.sample_direction(x, u_pick, u_dir)?;
         let cos = d.dot(t.n);
-        if !(cos > 0.0) || !(p_sel > 0.0) {
+        if !(cos > 0.0) {
             return None;
         }
         let power = t.le * (t.area * cos / (p_sel * n as f32 * pdf));
