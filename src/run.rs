@@ -51,6 +51,9 @@ pub struct RunOutcome {
     pub film: Film,
     pub report: Report,
     pub debug_images: Vec<(String, Film)>,
+    /// The experiment's reference image, read once for the error and kept for the
+    /// error map (`None` without a reference).
+    pub reference: Option<Film>,
 }
 
 pub fn resolve_threads(requested: usize) -> usize {
@@ -134,6 +137,16 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     let plan_rows: Vec<PlannedSlot> =
         slots.iter().map(|s| PlannedSlot { slot: s.slot.into(), stage: s.stage.name().into(), variant: s.variant.into(), params: s.params.clone() }).collect();
     let mut pipeline = plan(exp, scene.clone(), settings);
+    // The reference is decoded (EXR, PIZ-compressed: ~10-20 ms for 500x500) on its own
+    // thread while the stages run, so its decoding overlaps their serial parts instead of
+    // adding to the run's wall time.
+    let reference_loader = exp.reference.clone().map(|r| {
+        std::thread::spawn(move || {
+            let _s = tracing::info_span!("read_reference").entered();
+            let film = film::read_exr(&r).with_context(|| format!("reading the reference image {}", r.display()));
+            (r, film)
+        })
+    });
     let memory_at_start = crate::metrics::process_memory::reset_peak();
     let pool =
         rayon::ThreadPoolBuilder::new().num_threads(threads).thread_name(|i| format!("photonlab-worker-{i}")).build().context("starting the worker threads")?;
@@ -141,14 +154,15 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     let world = &mut pipeline.world;
     let film = world.remove_resource::<FilmRes>().map(|f| f.0).context("the output stage produced no image")?;
     let mut error_curve = Vec::new();
-    let error = match &exp.reference {
-        Some(r) => {
-            let reference = film::read_exr(r).with_context(|| format!("reading the reference image {}", r.display()))?;
+    let (error, reference) = match reference_loader {
+        Some(loader) => {
+            let (r, reference) = loader.join().map_err(|_| anyhow::anyhow!("the thread reading the reference image panicked"))?;
+            let reference = reference?;
             let m = compare(&film, &reference).with_context(|| format!("comparing with {}", r.display()))?;
             error_curve = measure_snapshots(world, &reference).with_context(|| format!("comparing intermediate images with {}", r.display()))?;
-            Some(ErrorReport { reference: r.display().to_string(), rmse: m.rmse, relmse: m.relmse, mean_abs_pct: m.mean_abs_pct })
+            (Some(ErrorReport { reference: r.display().to_string(), rmse: m.rmse, relmse: m.relmse, mean_abs_pct: m.mean_abs_pct }), Some(reference))
         }
-        None => None,
+        None => (None, None),
     };
     let mean = film.mean();
     let (nan, inf) = film.count_nan_inf();
@@ -175,7 +189,7 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         error_curve,
     };
     let debug_images = std::mem::take(&mut world.resource_mut::<DebugImages>().0);
-    Ok(RunOutcome { film, report, debug_images })
+    Ok(RunOutcome { film, report, debug_images, reference })
 }
 
 /// The stages' own memory figures plus the process's: resident set when the stages
@@ -271,15 +285,27 @@ pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Opt
     Ok((dir, outcome))
 }
 
+/// Writes the run directory's files. The encoders (EXR, the PNGs, the error map) are
+/// independent and each single-threaded, so they run side by side on the pool's threads.
 pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &RunOutcome) -> Result<()> {
-    film::write_exr(&outcome.film, &dir.join("image.exr"))?;
-    film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure)?;
-    for (name, img) in &outcome.debug_images {
-        film::write_png(img, &dir.join(format!("{name}.png")), 0.0)?;
+    use rayon::prelude::*;
+    type Job<'a> = Box<dyn Fn() -> Result<()> + Send + Sync + 'a>;
+    let mut jobs: Vec<Job> = vec![
+        Box::new(|| film::write_exr(&outcome.film, &dir.join("image.exr"))),
+        Box::new(|| film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure)),
+        Box::new(|| film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))),
+        Box::new(|| {
+            let json = serde_json::to_string_pretty(&outcome.report)?;
+            film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))
+        }),
+    ];
+    if let Some(reference) = &outcome.reference {
+        jobs.push(Box::new(move || crate::metrics::error_map::write_error_map(&outcome.film, reference, &dir.join("error_map.png"))));
     }
-    film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))?;
-    crate::metrics::error_map::write_for_run(dir, &outcome.film, exp.reference.as_deref())?;
-    let json = serde_json::to_string_pretty(&outcome.report)?;
-    film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))?;
+    for (name, img) in &outcome.debug_images {
+        jobs.push(Box::new(move || film::write_png(img, &dir.join(format!("{name}.png")), 0.0)));
+    }
+    let _s = tracing::info_span!("write_outputs").entered();
+    jobs.par_iter().map(|job| job()).collect::<Result<Vec<()>>>()?;
     Ok(())
 }

@@ -15,5 +15,5 @@ pub mod stage;
 pub use components::*;
 pub use pipeline::{Pipeline, PipelineOutput};
 pub use resources::*;
-pub use rows::{RayCounters, par_rows, progress_bar};
+pub use rows::{RayCounters, is_row_major, par_row_iter, par_rows, progress_bar};
 pub use stage::{Off, PlanContext, Stage, StageSystem};

@@ -98,9 +98,17 @@ where
     T: Send,
     F: Fn(usize, &mut [T], &mut RayCounters) + Sync,
 {
-    items
-        .par_chunks_mut(width.max(1))
-        .enumerate()
+    par_row_iter(items.par_chunks_mut(width.max(1)), stage, progress, f)
+}
+
+/// [`par_rows`] over any indexed parallel iterator of rows (e.g. several component
+/// columns' row chunks zipped together): `f(y, row, counters)`.
+pub fn par_row_iter<I, F>(rows: I, stage: &'static str, progress: Option<&ProgressBar>, f: F) -> RayCounters
+where
+    I: IndexedParallelIterator,
+    F: Fn(usize, I::Item, &mut RayCounters) + Sync,
+{
+    rows.enumerate()
         .map(|(y, row)| {
             let _span = tracing::info_span!("row", stage, y).entered();
             let mut c = RayCounters::default();
@@ -111,6 +119,15 @@ where
             c
         })
         .reduce(RayCounters::default, |a, b| a + b)
+}
+
+/// Are `pixels` the whole `width` × `height` film in row-major order? The setup stage
+/// spawns them so, into one archetype table; then the component columns themselves can
+/// be split into rows, with no gathered array of references (which cost a serial pass and
+/// ~50 B per pixel of fresh memory before any parallel work could start).
+pub fn is_row_major(pixels: &[super::components::Pixel], width: u32, height: u32) -> bool {
+    pixels.len() == width as usize * height as usize
+        && pixels.par_iter().enumerate().all(|(i, p)| p.y as usize == i / width.max(1) as usize && p.x as usize == i % width.max(1) as usize)
 }
 
 /// A progress bar for a long loop of `len` steps, or `None` when progress is off.
@@ -124,4 +141,32 @@ pub fn progress_bar(enabled: bool, len: u64, label: &'static str) -> Option<Prog
     }
     pb.set_prefix(label);
     Some(pb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ecs::Pixel;
+
+    #[test]
+    fn row_major_means_every_pixel_once_in_order() {
+        let (w, h) = (5u32, 3u32);
+        let mut px: Vec<Pixel> = (0..h).flat_map(|y| (0..w).map(move |x| Pixel { y, x })).collect();
+        assert!(is_row_major(&px, w, h));
+        assert!(!is_row_major(&px, h, w), "same count, other shape");
+        assert!(!is_row_major(&px[1..], w, h), "a pixel missing");
+        px.swap(3, 7);
+        assert!(!is_row_major(&px, w, h), "two pixels swapped");
+    }
+
+    #[test]
+    fn row_iter_visits_each_row_once_and_sums_counters() {
+        let mut rows = vec![0u32; 12];
+        let c = par_row_iter(rows.par_chunks_mut(4), "test", None, |y, row, c| {
+            row.fill(y as u32 + 1);
+            c.camera_rays += row.len() as u64;
+        });
+        assert_eq!(rows, [1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3]);
+        assert_eq!(c.camera_rays, 12);
+    }
 }

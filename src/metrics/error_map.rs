@@ -8,7 +8,7 @@
 //! perceptually uniform and readable with colour-vision deficiencies), so maps of different
 //! runs of a sweep can be compared side by side.
 use crate::film::Film;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use plotters::style::colors::colormaps::ViridisRGB;
 use std::path::Path;
 
@@ -84,13 +84,6 @@ pub fn write_error_map(img: &Film, reference: &Film, path: &Path) -> Result<()> 
 pub fn write_colour_bar(path: &Path, width: u32, height: u32) -> Result<()> {
     let bar = image::RgbImage::from_fn(width, height, |x, _| image::Rgb(colour(x as f64 / (width.max(2) - 1) as f64)));
     crate::film::io::write_atomically(path, |tmp| Ok(bar.save_with_format(tmp, image::ImageFormat::Png)?))
-}
-
-/// `error_map.png` in a run directory, when the experiment has a reference.
-pub fn write_for_run(dir: &Path, img: &Film, reference: Option<&Path>) -> Result<()> {
-    let Some(r) = reference else { return Ok(()) };
-    let reference = crate::film::read_exr(r).with_context(|| format!("reading the reference image {} for the error map", r.display()))?;
-    write_error_map(img, &reference, &dir.join("error_map.png"))
 }
 
 #[cfg(test)]

@@ -1,13 +1,14 @@
 //! The per-pixel sample loop every shading variant shares: pixels in parallel by row,
 //! `spp` jittered camera samples each (sample 0 reuses the camera-hits stage's `Hit`),
 //! box-filtered into `Radiance`.
-use crate::ecs::{Hit, Pixel, Radiance, RayCounters, RunSettings, par_rows};
+use crate::ecs::{Hit, Pixel, Radiance, RayCounters, RunSettings, is_row_major, par_row_iter, par_rows};
 use crate::geometry::{self, Ray};
 use crate::sampling::{Rng, StreamKey};
 use crate::scene::{Camera, Scene};
 use bevy_ecs::prelude::*;
 use glam::{Vec2, Vec3};
 use indicatif::ProgressBar;
+use rayon::prelude::*;
 
 /// The random stream of sample `s` of pixel `index`, and the sub-pixel jitter drawn
 /// first from it (camera hits and shading agree on this).
@@ -37,45 +38,63 @@ pub fn shade_pixels<F>(
 where
     F: Fn(&PixelSample, &mut Rng, &mut RayCounters) -> Vec3 + Sync,
 {
+    let camera = Camera::new(&scene.camera, settings.width, settings.height);
+    let spp = spp.max(1);
+    let width = settings.width as usize;
+    let shade = |pixel: &Pixel, hit: &Hit, radiance: &mut Radiance, c: &mut RayCounters| {
+        let index = pixel.y as u64 * settings.width as u64 + pixel.x as u64;
+        let mut sum = Vec3::ZERO;
+        for s in 0..spp {
+            let (mut rng, jitter) = camera_sample(settings.seed, index, s);
+            let traced;
+            let (ray, h) = if s == 0 {
+                (hit.ray, hit.hit.as_ref())
+            } else {
+                let ray = camera.generate_ray(pixel.x, pixel.y, jitter);
+                c.camera_rays += 1;
+                let mut st = geometry::TraversalStats::default();
+                traced = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+                c.bvh_nodes_visited += st.nodes_visited;
+                c.prim_tests += st.prim_tests;
+                (ray, traced.as_ref())
+            };
+            let l = f(&PixelSample { pixel: *pixel, ray, hit: h, sample: s }, &mut rng, c);
+            // A non-finite sample would poison the pixel: it is dropped (and counted).
+            // Signed estimates (antiphotons) may come out negative: they are clamped to
+            // 0 here, at the very end of the sample, and counted.
+            if !l.is_finite() {
+                c.nonfinite_samples += 1;
+            } else if l.min_element() < 0.0 {
+                c.clamped_estimates += 1;
+                sum += l.max(Vec3::ZERO);
+            } else {
+                sum += l;
+            }
+        }
+        radiance.0 = sum / spp as f32;
+    };
+    // The pixels' own columns split into rows when they form one row-major table (as
+    // spawned), else a gathered, sorted array of references.
+    let mut tables: Vec<_> = q.contiguous_iter_mut().map(|t| t.collect()).unwrap_or_default();
+    if let [(pixels, hits, radiance)] = tables.as_mut_slice() {
+        if is_row_major(pixels, settings.width, settings.height) {
+            let radiance: &mut [Radiance] = radiance;
+            let rows = pixels.par_chunks(width.max(1)).zip(hits.par_chunks(width.max(1))).zip(radiance.par_chunks_mut(width.max(1)));
+            return par_row_iter(rows, "shade", progress, |_, ((p, h), r), c| {
+                for ((pixel, hit), radiance) in p.iter().zip(h).zip(r) {
+                    shade(pixel, hit, radiance, c);
+                }
+            });
+        }
+    }
+    drop(tables);
     let mut items: Vec<(&Pixel, &Hit, Mut<Radiance>)> = q.iter_mut().collect();
     if !items.windows(2).all(|w| w[0].0 <= w[1].0) {
         items.sort_unstable_by_key(|i| *i.0);
     }
-    let camera = Camera::new(&scene.camera, settings.width, settings.height);
-    let spp = spp.max(1);
-    let width = settings.width as usize;
     par_rows(&mut items, width, "shade", progress, |_, row, c| {
         for (pixel, hit, radiance) in row.iter_mut() {
-            let index = pixel.y as u64 * settings.width as u64 + pixel.x as u64;
-            let mut sum = Vec3::ZERO;
-            for s in 0..spp {
-                let (mut rng, jitter) = camera_sample(settings.seed, index, s);
-                let traced;
-                let (ray, h) = if s == 0 {
-                    (hit.ray, hit.hit.as_ref())
-                } else {
-                    let ray = camera.generate_ray(pixel.x, pixel.y, jitter);
-                    c.camera_rays += 1;
-                    let mut st = geometry::TraversalStats::default();
-                    traced = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-                    c.bvh_nodes_visited += st.nodes_visited;
-                    c.prim_tests += st.prim_tests;
-                    (ray, traced.as_ref())
-                };
-                let l = f(&PixelSample { pixel: **pixel, ray, hit: h, sample: s }, &mut rng, c);
-                // A non-finite sample would poison the pixel: it is dropped (and counted).
-                // Signed estimates (antiphotons) may come out negative: they are clamped to
-                // 0 here, at the very end of the sample, and counted.
-                if !l.is_finite() {
-                    c.nonfinite_samples += 1;
-                } else if l.min_element() < 0.0 {
-                    c.clamped_estimates += 1;
-                    sum += l.max(Vec3::ZERO);
-                } else {
-                    sum += l;
-                }
-            }
-            radiance.0 = sum / spp as f32;
+            shade(pixel, hit, radiance, c);
         }
     })
 }

@@ -113,11 +113,11 @@ fn shade(
     let npix = w * h;
     // The camera-hits stage's first ray and hit of each pixel, reused in pass 0 (it is
     // the same jittered sample 0).
-    let mut first: Vec<Option<(Ray0, Option<crate::geometry::Hit>)>> = vec![None; npix];
+    let mut first: Vec<Option<&Hit>> = vec![None; npix];
     for (p, hit, _) in q.iter() {
         let i = p.y as usize * w + p.x as usize;
         if let Some(slot) = first.get_mut(i) {
-            *slot = Some((hit.ray, hit.hit));
+            *slot = Some(hit);
         }
     }
     let r0 = if params.initial_radius > 0.0 { params.initial_radius } else { auto_initial_radius(scene, params.photons_per_pass) };
@@ -141,7 +141,7 @@ fn shade(
                 let index = (y * w + x) as u64;
                 let (mut rng, jitter) = camera_sample(settings.seed, index, pass);
                 let (ray, hit) = match first[index as usize] {
-                    Some((ray, hit)) if pass == 0 => (ray, hit),
+                    Some(h) if pass == 0 => (h.ray, h.hit),
                     _ => {
                         let ray = camera.generate_ray(x as u32, y as u32, jitter);
                         c.camera_rays += 1;
@@ -178,7 +178,7 @@ fn shade(
             VisiblePointGrid::build(&pts)
         };
         grid_bytes = grid_bytes.max(grid.memory_bytes());
-        let ps = photon_pass(scene, &grid, &vps, &radius, settings.seed, pass as u64, params.photons_per_pass, params.max_bounces, &mut phi, &mut m);
+        let ps = photon_pass(scene, &grid, &vps, settings.seed, pass as u64, params.photons_per_pass, params.max_bounces, &mut phi, &mut m);
         rays += ps.rays;
         landings += ps.landings;
         contributions += ps.contributions;
@@ -225,5 +225,3 @@ fn shade(
         notes.0.push(format!("sppm: {pass} passes, mean final radius {mean:.4} (from {r0:.4})"));
     }
 }
-
-type Ray0 = crate::geometry::Ray;

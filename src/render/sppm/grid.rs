@@ -1,12 +1,20 @@
 //! The hash grid over one pass's visible points that photons look themselves up in
 //! (Hachisuka & Jensen 2009, §4.2 "a spatial hash of the hit points"; pbrt-v4's SPPM
-//! integrator builds the same each iteration). Cells are twice the largest radius, so a
-//! visible point's sphere overlaps at most 2×2×2 cells; each point is listed in every
-//! bucket those cells hash to (once per bucket, so a colliding pair of cells never lists
-//! it twice), and a photon reads the one bucket of its own cell.
+//! integrator builds the same each iteration).
 //!
-//! Stored as compressed rows (bucket starts + point indices), built by a counting sort:
-//! two allocations per pass, none per point.
+//! Cells are twice the largest radius. Each visible point is listed once, in the bucket
+//! of the cell holding its centre; a photon at `q` reads the buckets of the (at most)
+//! 2×2×2 cells that the box `q ± r_max` overlaps, which hold every point whose sphere can
+//! contain `q` (`|p − q| ≤ r ≤ r_max`). pbrt-v4 instead lists a point in every cell its
+//! sphere overlaps and lets a photon read one bucket: the same candidates, but ~8 bucket
+//! writes per point at build time, which made the build the largest serial step of a
+//! one-pass render (250k points against 100k photons; docs/sppm.md). Distinct cells that
+//! hash to the same bucket are read once.
+//!
+//! Stored as compressed rows (bucket starts + point indices, and beside each index the
+//! point's centre and radius so that the distance test reads the bucket's own contiguous
+//! memory, not the visible points scattered over the image), built by a counting sort:
+//! three allocations per pass, none per point. Within a bucket, points are in index order.
 use glam::Vec3;
 
 use crate::sampling::rng::mix64;
@@ -14,18 +22,28 @@ use crate::sampling::rng::mix64;
 pub struct VisiblePointGrid {
     origin: Vec3,
     inv: f32,
+    /// Largest radius of any point: how far from a photon a candidate's centre can be.
+    r_max: f32,
     /// Bounds of every point's sphere: photons outside cannot touch any point.
     lo: Vec3,
     hi: Vec3,
     mask: usize,
     starts: Vec<u32>,
     entries: Vec<u32>,
+    /// `(centre, radius)` of `entries[i]`, at the same position.
+    spheres: Vec<[f32; 4]>,
 }
 
 #[inline(always)]
 fn hash(c: [i32; 3], mask: usize) -> usize {
     let key = (c[0] as u32 as u64) | ((c[1] as u32 as u64) << 21) | ((c[2] as u32 as u64) << 42);
     mix64(key) as usize & mask
+}
+
+#[inline(always)]
+fn cell_of(origin: Vec3, inv: f32, p: Vec3) -> [i32; 3] {
+    let c = (p - origin) * inv;
+    [c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32]
 }
 
 impl VisiblePointGrid {
@@ -42,80 +60,69 @@ impl VisiblePointGrid {
             r_max = r_max.max(r);
             n += 1;
         }
-        let cap = (2 * n).next_power_of_two().max(2);
+        let cap = n.next_power_of_two().max(2);
         let mask = cap - 1;
         // Keep the cell coordinates within i32 however small the radii get.
         let extent = (hi - lo).max_element().max(0.0);
         let cell = (2.0 * r_max).max(extent / 1.0e6).max(f32::MIN_POSITIVE);
         let inv = if n > 0 { 1.0 / cell } else { 1.0 };
         let origin = if n > 0 { lo } else { Vec3::ZERO };
-        let mut grid = VisiblePointGrid { origin, inv, lo, hi, mask, starts: vec![0; cap + 1], entries: Vec::new() };
-        // Count, prefix-sum, fill.
-        let mut counts = vec![0u32; cap];
-        for &(p, r) in points.iter().flatten() {
-            grid.for_buckets(p, r, |b| counts[b] += 1);
+        // Count, prefix-sum, fill: one bucket per point.
+        let bucket = |p: Vec3| hash(cell_of(origin, inv, p), mask);
+        let mut starts = vec![0u32; cap + 1];
+        for &(p, _) in points.iter().flatten() {
+            starts[bucket(p) + 1] += 1;
         }
-        let mut acc = 0u32;
-        for (i, c) in counts.iter().enumerate() {
-            grid.starts[i] = acc;
-            acc += c;
+        for i in 0..cap {
+            starts[i + 1] += starts[i];
         }
-        grid.starts[cap] = acc;
-        grid.entries = vec![0; acc as usize];
-        let mut fill = grid.starts[..cap].to_vec();
+        let mut entries = vec![0u32; n];
+        let mut spheres = vec![[0.0f32; 4]; n];
+        let mut fill = starts[..cap].to_vec();
         for (i, pr) in points.iter().enumerate() {
             if let Some((p, r)) = *pr {
-                let entries = &mut grid.entries;
-                let (origin, inv, mask) = (grid.origin, grid.inv, grid.mask);
-                buckets(origin, inv, mask, p, r, |b| {
-                    entries[fill[b] as usize] = i as u32;
-                    fill[b] += 1;
-                });
+                let b = bucket(p);
+                entries[fill[b] as usize] = i as u32;
+                spheres[fill[b] as usize] = [p.x, p.y, p.z, r];
+                fill[b] += 1;
             }
         }
-        grid
+        VisiblePointGrid { origin, inv, r_max, lo, hi, mask, starts, entries, spheres }
     }
 
-    fn for_buckets(&self, p: Vec3, r: f32, f: impl FnMut(usize)) {
-        buckets(self.origin, self.inv, self.mask, p, r, f)
-    }
-
-    /// Indices of the points whose bucket holds `p` (a superset of those whose sphere
-    /// contains it: the caller tests the distance).
+    /// Calls `f` with the index of every point whose sphere contains `p`
+    /// (`|centre − p|² ≤ r²`), each once.
     #[inline]
-    pub fn candidates(&self, p: Vec3) -> &[u32] {
+    pub fn for_each_within(&self, p: Vec3, mut f: impl FnMut(u32)) {
         if p.cmplt(self.lo).any() || p.cmpgt(self.hi).any() || self.entries.is_empty() {
-            return &[];
+            return;
         }
-        let c = (p - self.origin) * self.inv;
-        let b = hash([c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32], self.mask);
-        &self.entries[self.starts[b] as usize..self.starts[b + 1] as usize]
-    }
-
-    pub fn memory_bytes(&self) -> usize {
-        (self.starts.len() + self.entries.len()) * size_of::<u32>()
-    }
-}
-
-/// Calls `f` once for each distinct bucket of the cells the sphere (p, r) overlaps.
-#[inline]
-fn buckets(origin: Vec3, inv: f32, mask: usize, p: Vec3, r: f32, mut f: impl FnMut(usize)) {
-    let a = (p - Vec3::splat(r) - origin) * inv;
-    let b = (p + Vec3::splat(r) - origin) * inv;
-    let (lo, hi) = ([a.x.floor() as i32, a.y.floor() as i32, a.z.floor() as i32], [b.x.floor() as i32, b.y.floor() as i32, b.z.floor() as i32]);
-    let mut seen = [usize::MAX; 8];
-    let mut n = 0;
-    for x in lo[0]..=hi[0].min(lo[0] + 1) {
-        for y in lo[1]..=hi[1].min(lo[1] + 1) {
-            for z in lo[2]..=hi[2].min(lo[2] + 1) {
-                let h = hash([x, y, z], mask);
-                if !seen[..n].contains(&h) {
+        let a = cell_of(self.origin, self.inv, p - Vec3::splat(self.r_max));
+        let b = cell_of(self.origin, self.inv, p + Vec3::splat(self.r_max));
+        let mut seen = [usize::MAX; 8];
+        let mut n = 0;
+        for x in a[0]..=b[0].min(a[0] + 1) {
+            for y in a[1]..=b[1].min(a[1] + 1) {
+                for z in a[2]..=b[2].min(a[2] + 1) {
+                    let h = hash([x, y, z], self.mask);
+                    if seen[..n].contains(&h) {
+                        continue;
+                    }
                     seen[n] = h;
                     n += 1;
-                    f(h);
+                    let range = self.starts[h] as usize..self.starts[h + 1] as usize;
+                    for (&i, s) in self.entries[range.clone()].iter().zip(&self.spheres[range]) {
+                        if (Vec3::new(s[0], s[1], s[2]) - p).length_squared() <= s[3] * s[3] {
+                            f(i);
+                        }
+                    }
                 }
             }
         }
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        (self.starts.len() + self.entries.len()) * size_of::<u32>() + self.spheres.len() * size_of::<[f32; 4]>()
     }
 }
 
@@ -124,27 +131,30 @@ mod tests {
     use super::*;
     use crate::photon_map::synthetic::Rng;
 
-    /// Every point whose sphere contains a probe is among the probe's candidates, once.
+    /// A probe finds exactly the points whose sphere contains it, each once.
     #[test]
-    fn candidates_cover_every_containing_sphere_once() {
+    fn probes_find_exactly_the_spheres_containing_them() {
         let mut rng = Rng::new(5);
         let pts: Vec<Option<(Vec3, f32)>> = (0..3000).map(|i| if i % 7 == 0 { None } else { Some((rng.vec3() * 10.0, 0.05 + 0.3 * rng.f32())) }).collect();
         let grid = VisiblePointGrid::build(&pts);
-        for _ in 0..5000 {
-            let q = rng.vec3() * 10.4 - 0.2;
-            let cand = grid.candidates(q);
-            let mut sorted = cand.to_vec();
-            sorted.sort_unstable();
-            sorted.dedup();
-            assert_eq!(sorted.len(), cand.len(), "a point is listed twice");
-            for (i, pr) in pts.iter().enumerate() {
-                if let Some((p, r)) = pr {
-                    if p.distance_squared(q) <= r * r {
-                        assert!(cand.contains(&(i as u32)), "point {i} missing at {q}");
-                    }
-                }
-            }
+        let mut hits = 0;
+        for k in 0..6000 {
+            // Uniform probes, and probes just off the centres (where spheres pile up).
+            let q = match pts[k % pts.len()] {
+                Some((p, r)) if k % 2 == 1 => p + (rng.vec3() - 0.5) * r,
+                _ => rng.vec3() * 10.4 - 0.2,
+            };
+            let mut found = Vec::new();
+            grid.for_each_within(q, |i| found.push(i));
+            found.sort_unstable();
+            let brute: Vec<u32> =
+                pts.iter().enumerate().filter_map(|(i, pr)| pr.filter(|&(p, r)| (p - q).length_squared() <= r * r).map(|_| i as u32)).collect();
+            assert_eq!(found, brute, "probe {q}");
+            hits += brute.len();
         }
-        assert!(VisiblePointGrid::build(&[None, None]).candidates(Vec3::ZERO).is_empty());
+        assert!(hits > 3000, "the probes should find many points ({hits})");
+        let mut none = 0;
+        VisiblePointGrid::build(&[None, None]).for_each_within(Vec3::ZERO, |_| none += 1);
+        assert_eq!(none, 0);
     }
 }

@@ -104,7 +104,7 @@ pub struct PhotonPassStats {
 const CHUNK: u64 = 4096;
 
 /// Casts `n` photons (pass `pass`), and adds to `phi[i]` / `m[i]` the weighted flux and
-/// count of the photons landing within `radius[i]` of visible point `i` from above its
+/// count of the photons landing within the radius `grid` holds for visible point `i` from above its
 /// surface (and on a surface facing the same way: the framework's normal test,
 /// [`PhotonFilter::DEFAULT_MIN_COS`]). Chunks run in parallel and record their
 /// contributions; the sums are then made in photon order, so the result is the same
@@ -114,7 +114,6 @@ pub fn photon_pass(
     scene: &Scene,
     grid: &VisiblePointGrid,
     vps: &[Option<VisiblePoint>],
-    radius: &[f32],
     seed: u64,
     pass: u64,
     n: u64,
@@ -137,19 +136,15 @@ pub fn photon_pass(
                 let Some(e) = emit(scene, n, &mut rng) else { continue };
                 trace_photon(scene, e, kind, max_bounces, &mut rng, &mut c, &mut |l| {
                     landings += 1;
-                    for &vi in grid.candidates(l.position) {
-                        let Some(vp) = &vps[vi as usize] else { continue };
-                        let r = radius[vi as usize];
-                        if vp.p.distance_squared(l.position) > r * r {
-                            continue;
-                        }
+                    grid.for_each_within(l.position, |vi| {
+                        let Some(vp) = &vps[vi as usize] else { return };
                         // Arrives from above the visible point's surface (the BRDF is
                         // zero otherwise) and landed on a surface facing the same way.
                         if vp.n.dot(-l.direction) <= 0.0 || vp.n.dot(l.normal) < PhotonFilter::DEFAULT_MIN_COS {
-                            continue;
+                            return;
                         }
                         out.push((vi, vp.weight * l.power));
-                    }
+                    });
                 });
             }
             (out, c, landings)
