@@ -12,7 +12,13 @@ use glam::Vec3;
 pub fn spawn_pixels(mut commands: Commands, settings: Res<RunSettings>) {
     let (w, h) = (settings.width, settings.height);
     let blank = Hit { ray: Ray::new(Vec3::ZERO, Vec3::Z), hit: None };
-    commands.spawn_batch((0..h).flat_map(move |y| (0..w).map(move |x| (Pixel { y, x }, Row(y), blank, Radiance::default()))));
+    // An exact-size iterator (a `flat_map` over rows has none), so that bevy reserves the
+    // table and the entities once instead of growing them by doubling and copying.
+    let n = w as u64 * h as u64;
+    commands.spawn_batch((0..n).map(move |i| {
+        let (y, x) = ((i / w.max(1) as u64) as u32, (i % w.max(1) as u64) as u32);
+        (Pixel { y, x }, Row(y), blank, Radiance::default())
+    }));
 }
 
 /// Copies every pixel's radiance into the film.
