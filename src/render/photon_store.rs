@@ -68,7 +68,10 @@ pub fn drain_photon_entities(world: &mut World) {
     drain_into::<With<Caustic>>(world, flags::CAUSTIC, &mut store.caustic, &mut entities);
     drain_into::<(With<Photon>, Without<Global>, Without<Caustic>)>(world, 0, &mut store.shadow_only, &mut entities);
     store.peak_entities = store.peak_entities.max(entities.len());
-    for e in &entities {
+    // Last row first: each despawn then removes its table's (and archetype's) last row,
+    // so bevy's swap-remove moves no other entity into the hole and updates no other
+    // entity's location.
+    for e in entities.iter().rev() {
         world.despawn(*e);
     }
     // Despawning records a removed-component message per component; two updates free
