@@ -17,6 +17,8 @@ pub trait Gatherer: Send + Sync {
     /// This gatherer with its automatic radii (parameters given as 0) fixed for a map of
     /// `density` photons per unit area.
     fn resolved(&self, density: f64) -> Arc<dyn Gatherer>;
+    /// The parameters in force, for the run report's notes (e.g. `k 50, max_radius 0.031`).
+    fn describe(&self) -> String;
 }
 
 /// The radius of a disc holding `k` photons at `density` photons per unit area; automatic
@@ -164,7 +166,20 @@ pub fn build_photon_maps(world: &mut World) {
     maps.global = build(global, "global");
     maps.caustic = build(caustic, "caustic");
     if let Some(t) = &maps.caustic {
-        maps.caustic_density = local_density(t.as_ref()).unwrap_or(maps.caustic_density);
+        // Never a wider automatic disc than the global map's: where a specular surface
+        // scatters its caustic thinly over the walls (the Cornell box's mirror sphere:
+        // local density 690 photons per unit area against the global map's 13,900), the
+        // caustic estimate would otherwise average over 4.5x the global map's radius,
+        // and each of the per-pixel lookups test ~200 photons for a term that is no
+        // sharper than the indirect one it is added to.
+        maps.caustic_density = local_density(t.as_ref()).unwrap_or(maps.caustic_density).max(maps.global_density);
+    }
+    if let Some(g) = world.get_resource::<GatherRes>() {
+        let note = |name: &str, built: bool, density: f64| built.then(|| format!("gather on the {name} map: {} (automatic values from {density:.4e} photons per unit area)", g.0.resolved(density).describe()));
+        let notes: Vec<String> = [note("global", maps.global.is_some(), maps.global_density), note("caustic", maps.caustic.is_some(), maps.caustic_density)].into_iter().flatten().collect();
+        if let Some(mut n) = world.get_resource_mut::<crate::ecs::Notes>() {
+            n.0.extend(notes);
+        }
     }
     if let Some(shadow) = shadow {
         maps.shadow = build(shadow, "shadow");

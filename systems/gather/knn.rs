@@ -88,6 +88,9 @@ impl crate::render::photon_maps::Gatherer for Params {
         }
         std::sync::Arc::new(p)
     }
+    fn describe(&self) -> String {
+        format!("knn k {}, max_radius {:.4}", self.k, self.max_radius)
+    }
 }
 
 impl crate::ecs::StageSystem for Params {

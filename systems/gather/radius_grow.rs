@@ -125,6 +125,9 @@ impl crate::render::photon_maps::Gatherer for Params {
         }
         std::sync::Arc::new(p)
     }
+    fn describe(&self) -> String {
+        format!("radius_grow k {}, radius {:.4}, max_radius {:.4}", self.k, self.radius, self.max_radius)
+    }
 }
 
 impl crate::ecs::StageSystem for Params {
