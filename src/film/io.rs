@@ -1,7 +1,7 @@
 //! EXR (linear, f32) and PNG (sRGB, exposure, clamp) output; EXR input for references.
 //! Files are written to a temporary name and renamed, so an interrupted run never leaves
 //! a half-written image under the final name.
-use super::{Film, linear_to_srgb};
+use super::{Film, linear_to_srgb8};
 use anyhow::{Context, Result};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
@@ -34,18 +34,23 @@ pub fn write_exr(film: &Film, path: &Path) -> Result<()> {
 
 /// sRGB PNG of `film · 2^exposure`, clamped to [0, 1]; NaN shows as magenta so it is seen.
 pub fn write_png(film: &Film, path: &Path, exposure: f32) -> Result<()> {
+    let img = to_srgb8(film, exposure);
+    write_atomically(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::Png)?;
+        Ok(())
+    })
+}
+
+/// The film as 8-bit sRGB after `exposure` stops, clamped; non-finite pixels magenta.
+pub fn to_srgb8(film: &Film, exposure: f32) -> image::RgbImage {
     let scale = exposure.exp2();
-    let img = image::RgbImage::from_fn(film.width, film.height, |x, y| {
+    image::RgbImage::from_fn(film.width, film.height, |x, y| {
         let p = film.get(x, y);
         if !p.is_finite() {
             return image::Rgb([255, 0, 255]);
         }
-        let q = (p * scale).clamp(Vec3::ZERO, Vec3::ONE);
-        image::Rgb([q.x, q.y, q.z].map(|c| (linear_to_srgb(c) * 255.0 + 0.5) as u8))
-    });
-    write_atomically(path, |tmp| {
-        img.save_with_format(tmp, image::ImageFormat::Png)?;
-        Ok(())
+        let q = p * scale;
+        image::Rgb([q.x, q.y, q.z].map(linear_to_srgb8))
     })
 }
 

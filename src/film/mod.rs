@@ -1,6 +1,8 @@
 //! The film: a linear-RGB image buffer, and its reading and writing (EXR, PNG).
 pub mod io;
+pub mod srgb8;
 pub use io::{read_exr, write_exr, write_png};
+pub use srgb8::linear_to_srgb8;
 
 use glam::Vec3;
 

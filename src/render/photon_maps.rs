@@ -175,8 +175,13 @@ pub fn build_photon_maps(world: &mut World) {
         maps.caustic_density = local_density(t.as_ref()).unwrap_or(maps.caustic_density).max(maps.global_density);
     }
     if let Some(g) = world.get_resource::<GatherRes>() {
-        let note = |name: &str, built: bool, density: f64| built.then(|| format!("gather on the {name} map: {} (automatic values from {density:.4e} photons per unit area)", g.0.resolved(density).describe()));
-        let notes: Vec<String> = [note("global", maps.global.is_some(), maps.global_density), note("caustic", maps.caustic.is_some(), maps.caustic_density)].into_iter().flatten().collect();
+        let note = |name: &str, built: bool, density: f64| {
+            built.then(|| format!("gather on the {name} map: {} (automatic values from {density:.4e} photons per unit area)", g.0.resolved(density).describe()))
+        };
+        let notes: Vec<String> = [note("global", maps.global.is_some(), maps.global_density), note("caustic", maps.caustic.is_some(), maps.caustic_density)]
+            .into_iter()
+            .flatten()
+            .collect();
         if let Some(mut n) = world.get_resource_mut::<crate::ecs::Notes>() {
             n.0.extend(notes);
         }

@@ -2,7 +2,7 @@
 //! and the metrics. A and B are run directories (their `image.exr`) or EXR files; B is
 //! the one measured against (a larger B is box-filtered down to A's size, as for
 //! references).
-use crate::film::{self, Film};
+use crate::film;
 use crate::metrics::{ErrorMetrics, compare, error_map};
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -35,7 +35,7 @@ pub fn compare_images(a: &Path, b: &Path, out_dir: &Path, exposure: f32) -> Resu
     let (w, h, gap) = (fa.width, fa.height, 4u32);
     let mut side = image::RgbImage::from_pixel(3 * w + 2 * gap, h, image::Rgb([255, 255, 255]));
     for (k, f) in [&fa, &fb_small].into_iter().enumerate() {
-        let tile = srgb(f, exposure);
+        let tile = film::io::to_srgb8(f, exposure);
         image::imageops::replace(&mut side, &tile, (k as u32 * (w + gap)) as i64, 0);
     }
     image::imageops::replace(&mut side, &map, (2 * (w + gap)) as i64, 0);
@@ -44,17 +44,4 @@ pub fn compare_images(a: &Path, b: &Path, out_dir: &Path, exposure: f32) -> Resu
     let json = serde_json::to_string_pretty(&c)?;
     crate::film::io::write_atomically(&out_dir.join("metrics.json"), |p| Ok(std::fs::write(p, json)?))?;
     Ok(c)
-}
-
-/// The film as the sRGB PNG shows it.
-fn srgb(f: &Film, exposure: f32) -> image::RgbImage {
-    let scale = exposure.exp2();
-    image::RgbImage::from_fn(f.width, f.height, |x, y| {
-        let p = f.get(x, y);
-        if !p.is_finite() {
-            return image::Rgb([255, 0, 255]);
-        }
-        let q = (p * scale).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
-        image::Rgb([q.x, q.y, q.z].map(|c| (film::linear_to_srgb(c) * 255.0 + 0.5) as u8))
-    })
 }
