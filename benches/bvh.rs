@@ -14,7 +14,7 @@ use common::cpu_seconds;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
 use photonlab::geometry::bvh_binary::BinaryBvh;
-use photonlab::geometry::{Bvh, Primitive, Ray, Shape, TraversalStats};
+use photonlab::geometry::{Bvh, Primitive, Ray, Shape, TraversalStats, WidePath};
 use rayon::prelude::*;
 use std::f32::consts::TAU;
 use std::time::{Duration, Instant};
@@ -110,12 +110,32 @@ enum Layout {
     /// `BVH_LAYOUTS=+stream,stream4,stream16` shows them).
     Stream4,
     Stream16,
+    /// The 8-wide AVX2 tree (`WidePath::Avx2x8`, what `Bvh::closest_hit` runs on an AVX2
+    /// CPU); compared with `+hugepages`, the same single-ray query on the 4-wide tree.
+    Wide8,
+    /// `Bvh::closest_hits` on the 8-wide tree; compared with `+stream`.
+    Stream8,
+    /// `stream8` with 4 and 16 rays in flight (`BVH_LAYOUTS=stream8,stream8w4,stream8w16`).
+    Stream8W4,
+    Stream8W16,
 }
 
-const LAYOUTS: [Layout; 8] =
-    [Layout::Binary, Layout::Wide4, Layout::PrefetchChildren, Layout::PrefetchPrim, Layout::HugePages, Layout::Stream, Layout::Stream4, Layout::Stream16];
+const LAYOUTS: [Layout; 12] = [
+    Layout::Binary,
+    Layout::Wide4,
+    Layout::PrefetchChildren,
+    Layout::PrefetchPrim,
+    Layout::HugePages,
+    Layout::Stream,
+    Layout::Wide8,
+    Layout::Stream8,
+    Layout::Stream4,
+    Layout::Stream16,
+    Layout::Stream8W4,
+    Layout::Stream8W16,
+];
 /// The table's default rows.
-const STEPS: usize = 6;
+const STEPS: usize = 8;
 
 impl Layout {
     fn name(self) -> &'static str {
@@ -128,19 +148,35 @@ impl Layout {
             Layout::Stream => "+stream",
             Layout::Stream4 => "stream4",
             Layout::Stream16 => "stream16",
+            Layout::Wide8 => "wide8",
+            Layout::Stream8 => "stream8",
+            Layout::Stream8W4 => "stream8w4",
+            Layout::Stream8W16 => "stream8w16",
+        }
+    }
+
+    /// The row a layout's gain is measured against when both are in the table (else the
+    /// row before it).
+    fn base(self) -> Option<Layout> {
+        match self {
+            Layout::Wide8 => Some(Layout::HugePages),
+            Layout::Stream8 => Some(Layout::Stream),
+            _ => None,
         }
     }
 }
 
-/// The trees measured: `huge` as `Bvh::build` makes it, `small` its copy on 4 KiB pages.
+/// The trees measured: `huge` as `Bvh::build` makes it but forced to the 4-wide SSE path,
+/// `small` its copy on 4 KiB pages, `wide8` on the 8-wide AVX2 path.
 struct Trees<'a> {
     huge: &'a Bvh,
+    wide8: &'a Bvh,
     small: &'a Bvh,
     bin: &'a BinaryBvh<'a>,
 }
 
 fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalStats) {
-    let Trees { huge, small: bvh, bin } = trees;
+    let Trees { huge, wide8, small: bvh, bin } = trees;
     use photonlab::geometry::tuning::*;
     rays.par_chunks(1024)
         .map(|chunk| {
@@ -154,6 +190,16 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                     chunk.iter().filter(|r| bvh.closest_hit_tuned::<{ PREFETCH_CHILDREN | PREFETCH_PRIM }>(r, f32::INFINITY, st_ref).is_some()).count()
                 }
                 Layout::HugePages => chunk.iter().filter(|r| huge.closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
+                Layout::Wide8 => chunk.iter().filter(|r| wide8.closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
+                Layout::Stream8 | Layout::Stream8W4 | Layout::Stream8W16 => {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    match layout {
+                        Layout::Stream8W4 => wide8.closest_hits_width::<4>(chunk, f32::INFINITY, st_ref, &mut out),
+                        Layout::Stream8W16 => wide8.closest_hits_width::<16>(chunk, f32::INFINITY, st_ref, &mut out),
+                        _ => wide8.closest_hits(chunk, f32::INFINITY, st_ref, &mut out),
+                    }
+                    out.iter().filter(|h| h.is_some()).count()
+                }
                 Layout::Stream | Layout::Stream4 | Layout::Stream16 => {
                     let mut out = Vec::with_capacity(chunk.len());
                     match layout {
@@ -202,8 +248,13 @@ fn bench(c: &mut Criterion) {
         bvh.memory_bytes() as f64 / 1e6
     );
     let bin = bvh.binary_reference();
-    let small = bvh.on_small_pages();
-    let trees = Trees { huge: &bvh, small: &small, bin: &bin };
+    let small = bvh.on_small_pages().with_path(WidePath::Sse4);
+    let sse = bvh.clone().with_path(WidePath::Sse4);
+    let wide8 = bvh.clone().with_path(WidePath::Avx2x8);
+    if wide8.path() != WidePath::Avx2x8 {
+        println!("no AVX2 on this CPU: the wide8/stream8 rows run the 4-wide SSE path");
+    }
+    let trees = Trees { huge: &sse, wide8: &wide8, small: &small, bin: &bin };
     println!("{} kB of this process on transparent huge pages (AnonHugePages)", anon_huge_kb().map_or("?".to_string(), |k| k.to_string()));
     let cases = [("coherent", camera_rays(512, 512)), ("incoherent", random_rays(1 << 18, b.min, b.max))];
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -251,11 +302,13 @@ fn bench(c: &mut Criterion) {
                 assert_eq!(last[k].0, last[0].0, "{} and {} disagree on the number of hits", layout.name(), layouts[0].name());
                 let st = last[k].1;
                 let cpu = if per_cpu[k].is_empty() { "?".to_string() } else { format!("{:.2}", median(per_cpu[k].clone())) };
-                let step = if k == 0 {
-                    String::new()
-                } else {
-                    let ratio: Vec<f64> = wall[k].iter().zip(&wall[k - 1]).map(|(w, b)| w / b).collect();
-                    format!("  {:.2}x vs {}", median(ratio), layouts[k - 1].name())
+                let base = layout.base().and_then(|b| layouts.iter().position(|&l| l == b)).or(k.checked_sub(1));
+                let step = match base {
+                    None => String::new(),
+                    Some(j) => {
+                        let ratio: Vec<f64> = wall[k].iter().zip(&wall[j]).map(|(w, b)| w / b).collect();
+                        format!("  {:.2}x vs {}", median(ratio), layouts[j].name())
+                    }
                 };
                 println!(
                     "{name:>10} {threads}t {:>10}: {:6.2} | {cpu:>6} M rays/s  ({:.0}% hit, {:.1} nodes, {:.1} prim tests){step}",
@@ -272,7 +325,9 @@ fn bench(c: &mut Criterion) {
     for (name, rays) in &cases {
         group.throughput(Throughput::Elements(rays.len() as u64));
         for (threads, pool) in &pools {
-            for (id, layout) in [("binary", Layout::Binary), ("wide", Layout::HugePages), ("stream", Layout::Stream)] {
+            for (id, layout) in
+                [("binary", Layout::Binary), ("wide", Layout::HugePages), ("stream", Layout::Stream), ("wide8", Layout::Wide8), ("stream8", Layout::Stream8)]
+            {
                 let id = format!("{id}/{name}/{threads}t");
                 group.bench_function(id, |bch| bch.iter(|| pool.install(|| trace_all(&trees, layout, rays)).0));
             }

@@ -4,7 +4,10 @@
 //! [`LinearBvhNode`]s as in pbrt-v4 (§7.3) and kept for inspection ([`Bvh::nodes`]); the
 //! queries run on the same tree collapsed to 4-wide nodes with SIMD box tests and leaves of
 //! [`Tri4`](super::tri4::Tri4) blocks ([`super::bvh4`]): 4x fewer node visits per ray and
-//! 1.1–1.3x the binary traversal's throughput as measured in docs/bvh.md. Its nodes, leaf
+//! 1.1–1.3x the binary traversal's throughput as measured in docs/bvh.md.
+//! On CPUs with AVX2 the queries run instead on an 8-wide tree collapsed from the same
+//! binary tree, over the same blocks ([`super::bvh8`], chosen once per BVH by
+//! [`WidePath`]; the 4-wide SSE tree is the portable fallback). Its nodes, leaf
 //! blocks and primitives live on 2 MiB pages (`huge_pages`), and
 //! [`Bvh::closest_hits`] traces a batch with several rays' traversals interleaved, which
 //! hides most cache misses of incoherent rays (`bvh_stream.rs`). Primitives are
@@ -19,6 +22,8 @@ use super::bvh_binary::BinaryBvh;
 use super::bvh_build::{BuildPrim, build_nodes};
 use super::bvh4::{Bvh4, prefetch_bytes};
 use super::bvh4_build::collapse;
+use super::bvh8::Bvh8;
+use super::bvh8_build::collapse8;
 use super::huge_pages::PageBuf;
 use super::shapes::{self, is_degenerate_shape};
 use super::tri4::{Tri4, Tri4Ray};
@@ -38,6 +43,36 @@ pub mod tuning {
     pub const PREFETCH_PRIM: u32 = 2;
     /// What [`super::Bvh::closest_hit`] uses.
     pub const BEST: u32 = PREFETCH_CHILDREN | PREFETCH_PRIM;
+}
+
+/// Which wide tree the queries traverse, chosen once per BVH when it is built.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WidePath {
+    /// The 4-wide tree with SSE box and triangle tests (x86_64 baseline; any CPU).
+    #[default]
+    Sse4,
+    /// The 8-wide tree with AVX2 box tests ([`super::bvh8`]); only on CPUs with AVX2.
+    Avx2x8,
+}
+
+impl WidePath {
+    /// Whether this CPU can run `self`.
+    pub fn supported(self) -> bool {
+        match self {
+            WidePath::Sse4 => true,
+            #[cfg(target_arch = "x86_64")]
+            WidePath::Avx2x8 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            WidePath::Avx2x8 => false,
+        }
+    }
+
+    /// The fastest path this CPU supports, unless the environment variable `PHOTONLAB_BVH`
+    /// is `sse4` (to measure or test the fallback in a whole run).
+    pub fn detect() -> WidePath {
+        let forced_sse = std::env::var("PHOTONLAB_BVH").is_ok_and(|v| v.eq_ignore_ascii_case("sse4"));
+        if !forced_sse && WidePath::Avx2x8.supported() { WidePath::Avx2x8 } else { WidePath::Sse4 }
+    }
 }
 
 /// Counters of one or more queries, for the run report.
@@ -79,6 +114,9 @@ pub struct Bvh {
     /// The binary tree, for inspection and reports; queries use `wide`.
     nodes: Vec<LinearBvhNode>,
     wide: Bvh4,
+    /// The 8-wide tree over `wide`'s blocks, traversed when `path` is [`WidePath::Avx2x8`].
+    wide8: Bvh8,
+    path: WidePath,
     /// Leaf order; then the primitives that can never be hit (degenerate), outside the tree.
     prims: PageBuf<Primitive>,
     /// Number of primitives in the tree (the first `in_tree` of `prims`).
@@ -106,7 +144,8 @@ impl Bvh {
         let order = items.iter().map(|b| b.index).chain(dead);
         let prims: Vec<Primitive> = order.map(|i| prims[i as usize]).collect();
         let wide = collapse(&nodes, &prims, true);
-        Bvh { nodes, wide, prims: PageBuf::new(&prims, true), in_tree: items.len(), depth }
+        let wide8 = collapse8(&nodes, &wide.blocks, true);
+        Bvh { nodes, wide, wide8, path: WidePath::detect(), prims: PageBuf::new(&prims, true), in_tree: items.len(), depth }
     }
 
     /// A copy of this BVH whose arrays are on ordinary (4 KiB) pages, to measure what huge
@@ -114,7 +153,25 @@ impl Bvh {
     #[doc(hidden)]
     pub fn on_small_pages(&self) -> Bvh {
         let wide = Bvh4 { nodes: PageBuf::new(&self.wide.nodes, false), blocks: PageBuf::new(&self.wide.blocks, false), root: self.wide.root };
-        Bvh { nodes: self.nodes.clone(), wide, prims: PageBuf::new(&self.prims, false), in_tree: self.in_tree, depth: self.depth }
+        let wide8 = Bvh8 { nodes: PageBuf::new(&self.wide8.nodes, false), root: self.wide8.root };
+        Bvh { nodes: self.nodes.clone(), wide, wide8, path: self.path, prims: PageBuf::new(&self.prims, false), in_tree: self.in_tree, depth: self.depth }
+    }
+
+    /// This BVH with its queries on `path`, or on [`WidePath::Sse4`] when this CPU does not
+    /// support `path`. Every path returns the same hits, bit for bit.
+    pub fn with_path(mut self, path: WidePath) -> Bvh {
+        self.path = if path.supported() { path } else { WidePath::Sse4 };
+        self
+    }
+
+    /// The wide tree the queries traverse.
+    pub fn path(&self) -> WidePath {
+        self.path
+    }
+
+    /// The 8-wide tree (traversed on [`WidePath::Avx2x8`]).
+    pub fn wide8(&self) -> &Bvh8 {
+        &self.wide8
     }
 
     /// The primitives in BVH order; [`Hit::prim`] indexes this.
@@ -132,7 +189,7 @@ impl Bvh {
         self.nodes.len()
     }
 
-    /// The 4-wide tree the queries traverse.
+    /// The 4-wide tree (traversed on [`WidePath::Sse4`]); its blocks are the leaves of both.
     pub fn wide(&self) -> &Bvh4 {
         &self.wide
     }
@@ -155,7 +212,7 @@ impl Bvh {
 
     /// Heap bytes held: binary and wide nodes, primitives and the leaf blocks.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<LinearBvhNode>() + self.prims.capacity_bytes() + self.wide.memory_bytes()
+        self.nodes.capacity() * std::mem::size_of::<LinearBvhNode>() + self.prims.capacity_bytes() + self.wide.memory_bytes() + self.wide8.memory_bytes()
     }
 
     /// Bounds of everything that can be hit (empty for an empty scene).
@@ -167,7 +224,7 @@ impl Bvh {
     /// `t ≤ t_best`: triangles four at a time, other shapes one by one. Returns the number of
     /// primitives tested.
     #[inline(always)]
-    fn leaf_hits(&self, blocks: &[Tri4], ray: &Ray, r4: &Tri4Ray, t_max: f32, t_best: f32, mut hit: impl FnMut(u32, f32)) -> u64 {
+    pub(super) fn leaf_hits(&self, blocks: &[Tri4], ray: &Ray, r4: &Tri4Ray, t_max: f32, t_best: f32, mut hit: impl FnMut(u32, f32)) -> u64 {
         let mut tests = 0u64;
         for b in blocks {
             tests += b.lanes as u64;
@@ -194,6 +251,11 @@ impl Bvh {
     /// The closest hit with `t ∈ (0, t_max)`. Among hits at the same distance, the one with
     /// the lowest primitive index wins (as in a brute-force loop in BVH order).
     pub fn closest_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
+        #[cfg(target_arch = "x86_64")]
+        if self.path == WidePath::Avx2x8 {
+            // SAFETY: `path` is `Avx2x8` only when AVX2 was detected (`with_path`, `detect`).
+            return unsafe { self.closest_hit8(ray, t_max, stats) };
+        }
         self.closest_hit_tuned::<{ tuning::BEST }>(ray, t_max, stats)
     }
 
@@ -212,6 +274,11 @@ impl Bvh {
 
     /// Whether anything is hit with `t ∈ (0, t_max)` (occlusion); stops at the first hit.
     pub fn any_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.path == WidePath::Avx2x8 {
+            // SAFETY: as in `closest_hit`.
+            return unsafe { self.any_hit8(ray, t_max, stats) };
+        }
         let r4 = Tri4Ray::new(WatertightRay::new(ray.o, ray.d));
         let mut found = false;
         let mut tests = 0u64;
@@ -229,6 +296,13 @@ impl Bvh {
     /// entry and its exit.
     pub fn all_hits(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Hit>) {
         out.clear();
+        #[cfg(target_arch = "x86_64")]
+        if self.path == WidePath::Avx2x8 {
+            // SAFETY: as in `closest_hit`.
+            unsafe { self.all_hits8(ray, t_max, stats, out) };
+            sort_hits(out);
+            return;
+        }
         let wt = WatertightRay::new(ray.o, ray.d);
         let mut tests = 0u64;
         stats.nodes_visited += self.wide.traverse::<false, { tuning::BEST }>(ray, t_max, |blocks, _| {
@@ -301,6 +375,10 @@ pub fn sort_hits(hits: &mut [Hit]) {
 #[path = "bvh_stream.rs"]
 mod stream;
 pub use stream::STREAM_WIDTH;
+
+#[cfg(target_arch = "x86_64")]
+#[path = "bvh_avx2.rs"]
+mod avx2;
 
 #[cfg(test)]
 #[path = "bvh_tests.rs"]

@@ -36,9 +36,15 @@ impl Bvh {
     }
 
     /// [`Bvh::closest_hits`] with `W` rays in flight, to measure the choice of
-    /// [`STREAM_WIDTH`]; the same results for every `W ≥ 1`.
+    /// [`STREAM_WIDTH`]; the same results for every `W ≥ 1`. On [`super::WidePath::Avx2x8`]
+    /// the walks are the 8-wide ones (`bvh_avx2.rs`).
     #[doc(hidden)]
     pub fn closest_hits_width<const W: usize>(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>) {
+        #[cfg(target_arch = "x86_64")]
+        if self.path == super::WidePath::Avx2x8 {
+            // SAFETY: `path` is `Avx2x8` only when AVX2 was detected.
+            return unsafe { self.closest_hits8::<W>(rays, t_max, stats, out) };
+        }
         const TUNE: u32 = tuning::BEST;
         out.clear();
         out.resize(rays.len(), None);

@@ -59,6 +59,17 @@ fn check_tree(bvh: &Bvh) {
     assert!(seen[in_tree..].iter().all(|&s| s == 0));
 }
 
+/// The BVH on every traversal path: as built (8-wide AVX2 on a CPU that has it) and on the
+/// 4-wide SSE fallback, forced.
+fn on_both_paths(bvh: Bvh) -> [Bvh; 2] {
+    let avx2 = WidePath::Avx2x8.supported();
+    let default_path = if avx2 && std::env::var("PHOTONLAB_BVH").is_err() { WidePath::Avx2x8 } else { bvh.path() };
+    assert_eq!(bvh.path(), default_path, "the build picks the 8-wide path where AVX2 exists");
+    let sse = bvh.clone().with_path(WidePath::Sse4);
+    assert_eq!(sse.path(), WidePath::Sse4);
+    [bvh.with_path(WidePath::Avx2x8), sse]
+}
+
 fn random_scene(rng: &mut Rng, n: usize) -> Vec<Primitive> {
     (0..n)
         .map(|i| {
@@ -78,10 +89,13 @@ fn queries_match_brute_force_on_random_scenes() {
     let mut stats = TraversalStats::default();
     for scene in 0..4 {
         let n = [1, 7, 300, 2500][scene];
-        let bvh = Bvh::build(random_scene(&mut rng, n));
-        check_tree(&bvh);
-        let prims = bvh.prims();
-        for _ in 0..1500 {
+        let built = Bvh::build(random_scene(&mut rng, n));
+        check_tree(&built);
+        check_wide8(&built);
+        let paths = on_both_paths(built);
+        let prims = paths[0].prims();
+        for k in 0..3000 {
+            let bvh = &paths[k % 2];
             let o = rng.cube() * 12.0;
             let ray = Ray::new(o, rng.unit());
             let t_max = if rng.f() < 0.3 { rng.range(0.0, 20.0) } else { f32::INFINITY };
@@ -98,7 +112,7 @@ fn queries_match_brute_force_on_random_scenes() {
         }
     }
     assert!(stats.nodes_visited > 0 && stats.prim_tests > 0);
-    assert!(hits > 600 && multi > 300, "hits {hits} multi {multi}");
+    assert!(hits > 1200 && multi > 600, "hits {hits} multi {multi}");
 }
 
 #[test]
@@ -115,10 +129,11 @@ fn closed_mesh_is_watertight_and_one_sided() {
         }
         prims.push(Primitive { shape: Shape::Triangle { p: tri, uv: [Vec2::ZERO; 3], two_sided: false }, material: 0 });
     }
-    let bvh = Bvh::build(prims);
+    let paths = on_both_paths(Bvh::build(prims));
     let mut rng = Rng(8);
     let mut st = TraversalStats::default();
-    for _ in 0..5000 {
+    for k in 0..10000 {
+        let bvh = &paths[k % 2];
         let inside = Ray::new(rng.cube() * 0.3, rng.unit());
         assert!(bvh.closest_hit(&inside, f32::INFINITY, &mut st).is_none());
         let o = rng.unit() * 5.0;
@@ -132,28 +147,32 @@ fn closed_mesh_is_watertight_and_one_sided() {
 fn empty_and_single_scenes() {
     let mut st = TraversalStats::default();
     let ray = Ray::new(Vec3::ZERO, Vec3::Z);
-    let empty = Bvh::build(Vec::new());
-    assert!(empty.bounds().is_empty() && empty.node_count() == 0);
-    assert!(empty.closest_hit(&ray, f32::INFINITY, &mut st).is_none());
-    assert!(!empty.any_hit(&ray, f32::INFINITY, &mut st));
-    let mut out = vec![];
-    empty.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
-    assert!(out.is_empty());
+    for empty in on_both_paths(Bvh::build(Vec::new())) {
+        assert!(empty.bounds().is_empty() && empty.node_count() == 0);
+        assert!(empty.closest_hit(&ray, f32::INFINITY, &mut st).is_none());
+        assert!(!empty.any_hit(&ray, f32::INFINITY, &mut st));
+        let mut out = vec![];
+        empty.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
+        assert!(out.is_empty());
+    }
 
-    let one = Bvh::build(vec![Primitive { shape: Shape::Sphere { center: Vec3::Z * 3.0, radius: 1.0 }, material: 4 }]);
-    assert_eq!(one.node_count(), 1);
-    let h = one.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| (h.t, h.material, h.front));
-    assert_eq!(h, Some((2.0, 4, true)));
-    one.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
-    assert_eq!(out.iter().map(|h| (h.t, h.front)).collect::<Vec<_>>(), vec![(2.0, true), (4.0, false)]);
-    assert!(!one.any_hit(&ray, 2.0, &mut st));
-    assert!(one.memory_bytes() >= 32);
+    for one in on_both_paths(Bvh::build(vec![Primitive { shape: Shape::Sphere { center: Vec3::Z * 3.0, radius: 1.0 }, material: 4 }])) {
+        let mut out = vec![];
+        assert_eq!(one.node_count(), 1);
+        let h = one.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| (h.t, h.material, h.front));
+        assert_eq!(h, Some((2.0, 4, true)));
+        one.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
+        assert_eq!(out.iter().map(|h| (h.t, h.front)).collect::<Vec<_>>(), vec![(2.0, true), (4.0, false)]);
+        assert!(!one.any_hit(&ray, 2.0, &mut st));
+        assert!(one.memory_bytes() >= 32);
+    }
 
     // Only degenerate primitives: kept in prims, never hit.
     let dead = Primitive { shape: Shape::Sphere { center: Vec3::Z, radius: 0.0 }, material: 0 };
-    let d = Bvh::build(vec![dead; 3]);
-    assert_eq!(d.prims().len(), 3);
-    assert!(d.closest_hit(&ray, f32::INFINITY, &mut st).is_none() && d.bounds().is_empty());
+    for d in on_both_paths(Bvh::build(vec![dead; 3])) {
+        assert_eq!(d.prims().len(), 3);
+        assert!(d.closest_hit(&ray, f32::INFINITY, &mut st).is_none() && d.bounds().is_empty());
+    }
 }
 
 #[test]
@@ -162,13 +181,16 @@ fn coincident_primitives_and_huge_coordinates() {
     // 1000 identical spheres: no SAH split exists, the median fallback must still bound
     // the leaves and the depth.
     let s = Primitive { shape: Shape::Sphere { center: Vec3::new(1.0, 2.0, 3.0), radius: 0.5 }, material: 0 };
-    let bvh = Bvh::build(vec![s; 1000]);
-    check_tree(&bvh);
-    let ray = Ray::new(Vec3::new(1.0, 2.0, -10.0), Vec3::Z);
-    assert_eq!(bvh.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| h.t), Some(12.5));
-    let mut out = vec![];
-    bvh.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
-    assert_eq!(out.len(), 2000);
+    let built = Bvh::build(vec![s; 1000]);
+    check_tree(&built);
+    check_wide8(&built);
+    for bvh in on_both_paths(built) {
+        let ray = Ray::new(Vec3::new(1.0, 2.0, -10.0), Vec3::Z);
+        assert_eq!(bvh.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| (h.t, h.prim)), Some((12.5, 0)));
+        let mut out = vec![];
+        bvh.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
+        assert_eq!(out.len(), 2000);
+    }
 
     // Huge coordinates: centroids and SAH areas must not overflow to NaN.
     let mut rng = Rng(21);
@@ -186,9 +208,12 @@ fn coincident_primitives_and_huge_coordinates() {
             Primitive { shape, material: 0 }
         })
         .collect();
-    let bvh = Bvh::build(prims);
-    check_tree(&bvh);
-    for _ in 0..500 {
+    let built = Bvh::build(prims);
+    check_tree(&built);
+    check_wide8(&built);
+    let paths = on_both_paths(built);
+    for k in 0..1000 {
+        let bvh = &paths[k % 2];
         let ray = Ray::new(rng.cube() * big, rng.unit());
         let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
         assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY));
@@ -212,16 +237,17 @@ fn axis_aligned_rays_in_box_planes() {
         let x = i as f32 * 0.1;
         quad(Vec3::new(x, 0.0, 0.0), Vec3::new(x + 0.1, 0.0, 0.0), Vec3::new(x + 0.1, 0.0, 1.0), Vec3::new(x, 0.0, 1.0), &mut prims);
     }
-    let bvh = Bvh::build(prims);
     let mut st = TraversalStats::default();
-    for i in 0..=40 {
-        let x = i as f32 * 0.05;
-        // Straight down onto the floor strip, origins exactly on node boundary planes.
-        for o in [Vec3::new(x, 1.0, 0.5), Vec3::new(x, 1.0, 0.0), Vec3::new(x, 1.0, 1.0)] {
-            let ray = Ray::new(o, Vec3::NEG_Y);
-            let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-            assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY), "o={o}");
-            assert!(got.is_some(), "missed the floor at {o}");
+    for bvh in on_both_paths(Bvh::build(prims)) {
+        for i in 0..=40 {
+            let x = i as f32 * 0.05;
+            // Straight down onto the floor strip, origins exactly on node boundary planes.
+            for o in [Vec3::new(x, 1.0, 0.5), Vec3::new(x, 1.0, 0.0), Vec3::new(x, 1.0, 1.0)] {
+                let ray = Ray::new(o, Vec3::NEG_Y);
+                let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+                assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY), "o={o}");
+                assert!(got.is_some(), "missed the floor at {o}");
+            }
         }
     }
 }
@@ -298,8 +324,56 @@ fn wide_tree_covers_every_primitive_once() {
         let bvh = Bvh::build(random_scene(&mut rng, n));
         check_tree(&bvh);
         check_wide(&bvh);
+        check_wide8(&bvh);
         assert!(bvh.wide().nodes.len() <= bvh.node_count() / 2 + 1);
+        assert!(bvh.wide8().nodes.len() <= bvh.wide().nodes.len());
     }
+}
+
+/// The 8-wide tree: every in-tree primitive in exactly one lane of the blocks its leaves
+/// reference, parents before children, every child box inside the parent's box, empty
+/// slots empty, depth within the stack bound.
+fn check_wide8(bvh: &Bvh) {
+    use crate::geometry::bvh8::{REF_EMPTY, REF_INTERIOR, decode};
+    let (w, blocks) = (bvh.wide8(), &bvh.wide().blocks);
+    let mut seen = vec![0u32; bvh.in_tree()];
+    let mut check_leaf = |first: usize, count: usize, bounds: Aabb| {
+        for b in &blocks[first..first + count] {
+            assert!(b.lanes >= 1 && b.lanes <= 4);
+            for l in 0..b.lanes as usize {
+                let i = b.first as usize + l;
+                seen[i] += 1;
+                let pb = shapes::bounds(&bvh.prims()[i].shape);
+                assert!(bounds.union(&pb) == bounds, "8-wide leaf box does not bound its prim");
+                if let Shape::Triangle { p, .. } = bvh.prims()[i].shape {
+                    assert_eq!(b.triangle(l), p);
+                }
+            }
+        }
+    };
+    let mut stack = vec![(w.root, bvh.bounds(), 1usize, 0usize)];
+    while let Some((r, parent, depth, parent_index)) = stack.pop() {
+        assert!(depth <= STACK_SIZE);
+        let (i, kind) = decode(r);
+        match kind {
+            0 => assert!(r == REF_EMPTY && bvh.in_tree() == 0),
+            REF_INTERIOR => {
+                assert!(depth == 1 || i > parent_index, "child node before its parent");
+                let n = &w.nodes[i];
+                for slot in 0..8 {
+                    let b = n.bounds(slot);
+                    if b.is_empty() {
+                        assert_eq!(n.refs[slot], REF_EMPTY, "empty slot with content");
+                        continue;
+                    }
+                    assert!(parent.union(&b) == parent, "8-wide child box outside parent");
+                    stack.push((n.refs[slot], b, depth + 1, i));
+                }
+            }
+            k => check_leaf(i, k as usize, parent),
+        }
+    }
+    assert!(seen.iter().all(|&s| s == 1), "a primitive is not in exactly one lane of the 8-wide tree");
 }
 
 /// The wide traversal and the binary reference find the same closest distance on a
@@ -319,23 +393,33 @@ fn wide_and_binary_traversals_agree() {
             }
         }
     }
-    let bvh = Bvh::build(prims);
-    check_wide(&bvh);
-    let bin = bvh.binary_reference();
-    let mut rng = Rng(31);
-    let (mut st, mut st_bin) = (TraversalStats::default(), TraversalStats::default());
-    for k in 0..4000 {
-        let o = if k % 2 == 0 { rng.cube() * 0.5 } else { rng.unit() * 3.0 };
-        let ray = Ray::new(o, if k % 2 == 0 { rng.unit() } else { (rng.cube() * 0.5 - o).normalize() });
-        let wide = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-        let binary = bin.closest_hit(&ray, f32::INFINITY, &mut st_bin);
-        assert_eq!(wide.map(|h| h.t.to_bits()), binary.map(|b| b.0.to_bits()), "ray {k}");
-        // A closed two-sided mesh: every ray from inside, or aimed inside, hits it.
-        assert!(wide.is_some(), "ray {k} leaked through the mesh");
-        assert_eq!(wide, brute_closest(bvh.prims(), &ray, f32::INFINITY));
+    let built = Bvh::build(prims);
+    check_wide(&built);
+    check_wide8(&built);
+    let paths = on_both_paths(built);
+    let bin = paths[1].binary_reference();
+    let (mut st8, mut st4) = (TraversalStats::default(), TraversalStats::default());
+    for (p, bvh) in paths.iter().enumerate() {
+        let mut rng = Rng(31);
+        let (mut st, mut st_bin) = (TraversalStats::default(), TraversalStats::default());
+        for k in 0..4000 {
+            let o = if k % 2 == 0 { rng.cube() * 0.5 } else { rng.unit() * 3.0 };
+            let ray = Ray::new(o, if k % 2 == 0 { rng.unit() } else { (rng.cube() * 0.5 - o).normalize() });
+            let wide = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+            let binary = bin.closest_hit(&ray, f32::INFINITY, &mut st_bin);
+            assert_eq!(wide.map(|h| h.t.to_bits()), binary.map(|b| b.0.to_bits()), "ray {k}");
+            // A closed two-sided mesh: every ray from inside, or aimed inside, hits it.
+            assert!(wide.is_some(), "ray {k} leaked through the mesh");
+            assert_eq!(wide, brute_closest(bvh.prims(), &ray, f32::INFINITY));
+        }
+        // The wide tree visits fewer nodes (each of them a 4- or 8-box test).
+        assert!(st.nodes_visited < st_bin.nodes_visited, "{} vs {}", st.nodes_visited, st_bin.nodes_visited);
+        if p == 0 { st8 = st } else { st4 = st }
     }
-    // The wide tree visits fewer nodes (each of them a 4-box test).
-    assert!(st.nodes_visited < st_bin.nodes_visited, "{} vs {}", st.nodes_visited, st_bin.nodes_visited);
+    // Same rays: the 8-wide tree visits fewer nodes than the 4-wide one.
+    if paths[0].path() == WidePath::Avx2x8 {
+        assert!(st8.nodes_visited < st4.nodes_visited, "{} vs {}", st8.nodes_visited, st4.nodes_visited);
+    }
 }
 
 /// Rays straight down onto a grid of two-sided triangles, through shared vertices and
@@ -355,22 +439,23 @@ fn ties_go_to_the_lowest_primitive_like_brute_force() {
             }
         }
     }
-    let bvh = Bvh::build(prims);
     let mut st = TraversalStats::default();
     let mut ties = 0;
-    for i in 0..=4 * n {
-        for j in (0..=4 * n).step_by(3) {
-            let o = Vec3::new(i as f32 * 0.0625, 2.0, j as f32 * 0.0625);
-            let ray = Ray::new(o, Vec3::NEG_Y);
-            let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-            assert!(got.is_some(), "fell through at {o}");
-            assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY), "o={o}");
-            let mut all = vec![];
-            bvh.all_hits(&ray, f32::INFINITY, &mut st, &mut all);
-            ties += (all.len() > 1) as usize;
+    for bvh in on_both_paths(Bvh::build(prims)) {
+        for i in 0..=4 * n {
+            for j in (0..=4 * n).step_by(3) {
+                let o = Vec3::new(i as f32 * 0.0625, 2.0, j as f32 * 0.0625);
+                let ray = Ray::new(o, Vec3::NEG_Y);
+                let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+                assert!(got.is_some(), "fell through at {o}");
+                assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY), "o={o}");
+                let mut all = vec![];
+                bvh.all_hits(&ray, f32::INFINITY, &mut st, &mut all);
+                ties += (all.len() > 1) as usize;
+            }
         }
     }
-    assert!(ties > 100, "too few ties to test anything: {ties}");
+    assert!(ties > 200, "too few ties to test anything: {ties}");
 }
 
 /// The interleaved ray stream returns exactly the hits (and counters) of one `closest_hit`
@@ -382,20 +467,21 @@ fn stream_matches_single_rays_and_brute_force() {
     let mut out = Vec::new();
     let mut hits = 0;
     for (scene, &n) in [0usize, 1, 40, 2500].iter().enumerate() {
-        let bvh = Bvh::build(random_scene(&mut rng, n));
-        for (j, batch) in [0usize, 1, 3, STREAM_WIDTH, 1000, 1001].into_iter().enumerate() {
-            let rays: Vec<Ray> = (0..batch).map(|_| Ray::new(rng.cube() * 12.0, rng.unit())).collect();
-            let t_max = [f32::INFINITY, 6.0, 0.0, -1.0, f32::INFINITY, 6.0][j];
-            let (mut st1, mut st2) = (TraversalStats::default(), TraversalStats::default());
-            let single: Vec<Option<Hit>> = rays.iter().map(|r| bvh.closest_hit(r, t_max, &mut st1)).collect();
-            bvh.closest_hits(&rays, t_max, &mut st2, &mut out);
-            assert_eq!(out, single, "scene {scene} batch {batch}");
-            assert_eq!((st1.nodes_visited, st1.prim_tests), (st2.nodes_visited, st2.prim_tests), "scene {scene} batch {batch}");
-            for (r, h) in rays.iter().zip(&out) {
-                assert_eq!(*h, brute_closest(bvh.prims(), r, t_max));
-                hits += h.is_some() as usize;
+        for bvh in on_both_paths(Bvh::build(random_scene(&mut rng, n))) {
+            for (j, batch) in [0usize, 1, 3, STREAM_WIDTH, 1000, 1001].into_iter().enumerate() {
+                let rays: Vec<Ray> = (0..batch).map(|_| Ray::new(rng.cube() * 12.0, rng.unit())).collect();
+                let t_max = [f32::INFINITY, 6.0, 0.0, -1.0, f32::INFINITY, 6.0][j];
+                let (mut st1, mut st2) = (TraversalStats::default(), TraversalStats::default());
+                let single: Vec<Option<Hit>> = rays.iter().map(|r| bvh.closest_hit(r, t_max, &mut st1)).collect();
+                bvh.closest_hits(&rays, t_max, &mut st2, &mut out);
+                assert_eq!(out, single, "scene {scene} batch {batch}");
+                assert_eq!((st1.nodes_visited, st1.prim_tests), (st2.nodes_visited, st2.prim_tests), "scene {scene} batch {batch}");
+                for (r, h) in rays.iter().zip(&out) {
+                    assert_eq!(*h, brute_closest(bvh.prims(), r, t_max));
+                    hits += h.is_some() as usize;
+                }
             }
         }
     }
-    assert!(hits > 100, "hits {hits}");
+    assert!(hits > 200, "hits {hits}");
 }

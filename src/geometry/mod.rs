@@ -12,6 +12,8 @@ pub mod aabb;
 pub mod bvh;
 pub mod bvh4;
 mod bvh4_build;
+pub mod bvh8;
+mod bvh8_build;
 pub mod bvh_binary;
 mod bvh_build;
 pub mod huge_pages;
@@ -26,6 +28,7 @@ pub mod triangle;
 pub use aabb::Aabb;
 pub use bvh::tuning;
 pub use bvh::{Bvh, TraversalStats};
+pub use bvh::WidePath;
 pub use offset::offset_ray_origin;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
