@@ -1,7 +1,9 @@
 //! BVH closest-hit throughput on a ~100k-triangle torus: coherent pinhole-camera rays and
 //! incoherent random rays, on 1 thread and on all threads: the binary traversal
 //! ([`Bvh::binary_reference`]), then the 4-wide BVH with each refinement of docs/bvh.md
-//! added in turn, ending with `Bvh::closest_hit` and the ray stream `Bvh::closest_hits`.
+//! added in turn, ending with `Bvh::closest_hit` and the ray stream `Bvh::closest_hits`
+//! on the 4-wide SSE path, then both on the 8-wide AVX2 path (`wide8`, `stream8`, each
+//! compared with its 4-wide counterpart).
 //!
 //! `cargo bench --bench bvh` (~2 min). First prints a table: for each case the layouts are
 //! run in alternation, `ROUNDS` times each, and the medians of rays/s (wall) and of rays per
@@ -118,9 +120,13 @@ enum Layout {
     /// `stream8` with 4 and 16 rays in flight (`BVH_LAYOUTS=stream8,stream8w4,stream8w16`).
     Stream8W4,
     Stream8W16,
+    /// `wide8` / `stream8` with the other prefetch policy of `bvh8::Walk8::step` (next
+    /// node only for single rays, every entered child for streams).
+    Wide8Pf,
+    Stream8Pf,
 }
 
-const LAYOUTS: [Layout; 12] = [
+const LAYOUTS: [Layout; 14] = [
     Layout::Binary,
     Layout::Wide4,
     Layout::PrefetchChildren,
@@ -133,6 +139,8 @@ const LAYOUTS: [Layout; 12] = [
     Layout::Stream16,
     Layout::Stream8W4,
     Layout::Stream8W16,
+    Layout::Wide8Pf,
+    Layout::Stream8Pf,
 ];
 /// The table's default rows.
 const STEPS: usize = 8;
@@ -152,6 +160,8 @@ impl Layout {
             Layout::Stream8 => "stream8",
             Layout::Stream8W4 => "stream8w4",
             Layout::Stream8W16 => "stream8w16",
+            Layout::Wide8Pf => "wide8pf",
+            Layout::Stream8Pf => "stream8pf",
         }
     }
 
@@ -198,6 +208,11 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                         Layout::Stream8W16 => wide8.closest_hits_width::<16>(chunk, f32::INFINITY, st_ref, &mut out),
                         _ => wide8.closest_hits(chunk, f32::INFINITY, st_ref, &mut out),
                     }
+                    out.iter().filter(|h| h.is_some()).count()
+                }
+                Layout::Wide8Pf | Layout::Stream8Pf => {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    wide8.closest_hits_other_prefetch(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8Pf);
                     out.iter().filter(|h| h.is_some()).count()
                 }
                 Layout::Stream | Layout::Stream4 | Layout::Stream16 => {

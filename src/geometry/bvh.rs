@@ -51,7 +51,8 @@ pub enum WidePath {
     /// The 4-wide tree with SSE box and triangle tests (x86_64 baseline; any CPU).
     #[default]
     Sse4,
-    /// The 8-wide tree with AVX2 box tests ([`super::bvh8`]); only on CPUs with AVX2.
+    /// The 8-wide tree with AVX2 box tests ([`super::bvh8`]); only on CPUs with AVX2 (and
+    /// POPCNT, BMI1).
     Avx2x8,
 }
 
@@ -61,7 +62,11 @@ impl WidePath {
         match self {
             WidePath::Sse4 => true,
             #[cfg(target_arch = "x86_64")]
-            WidePath::Avx2x8 => std::arch::is_x86_feature_detected!("avx2"),
+            // `popcnt` and `bmi1` (`tzcnt`) come with AVX2 on every Intel and AMD core, but
+            // are separate CPUID bits: the traversal counts and scans hit masks with them.
+            WidePath::Avx2x8 => {
+                std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("bmi1") && std::arch::is_x86_feature_detected!("popcnt")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             WidePath::Avx2x8 => false,
         }
@@ -253,10 +258,35 @@ impl Bvh {
     pub fn closest_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
         #[cfg(target_arch = "x86_64")]
         if self.path == WidePath::Avx2x8 {
-            // SAFETY: `path` is `Avx2x8` only when AVX2 was detected (`with_path`, `detect`).
-            return unsafe { self.closest_hit8(ray, t_max, stats) };
+            // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected (`with_path`, `detect`).
+            return unsafe { self.closest_hit8::<{ avx2::SINGLE_NEXT_ONLY }>(ray, t_max, stats) };
         }
         self.closest_hit_tuned::<{ tuning::BEST }>(ray, t_max, stats)
+    }
+
+    /// [`Bvh::closest_hit`] and [`Bvh::closest_hits`] on the 8-wide tree with the other
+    /// prefetch policy than the one they use (see `bvh8::Walk8::step`), for the benchmark;
+    /// the 4-wide queries on [`WidePath::Sse4`]. Same results.
+    #[doc(hidden)]
+    pub fn closest_hits_other_prefetch(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>, stream: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if self.path == WidePath::Avx2x8 {
+            out.clear();
+            if stream {
+                // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected.
+                unsafe { self.closest_hits8::<STREAM_WIDTH, { !avx2::STREAM_NEXT_ONLY }>(rays, t_max, stats, out) };
+            } else {
+                // SAFETY: as above.
+                out.extend(rays.iter().map(|r| unsafe { self.closest_hit8::<{ !avx2::SINGLE_NEXT_ONLY }>(r, t_max, stats) }));
+            }
+            return;
+        }
+        if stream {
+            self.closest_hits(rays, t_max, stats, out);
+        } else {
+            out.clear();
+            out.extend(rays.iter().map(|r| self.closest_hit(r, t_max, stats)));
+        }
     }
 
     /// [`Bvh::closest_hit`] with the traversal refinements of [`tuning`] chosen one by one,

@@ -24,8 +24,8 @@
 //!   far distance × (1+2γ₃)). No FMA: `b·(1/d) − o·(1/d)` would round `o·(1/d)` and could
 //!   reject a box the ray touches by more than the γ₃ bound covers.
 //!
-//! The traversal functions need AVX2 and are only called after
-//! `is_x86_feature_detected!("avx2")` ([`super::bvh::WidePath`]); the 4-wide SSE tree of
+//! The traversal functions need AVX2 (and POPCNT, BMI1 for the hit masks) and are only
+//! called after `is_x86_feature_detected!` ([`super::bvh::WidePath`]); the 4-wide SSE tree of
 //! [`super::bvh4`] stays the portable fallback.
 use super::aabb::gamma;
 use super::huge_pages::PageBuf;
@@ -136,7 +136,7 @@ mod avx2 {
         near: [usize; 3],
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
     fn row(node: &Bvh8Node, k: usize) -> __m256 {
         // SAFETY: a row is 8 f32 inside the node; unaligned load, so no alignment needed.
         unsafe { _mm256_loadu_ps(node.b[k].as_ptr()) }
@@ -145,7 +145,7 @@ mod avx2 {
     /// Entry distances and the lanes (all bits set) whose range within `[0, t_max]` is not
     /// empty: [`super::super::Aabb::intersect_range`] on eight boxes. `_mm256_max_ps(a, b)`
     /// returns `b` unless `a > b`, so a NaN bound (a ray in a slab plane) keeps the old one.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
     fn slab8(node: &Bvh8Node, r: &BoxRay8, t_max: f32) -> (__m256, __m256) {
         let mut t0 = _mm256_setzero_ps();
         let mut t1 = _mm256_set1_ps(t_max);
@@ -161,7 +161,7 @@ mod avx2 {
 
     /// One compare-exchange layer of the sorting network: `p` holds each lane's partner;
     /// lanes in `MAX` keep the larger key (descending order), the others the smaller.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
     fn layer<const MAX: i32>(v: __m256i, p: __m256i) -> __m256i {
         _mm256_blend_epi32::<MAX>(_mm256_min_epu32(v, p), _mm256_max_epu32(v, p))
     }
@@ -169,7 +169,7 @@ mod avx2 {
     /// Sorts eight unsigned keys in descending order: Batcher's odd–even merge sort for 8
     /// inputs (Knuth, TAOCP vol. 3 §5.3.4), 19 comparators in 6 layers. The in-lane layers
     /// use the 1-cycle `vpshufd`, the others `vpermd`.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
     pub(in crate::geometry) fn sort8_desc(v: __m256i) -> __m256i {
         let v = layer::<0x55>(v, _mm256_shuffle_epi32::<0xB1>(v)); // (0,1)(2,3)(4,5)(6,7)
         let v = layer::<0x33>(v, _mm256_shuffle_epi32::<0x4E>(v)); // (0,2)(1,3)(4,6)(5,7)
@@ -198,7 +198,7 @@ mod avx2 {
 
     impl Walk8 {
         /// A walk with nothing to do; the stack is left uninitialised (no memset per ray).
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,bmi1,popcnt")]
         pub fn idle() -> Walk8 {
             let z = _mm256_setzero_ps();
             let r = BoxRay8 { o: [z; 3], inv_d: [z; 3], near: [0, 2, 4] };
@@ -207,7 +207,7 @@ mod avx2 {
 
         /// Restarts the walk at the root for `ray` within `[0, t_cur]`; false when there is
         /// nothing to search (empty tree, `t_cur ≤ 0` or NaN).
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,bmi1,popcnt")]
         pub fn start(&mut self, tree: &Bvh8, ray: &Ray, t_cur: f32) -> bool {
             self.visited = 0;
             self.sp = 0;
@@ -230,8 +230,14 @@ mod avx2 {
         /// (`leaf(blocks, t_cur)` tests it, may shrink `t_cur`, returns true to stop) and
         /// moves to the next one; false when the walk is over. Hit children are visited near
         /// to far; stacked subtrees entered beyond `t_cur` are skipped.
-        #[target_feature(enable = "avx2")]
-        pub fn step(&mut self, tree: &Bvh8, blocks: &[Tri4], leaf: &mut impl FnMut(&[Tri4], &mut f32) -> bool) -> bool {
+        ///
+        /// Prefetching: with `NEXT_ONLY` false, every child the ray enters is prefetched
+        /// right after the box test (as `bvh4::Walk`); with `NEXT_ONLY` true, only the node or
+        /// leaf this walk visits next, at the end of the step — in a ray stream that is
+        /// `W − 1` other rays' steps ahead of its use, and subtrees later culled on pop are
+        /// never fetched. Both give the same results; docs/bvh.md measures them.
+        #[target_feature(enable = "avx2,bmi1,popcnt")]
+        pub fn step<const NEXT_ONLY: bool>(&mut self, tree: &Bvh8, blocks: &[Tri4], leaf: &mut impl FnMut(&[Tri4], &mut f32) -> bool) -> bool {
             let (idx, kind) = decode(self.cur);
             if kind == REF_INTERIOR {
                 let node = &tree.nodes[idx];
@@ -240,7 +246,7 @@ mod avx2 {
                 let mask = _mm256_movemask_ps(hit) as u32;
                 // Ask for every child the ray enters now, so their (mostly missing) loads
                 // overlap (as `bvh4::Walk` with PREFETCH_CHILDREN).
-                let mut m = mask;
+                let mut m = if NEXT_ONLY { 0 } else { mask };
                 while m != 0 {
                     let i = m.trailing_zeros() as usize;
                     m &= m - 1;
@@ -250,6 +256,9 @@ mod avx2 {
                     0 => {}
                     1 => {
                         self.cur = node.refs[mask.trailing_zeros() as usize];
+                        if NEXT_ONLY {
+                            prefetch_ref(tree, blocks, self.cur);
+                        }
                         return true;
                     }
                     n => {
@@ -277,6 +286,9 @@ mod avx2 {
                         // SAFETY: just written.
                         self.cur = unsafe { self.refs[sp + n - 1].assume_init() };
                         self.sp = sp + n - 1;
+                        if NEXT_ONLY {
+                            prefetch_ref(tree, blocks, self.cur);
+                        }
                         return true;
                     }
                 }
@@ -290,6 +302,9 @@ mod avx2 {
                 let (r, t) = unsafe { (self.refs[self.sp].assume_init(), self.ts[self.sp].assume_init()) };
                 if t <= self.t_cur {
                     self.cur = r;
+                    if NEXT_ONLY {
+                        prefetch_ref(tree, blocks, self.cur);
+                    }
                     return true;
                 }
             }
@@ -326,11 +341,11 @@ mod tests {
     /// sorts everything, Knuth §5.3.4) and random keys with duplicates.
     #[test]
     fn network_sorts_descending() {
-        if !is_x86_feature_detected!("avx2") {
+        if !crate::geometry::WidePath::Avx2x8.supported() {
             return;
         }
         let sort = |k: [u32; 8]| -> [u32; 8] {
-            // SAFETY: AVX2 was detected above; [u32; 8] and __m256i have the same size.
+            // SAFETY: AVX2, BMI1 and POPCNT were detected above; [u32; 8] and __m256i have the same size.
             unsafe { std::mem::transmute(sort8_desc(std::mem::transmute::<[u32; 8], __m256i>(k))) }
         };
         let mut cases: Vec<[u32; 8]> = (0..256u32).map(|m| std::array::from_fn(|i| m >> i & 1)).collect();

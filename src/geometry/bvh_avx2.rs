@@ -10,11 +10,17 @@ use crate::geometry::triangle::WatertightRay;
 use crate::geometry::{Hit, Ray, shapes};
 
 const TUNE: u32 = tuning::BEST;
+/// The [`Walk8::step`] prefetch policy the public queries use (docs/bvh.md, session 4):
+/// every entered child, for single rays and in ray streams (next-only measured no better
+/// in streams and 0.8–0.9x for single rays).
+pub(super) const SINGLE_NEXT_ONLY: bool = false;
+pub(super) const STREAM_NEXT_ONLY: bool = false;
 
 impl Bvh {
-    /// [`Bvh::closest_hit`] on the 8-wide tree.
-    #[target_feature(enable = "avx2")]
-    pub(super) fn closest_hit8(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
+    /// [`Bvh::closest_hit`] on the 8-wide tree, with the prefetch policy `NEXT_ONLY` of
+    /// [`Walk8::step`].
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
+    pub(super) fn closest_hit8<const NEXT_ONLY: bool>(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
         let mut c = Closest::new(ray, t_max);
         let mut w = Walk8::idle();
         if w.start(&self.wide8, ray, t_max) {
@@ -23,7 +29,7 @@ impl Bvh {
                 c.leaf::<TUNE>(self, b, ray, t_max, t_cur);
                 false
             };
-            while w.step(&self.wide8, blocks, &mut leaf) {}
+            while w.step::<NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {}
         }
         stats.nodes_visited += w.visited;
         c.finish(self, ray, stats)
@@ -31,7 +37,7 @@ impl Bvh {
 
     /// [`Bvh::any_hit`] on the 8-wide tree (visited near to far, which finds a blocker
     /// sooner than the unordered 4-wide walk; the answer is the same).
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
     pub(super) fn any_hit8(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> bool {
         let r4 = Tri4Ray::new(WatertightRay::new(ray.o, ray.d));
         let (mut found, mut tests) = (false, 0u64);
@@ -42,7 +48,7 @@ impl Bvh {
                 tests += self.leaf_hits(b, ray, &r4, t_max, t_max, |_, _| found = true);
                 found
             };
-            while w.step(&self.wide8, blocks, &mut leaf) {}
+            while w.step::<SINGLE_NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {}
         }
         stats.nodes_visited += w.visited;
         stats.prim_tests += tests;
@@ -50,7 +56,7 @@ impl Bvh {
     }
 
     /// [`Bvh::all_hits`] on the 8-wide tree, unsorted (the caller sorts).
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
     pub(super) fn all_hits8(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Hit>) {
         let wt = WatertightRay::new(ray.o, ray.d);
         let mut tests = 0u64;
@@ -66,7 +72,7 @@ impl Bvh {
                 }
                 false
             };
-            while w.step(&self.wide8, blocks, &mut leaf) {}
+            while w.step::<SINGLE_NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {}
         }
         stats.nodes_visited += w.visited;
         stats.prim_tests += tests;
@@ -74,8 +80,14 @@ impl Bvh {
 
     /// [`Bvh::closest_hits_width`] on the 8-wide tree: `W` walks interleaved round robin,
     /// one node or leaf per turn, exactly as in `bvh_stream.rs`.
-    #[target_feature(enable = "avx2")]
-    pub(super) fn closest_hits8<const W: usize>(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>) {
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
+    pub(super) fn closest_hits8<const W: usize, const NEXT_ONLY: bool>(
+        &self,
+        rays: &[Ray],
+        t_max: f32,
+        stats: &mut TraversalStats,
+        out: &mut Vec<Option<Hit>>,
+    ) {
         out.clear();
         out.resize(rays.len(), None);
         let idle = Closest::new(&Ray::new(glam::Vec3::ZERO, glam::Vec3::X), 0.0);
@@ -114,7 +126,7 @@ impl Bvh {
                     c.leaf::<TUNE>(self, b, ray, t_max, t_cur);
                     false
                 };
-                if s.walk.step(&self.wide8, blocks, &mut leaf) {
+                if s.walk.step::<NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {
                     continue;
                 }
                 stats.nodes_visited += s.walk.visited;

@@ -42,8 +42,8 @@ impl Bvh {
     pub fn closest_hits_width<const W: usize>(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>) {
         #[cfg(target_arch = "x86_64")]
         if self.path == super::WidePath::Avx2x8 {
-            // SAFETY: `path` is `Avx2x8` only when AVX2 was detected.
-            return unsafe { self.closest_hits8::<W>(rays, t_max, stats, out) };
+            // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected.
+            return unsafe { self.closest_hits8::<W, { super::avx2::STREAM_NEXT_ONLY }>(rays, t_max, stats, out) };
         }
         const TUNE: u32 = tuning::BEST;
         out.clear();

@@ -476,6 +476,13 @@ fn stream_matches_single_rays_and_brute_force() {
                 bvh.closest_hits(&rays, t_max, &mut st2, &mut out);
                 assert_eq!(out, single, "scene {scene} batch {batch}");
                 assert_eq!((st1.nodes_visited, st1.prim_tests), (st2.nodes_visited, st2.prim_tests), "scene {scene} batch {batch}");
+                // The other prefetch policy of the 8-wide walk (bench rows wide8pf, stream8pf).
+                for stream in [false, true] {
+                    let (mut st3, mut other) = (TraversalStats::default(), Vec::new());
+                    bvh.closest_hits_other_prefetch(&rays, t_max, &mut st3, &mut other, stream);
+                    assert_eq!(other, single, "scene {scene} batch {batch} stream {stream}");
+                    assert_eq!(st3.nodes_visited, st1.nodes_visited);
+                }
                 for (r, h) in rays.iter().zip(&out) {
                     assert_eq!(*h, brute_closest(bvh.prims(), r, t_max));
                     hits += h.is_some() as usize;
