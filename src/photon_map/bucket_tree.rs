@@ -5,7 +5,8 @@
 //!
 //! Layout, chosen so a gather streams through little memory:
 //! - photons are permuted into tree order, each leaf owning a contiguous run, so there
-//!   is no index indirection and a leaf scan is a linear read;
+//!   is no index indirection and a leaf scan is a linear read of the dense 12-byte
+//!   positions ([`PhotonArray`]: the payloads are read only for filtered candidates);
 //! - nodes are 8 bytes in depth-first order (the left child follows its parent, the
 //!   right child's index is stored), so the near child is usually the next cache line.
 //!
@@ -17,7 +18,7 @@
 use glam::Vec3;
 
 use super::tree::{MAX_DEPTH, SCAN_BATCH, StackEntry, batch_dist2, box_dist2, prefetch};
-use super::{Bounds, KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
+use super::{Bounds, KnnHeap, PhotonArray, PhotonFilter, PhotonTree, QueryStats};
 
 /// One node, 8 bytes. Interior: `a` = split plane (f32 bits), `b` = right child << 2 |
 /// axis. Leaf: `a` = first photon, `b` = photon count << 2 | 3.
@@ -74,7 +75,7 @@ impl KdNode {
 #[derive(Clone, Debug)]
 pub struct BucketKdTree {
     name: &'static str,
-    photons: Vec<MapPhoton>,
+    photons: PhotonArray,
     nodes: Vec<KdNode>,
     bounds: Bounds,
     depth: usize,
@@ -84,7 +85,7 @@ impl BucketKdTree {
     /// Assembles a tree from a builder's output: `nodes[0]` is the root, photons are in
     /// tree order, `bounds` bounds them all. A builder must keep `depth <= MAX_DEPTH`;
     /// [`BucketKdTree::validate`] checks every invariant (tests call it).
-    pub fn from_parts(name: &'static str, photons: Vec<MapPhoton>, nodes: Vec<KdNode>, bounds: Bounds, depth: usize) -> BucketKdTree {
+    pub fn from_parts(name: &'static str, photons: PhotonArray, nodes: Vec<KdNode>, bounds: Bounds, depth: usize) -> BucketKdTree {
         assert!(depth <= MAX_DEPTH, "kd-tree depth {depth} > {MAX_DEPTH}");
         BucketKdTree { name, photons, nodes, bounds, depth }
     }
@@ -137,7 +138,8 @@ impl BucketKdTree {
     #[inline(always)]
     fn knn_impl<const FILTERED: bool>(&self, q: [f32; 3], filter: &PhotonFilter, heap: &mut KnnHeap, stats: &mut QueryStats) {
         let nodes = &self.nodes[..];
-        let photons = &self.photons[..];
+        let pos = self.photons.positions();
+        let rest = self.photons.payloads();
         let mut stack = [StackEntry::ROOT; MAX_DEPTH + 1];
         let mut top = 1;
         let (mut visited, mut tested) = (0u64, 0u64);
@@ -154,11 +156,11 @@ impl BucketKdTree {
                     let (first, count) = n.leaf_range();
                     tested += count as u64;
                     let mut d = [0.0f32; SCAN_BATCH];
-                    for (b, chunk) in photons[first..first + count].chunks(SCAN_BATCH).enumerate() {
+                    for (b, chunk) in pos[first..first + count].chunks(SCAN_BATCH).enumerate() {
                         batch_dist2(chunk, &q, &mut d);
                         let base = first + b * SCAN_BATCH;
-                        for (j, (&d2, p)) in d.iter().zip(chunk).enumerate() {
-                            if d2 <= heap.bound() && (!FILTERED || filter.accepts(p)) {
+                        for (j, &d2) in d[..chunk.len()].iter().enumerate() {
+                            if d2 <= heap.bound() && (!FILTERED || filter.accepts_payload(&rest[base + j])) {
                                 heap.push(d2, (base + j) as u32);
                             }
                         }
@@ -189,7 +191,7 @@ impl BucketKdTree {
         let n = self.nodes[node as usize];
         if n.is_leaf() {
             let (first, count) = n.leaf_range();
-            prefetch(&self.photons[first..first + count]);
+            prefetch(&self.photons.positions()[first..first + count]);
         }
     }
 
@@ -210,12 +212,12 @@ impl PhotonTree for BucketKdTree {
         self.name
     }
 
-    fn photons(&self) -> &[MapPhoton] {
+    fn photons(&self) -> &PhotonArray {
         &self.photons
     }
 
     fn memory_bytes(&self) -> usize {
-        self.photons.len() * size_of::<MapPhoton>() + self.nodes.len() * size_of::<KdNode>()
+        self.photons.memory_bytes() + self.nodes.len() * size_of::<KdNode>()
     }
 
     fn depth(&self) -> usize {
@@ -228,7 +230,7 @@ impl PhotonTree for BucketKdTree {
         }
         let q = q.to_array();
         let nodes = &self.nodes[..];
-        let photons = &self.photons[..];
+        let pos = self.photons.positions();
         let mut stack = [StackEntry::ROOT; MAX_DEPTH + 1];
         let mut top = 1;
         while top > 0 {
@@ -241,7 +243,7 @@ impl PhotonTree for BucketKdTree {
                     let (first, count) = n.leaf_range();
                     stats.photons_tested += count as u64;
                     let mut d = [0.0f32; SCAN_BATCH];
-                    for (b, chunk) in photons[first..first + count].chunks(SCAN_BATCH).enumerate() {
+                    for (b, chunk) in pos[first..first + count].chunks(SCAN_BATCH).enumerate() {
                         batch_dist2(chunk, &q, &mut d);
                         let base = first + b * SCAN_BATCH;
                         for (j, &d2) in d[..chunk.len()].iter().enumerate() {

@@ -14,7 +14,7 @@
 //! (the builders' tests check this against a photon-moving reference).
 use rayon::prelude::*;
 
-use super::{Bounds, MapPhoton};
+use super::{Bounds, MapPhoton, PhotonArray};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(16))]
@@ -44,18 +44,20 @@ pub fn bounds(points: &[BuildPoint]) -> Bounds {
     points.par_chunks(PARALLEL_MIN / 4).map(seq).reduce(|| Bounds::EMPTY, |a, b| Bounds::new(a.min.min(b.min), a.max.max(b.max)))
 }
 
-/// The photons in the order of `order` (`out[j] = photons[order[j].index]`), gathered
-/// in parallel.
+/// The photons in the order of `order` (`out[j] = photons[order[j].index]`), split
+/// into a [`PhotonArray`]: the positions are copied from the points themselves (a
+/// sequential read), only the 24-byte payloads are gathered (in parallel).
 ///
-/// Takes both by value so that the peak memory of the gather is input + output photons
-/// + 4-byte indices (76 B per photon): the 16-byte points are reduced to their indices
-/// and dropped before the output is allocated, the input dropped right after. (An
-/// in-place cycle-following permutation would need no output array, but it is one
-/// dependent chain of random reads, ~100 ns per photon here.)
-pub fn permute(photons: Vec<MapPhoton>, order: Vec<BuildPoint>) -> Vec<MapPhoton> {
-    let index: Vec<u32> = order.par_iter().with_min_len(4096).map(|b| b.index).collect();
+/// Takes both by value so that the peak memory is input photons + indices + output
+/// (76 B per photon): the indices and positions are taken out of the 16-byte points
+/// and the points dropped before the payloads are allocated, the input dropped right
+/// after. (An in-place cycle-following permutation would need no output array, but it
+/// is one dependent chain of random reads, ~100 ns per photon here.)
+pub fn permute(photons: Vec<MapPhoton>, order: Vec<BuildPoint>) -> PhotonArray {
+    let (index, pos): (Vec<u32>, Vec<[f32; 3]>) = order.par_iter().with_min_len(4096).map(|b| (b.index, b.pos)).unzip();
     drop(order);
-    index.par_iter().with_min_len(4096).map(|&i| photons[i as usize]).collect()
+    let rest = index.par_iter().with_min_len(4096).map(|&i| photons[i as usize].payload()).collect();
+    PhotonArray::from_parts(pos, rest)
 }
 
 #[cfg(test)]
@@ -74,6 +76,6 @@ mod tests {
         let permuted = permute(photons.clone(), points);
         let mut want = photons.clone();
         want.reverse();
-        assert_eq!(permuted, want);
+        assert_eq!(permuted.to_vec(), want);
     }
 }

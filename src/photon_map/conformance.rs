@@ -3,7 +3,7 @@
 use glam::Vec3;
 
 use super::synthetic::{self, Rng};
-use super::{KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats, brute};
+use super::{KnnHeap, MapPhoton, PhotonArray, PhotonFilter, PhotonTree, QueryStats, brute};
 
 /// The distributions each tree is tested on, with a name for failure messages.
 pub fn distributions() -> Vec<(&'static str, Vec<MapPhoton>)> {
@@ -20,11 +20,11 @@ pub fn distributions() -> Vec<(&'static str, Vec<MapPhoton>)> {
 }
 
 /// Query points: photons themselves (r = 0 must find them), near them and at random.
-fn queries(photons: &[MapPhoton], rng: &mut Rng) -> Vec<Vec3> {
+fn queries(photons: &PhotonArray, rng: &mut Rng) -> Vec<Vec3> {
     let mut q = Vec::new();
     for i in 0..12 {
         if !photons.is_empty() {
-            let p = photons[rng.below(photons.len())].position();
+            let p = photons.photon(rng.below(photons.len())).position();
             q.push(p);
             q.push(p + (rng.vec3() - 0.5) * 0.01 * (i as f32));
         }
@@ -72,8 +72,9 @@ pub fn check_knn(tree: &dyn PhotonTree, what: &str) {
                     let want = brute::knn_dist2(photons, q, k, max_r2, filter);
                     assert_eq!(got, want, "{}/{what}: knn k={k} r2={max_r2} {filter:?} at {q}", tree.name());
                     for n in heap.as_slice() {
-                        let p = &photons[n.index as usize];
-                        assert!(filter.accepts(p));
+                        let p = photons.photon(n.index as usize);
+                        assert!(filter.accepts(&p));
+                        assert!(filter.accepts_payload(&photons.payloads()[n.index as usize]));
                         assert_eq!(p.position().distance_squared(q), n.dist2);
                     }
                 }

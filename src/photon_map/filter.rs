@@ -11,6 +11,7 @@
 use glam::Vec3;
 
 use super::photon::MapPhoton;
+use super::photon_array::PhotonPayload;
 
 /// Keep a photon iff `flags & flags_mask == flags_value`, its light matches `light`
 /// (if set) and `dot(photon normal, normal) >= min_cos` (if `normal` is set).
@@ -63,11 +64,19 @@ impl PhotonFilter {
 
     #[inline]
     pub fn accepts(&self, p: &MapPhoton) -> bool {
+        self.accepts_payload(&p.payload())
+    }
+
+    /// [`PhotonFilter::accepts`] on the payload alone (a tree's leaf scan reads only the
+    /// payloads of photons inside the radius; see `PhotonArray`). Cheapest test first:
+    /// the flags and light are integer compares, the normal needs a decode.
+    #[inline(always)]
+    pub fn accepts_payload(&self, p: &PhotonPayload) -> bool {
         if p.flags() & self.flags_mask != self.flags_value {
             return false;
         }
         if let Some(l) = self.light
-            && p.light != l
+            && p.light() != l
         {
             return false;
         }

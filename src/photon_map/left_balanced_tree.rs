@@ -1,7 +1,9 @@
 //! Jensen's pointer-free photon map (Jensen 2001, "Realistic Image Synthesis Using
 //! Photon Mapping", §6.3): every node is a photon, stored in heap order so the children
 //! of node i (1-based) are 2i and 2i+1 and the tree needs no node array at all; the
-//! split axis lives in two spare bits of the photon's flags. Its "left-balanced" shape
+//! split axis lives in two spare bits of the photon's flags, and is copied into a byte
+//! per interior node ([`LeftBalancedTree`]'s `axes`) so the traversal reads only the
+//! dense positions and that byte, never the payloads ([`PhotonArray`]). Its "left-balanced" shape
 //! (a complete binary tree) is what makes heap order possible. Built by
 //! `systems/photon_tree/left_balanced.rs`; the queries are here.
 //!
@@ -10,11 +12,13 @@
 use glam::Vec3;
 
 use super::tree::{MAX_DEPTH, StackEntry, box_dist2, dist2};
-use super::{Bounds, KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
+use super::{Bounds, KnnHeap, MapPhoton, PhotonArray, PhotonFilter, PhotonTree, QueryStats};
 
 #[derive(Clone, Debug)]
 pub struct LeftBalancedTree {
-    photons: Vec<MapPhoton>,
+    photons: PhotonArray,
+    /// Split axis of each interior node (heap slots `0..len / 2`).
+    axes: Vec<u8>,
     bounds: Bounds,
 }
 
@@ -29,7 +33,8 @@ impl LeftBalancedTree {
     pub fn from_heap_order(photons: Vec<MapPhoton>) -> LeftBalancedTree {
         assert!(complete_tree_depth(photons.len()) <= MAX_DEPTH);
         let bounds = Bounds::of_points(photons.iter().map(MapPhoton::position));
-        LeftBalancedTree { photons, bounds }
+        let axes = photons[..photons.len() / 2].iter().map(|p| p.tree_axis() as u8).collect();
+        LeftBalancedTree { photons: PhotonArray::from_photons(&photons), axes, bounds }
     }
 
     /// Checks that every photon lies on the correct side of each ancestor's plane.
@@ -41,14 +46,13 @@ impl LeftBalancedTree {
     }
 
     fn validate_node(&self, i: usize, cell: Bounds) -> Result<(), String> {
-        let p = self.photons[i];
-        let pos = p.position();
+        let pos = Vec3::from_array(self.photons.positions()[i]);
         if pos.cmplt(cell.min).any() || pos.cmpgt(cell.max).any() {
             return Err(format!("photon {i} at {pos} outside its cell {cell:?}"));
         }
         let l = 2 * i + 1;
         if l < self.photons.len() {
-            let axis = p.tree_axis();
+            let axis = self.axes[i] as usize;
             if axis > 2 {
                 return Err(format!("photon {i}: axis {axis}"));
             }
@@ -64,8 +68,9 @@ impl LeftBalancedTree {
     /// The shared traversal: `accept(index, dist2, photon, bound)` is called for every
     /// photon within `bound()` and may shrink the bound (kNN) or not (radius query).
     #[inline(always)]
-    fn traverse(&self, q: [f32; 3], stats: &mut QueryStats, mut bound: impl FnMut() -> f32, mut accept: impl FnMut(u32, f32, &MapPhoton)) {
-        let photons = &self.photons[..];
+    fn traverse(&self, q: [f32; 3], stats: &mut QueryStats, mut bound: impl FnMut() -> f32, mut accept: impl FnMut(u32, f32)) {
+        let photons = self.photons.positions();
+        let axes = &self.axes[..];
         let n = photons.len();
         if n == 0 {
             return;
@@ -84,16 +89,16 @@ impl LeftBalancedTree {
                 tested += 1;
                 let i = node as usize;
                 let p = &photons[i];
-                let d2 = dist2(&p.pos, &q);
+                let d2 = dist2(p, &q);
                 if d2 <= bound() {
-                    accept(node, d2, p);
+                    accept(node, d2);
                 }
                 let l = 2 * i + 1;
                 if l >= n {
                     break;
                 }
-                let axis = p.tree_axis();
-                let diff = q[axis] - p.pos[axis];
+                let axis = axes[i] as usize;
+                let diff = q[axis] - p[axis];
                 let r = l + 1;
                 let (near, far) = if diff <= 0.0 { (l, r) } else { (r, l) };
                 if far < n {
@@ -121,9 +126,8 @@ impl LeftBalancedTree {
             out.push(cell);
             return;
         }
-        let p = self.photons[i];
-        let axis = p.tree_axis();
-        let (lo, hi) = cell.split(axis, p.pos[axis]);
+        let axis = self.axes[i] as usize;
+        let (lo, hi) = cell.split(axis, self.photons.positions()[i][axis]);
         self.leaf_boxes_rec(l, lo, out);
         if l + 1 < self.photons.len() {
             self.leaf_boxes_rec(l + 1, hi, out);
@@ -136,12 +140,12 @@ impl PhotonTree for LeftBalancedTree {
         "left_balanced"
     }
 
-    fn photons(&self) -> &[MapPhoton] {
+    fn photons(&self) -> &PhotonArray {
         &self.photons
     }
 
     fn memory_bytes(&self) -> usize {
-        self.photons.len() * size_of::<MapPhoton>()
+        self.photons.memory_bytes() + self.axes.len()
     }
 
     fn depth(&self) -> usize {
@@ -149,7 +153,7 @@ impl PhotonTree for LeftBalancedTree {
     }
 
     fn for_each_within(&self, q: Vec3, r2: f32, stats: &mut QueryStats, f: &mut dyn FnMut(u32, f32)) {
-        self.traverse(q.to_array(), stats, || r2, |i, d2, _| f(i, d2));
+        self.traverse(q.to_array(), stats, || r2, f);
     }
 
     fn knn(&self, q: Vec3, k: usize, max_r2: f32, filter: &PhotonFilter, heap: &mut KnnHeap, stats: &mut QueryStats) {
@@ -161,12 +165,13 @@ impl PhotonTree for LeftBalancedTree {
         // mirrored in a Cell both closures share.
         let bound = std::cell::Cell::new(heap.bound());
         let filtered = !filter.is_all();
+        let rest = self.photons.payloads();
         self.traverse(
             q.to_array(),
             stats,
             || bound.get(),
-            |i, d2, p| {
-                if !filtered || filter.accepts(p) {
+            |i, d2| {
+                if !filtered || filter.accepts_payload(&rest[i as usize]) {
                     heap.push(d2, i);
                     bound.set(heap.bound());
                 }

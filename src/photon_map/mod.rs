@@ -12,6 +12,7 @@ pub mod knn_heap;
 pub mod left_balanced_tree;
 pub mod octahedral;
 pub mod photon;
+pub mod photon_array;
 pub mod synthetic;
 pub mod tree;
 
@@ -26,4 +27,5 @@ pub use gather::{GatherScratch, Gathered};
 pub use knn_heap::{KnnHeap, Neighbor};
 pub use left_balanced_tree::LeftBalancedTree;
 pub use photon::MapPhoton;
+pub use photon_array::{PhotonArray, PhotonPayload};
 pub use tree::{PhotonTree, QueryStats};

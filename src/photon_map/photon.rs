@@ -11,6 +11,7 @@
 use glam::Vec3;
 
 use super::octahedral;
+use super::photon_array::PhotonPayload;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
@@ -84,6 +85,18 @@ impl MapPhoton {
     }
     pub fn set_flags(&mut self, flags: u8) {
         self.flags = (self.flags & !Self::USER_FLAGS) | (flags & Self::USER_FLAGS);
+    }
+
+    /// Everything but the position (see [`PhotonArray`](super::photon_array::PhotonArray)).
+    #[inline(always)]
+    pub fn payload(&self) -> PhotonPayload {
+        PhotonPayload { power: self.power, dir: self.dir, normal: self.normal, light: self.light, flags: self.flags, bounce: self.bounce }
+    }
+
+    /// The photon at `pos` with payload `rest` (the inverse of [`MapPhoton::payload`]).
+    #[inline(always)]
+    pub fn join(pos: [f32; 3], rest: &PhotonPayload) -> MapPhoton {
+        MapPhoton { pos, power: rest.power, dir: rest.dir, normal: rest.normal, light: rest.light, flags: rest.flags, bounce: rest.bounce }
     }
 
     /// Split axis (0..=2) a heap-ordered tree stored in this photon; meaningful only for

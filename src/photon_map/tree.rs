@@ -5,7 +5,7 @@
 //! storage, and traversal stacks are fixed arrays on the call stack).
 use glam::Vec3;
 
-use super::{Bounds, KnnHeap, MapPhoton, PhotonFilter};
+use super::{Bounds, KnnHeap, PhotonArray, PhotonFilter};
 
 /// Work done by queries, summed over as many queries as the caller likes.
 #[derive(Default, Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,8 +29,9 @@ pub const MAX_DEPTH: usize = 96;
 pub trait PhotonTree: Send + Sync {
     fn name(&self) -> &'static str;
 
-    /// The photons, in tree order: the indices queries report point into this slice.
-    fn photons(&self) -> &[MapPhoton];
+    /// The photons, in tree order: the indices queries report point into this array
+    /// (positions and payloads apart, see [`PhotonArray`]).
+    fn photons(&self) -> &PhotonArray;
 
     /// Bytes held by photons and nodes (the shading-time footprint).
     fn memory_bytes(&self) -> usize;
@@ -83,27 +84,27 @@ pub(crate) fn box_dist2(off: &[f32; 3]) -> f32 {
 /// one-photon-at-a-time loop (docs/kdtree.md).
 pub(crate) const SCAN_BATCH: usize = 32;
 
-/// Squared distances from `q` to each of `photons` (at most [`SCAN_BATCH`]) into `out`.
+/// Squared distances from `q` to each of `pos` (at most [`SCAN_BATCH`]) into `out`.
 #[inline(always)]
-pub(crate) fn batch_dist2(photons: &[MapPhoton], q: &[f32; 3], out: &mut [f32; SCAN_BATCH]) {
-    for (d, p) in out.iter_mut().zip(photons) {
-        *d = dist2(&p.pos, q);
+pub(crate) fn batch_dist2(pos: &[[f32; 3]], q: &[f32; 3], out: &mut [f32; SCAN_BATCH]) {
+    for (d, p) in out.iter_mut().zip(pos) {
+        *d = dist2(p, q);
     }
 }
 
-/// Asks the memory system for the cache lines of `photons` (a leaf's first
-/// [`SCAN_BATCH`] at most) without waiting for them. A traversal calls it for the far
+/// Asks the memory system for the cache lines of `pos` (a leaf's first
+/// [`SCAN_BATCH`] positions at most) without waiting for them. A traversal calls it for the far
 /// leaf of a node whose near child it is about to scan, so that leaf's lines are in
 /// flight during the near scan instead of missing one after the other when the far
 /// leaf is popped (the profile's dominant stall; docs/kdtree.md).
 #[inline(always)]
-pub(crate) fn prefetch(photons: &[MapPhoton]) {
+pub(crate) fn prefetch(pos: &[[f32; 3]]) {
     #[cfg(target_arch = "x86_64")]
     {
-        let photons = &photons[..photons.len().min(SCAN_BATCH)];
-        let Some(last) = photons.last() else { return };
-        let end = (last as *const MapPhoton as usize) + size_of::<MapPhoton>();
-        let mut line = photons.as_ptr() as usize & !63;
+        let pos = &pos[..pos.len().min(SCAN_BATCH)];
+        let Some(last) = pos.last() else { return };
+        let end = (last as *const [f32; 3] as usize) + size_of::<[f32; 3]>();
+        let mut line = pos.as_ptr() as usize & !63;
         while line < end {
             // SAFETY: a prefetch is only a hint: it never faults, reads nothing into the
             // program and writes nothing, whatever the address (Intel SDM, PREFETCHh).
@@ -115,7 +116,7 @@ pub(crate) fn prefetch(photons: &[MapPhoton]) {
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = photons;
+    let _ = pos;
 }
 
 /// A pending subtree of an iterative traversal.

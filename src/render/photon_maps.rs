@@ -129,7 +129,7 @@ pub fn radiance_estimate(
     let photons = tree.photons();
     let mut sum = Vec3::ZERO;
     for nb in g.photons {
-        let ph = &photons[nb.index as usize];
+        let ph = photons.photon(nb.index as usize);
         sum += ph.power() * kernel.weight(nb.dist2, g.r2);
     }
     kd * FRAC_1_PI * sum / (kernel.normalisation() * std::f32::consts::PI * g.r2)

@@ -144,7 +144,7 @@ impl<'a> ShadowClassifier<'a> {
         let photons = tree.photons();
         let (mut direct, mut shadow) = (0u32, 0u32);
         for nb in found.photons {
-            let ph = &photons[nb.index as usize];
+            let ph = photons.photon(nb.index as usize);
             if ph.has(flags::SHADOW) {
                 shadow += 1;
             } else if ph.has(flags::DIRECT) {

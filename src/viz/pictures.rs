@@ -34,7 +34,7 @@ pub fn photons_picture(camera: &Camera, width: u32, height: u32, maps: &[(&dyn P
     let mut counts = DrawCounts::default();
     for special in [false, true] {
         for &(tree, caustic) in maps {
-            let photons = tree.photons();
+            let photons = &tree.photons().to_vec()[..];
             let mean = mean_luminance(photons);
             for p in photons {
                 let is_special = p.has(MapPhoton::FLAG_SHADOW) || p.has(MapPhoton::FLAG_ANTI) || p.power().min_element() < 0.0;

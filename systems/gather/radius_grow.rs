@@ -50,7 +50,7 @@ pub fn gather<'s>(
             tree.for_each_within(q, r * r, stats, &mut |index, dist2| found.push(Neighbor { dist2, index }));
         } else {
             tree.for_each_within(q, r * r, stats, &mut |index, dist2| {
-                if filter.accepts(&photons[index as usize]) {
+                if filter.accepts(&photons.photon(index as usize)) {
                     found.push(Neighbor { dist2, index });
                 }
             });
@@ -82,16 +82,17 @@ mod tests {
                 let g = gather(&tree, q, &filter, &params, &mut scratch, &mut stats);
                 assert!(g.len() >= 50, "{} photons at {q}", g.len());
                 // Exactly the accepted photons within the final radius.
-                let want = brute::within(tree.photons(), q, g.r2).into_iter().filter(|&(i, _)| filter.accepts(&tree.photons()[i as usize])).count();
+                let want = brute::within(tree.photons(), q, g.r2).into_iter().filter(|&(i, _)| filter.accepts(&tree.photons().photon(i as usize))).count();
                 assert_eq!(g.len(), want);
                 // The radius before the last growth step held fewer than k.
                 let prev = (g.r2.sqrt() / GROWTH).powi(2);
                 if g.r2.sqrt() > params.radius * 1.0001 {
-                    let n_prev = brute::within(tree.photons(), q, prev).into_iter().filter(|&(i, _)| filter.accepts(&tree.photons()[i as usize])).count();
+                    let n_prev =
+                        brute::within(tree.photons(), q, prev).into_iter().filter(|&(i, _)| filter.accepts(&tree.photons().photon(i as usize))).count();
                     assert!(n_prev < 50 + 2, "{n_prev} already inside r/1.5");
                 }
                 for p in g.photons {
-                    assert!(filter.accepts(&tree.photons()[p.index as usize]));
+                    assert!(filter.accepts(&tree.photons().photon(p.index as usize)));
                 }
             }
         }

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::photon_map::photon::drop_non_finite;
 use crate::photon_map::tree::dist2;
-use crate::photon_map::{Bounds, KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
+use crate::photon_map::{Bounds, KnnHeap, MapPhoton, PhotonArray, PhotonFilter, PhotonTree, QueryStats};
 use crate::sampling::rng::mix64;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -58,7 +58,7 @@ struct Slot {
 
 #[derive(Clone, Debug)]
 pub struct HashGrid {
-    photons: Vec<MapPhoton>,
+    photons: PhotonArray,
     slots: Vec<Slot>,
     mask: usize,
     /// Occupied cells (table entries in use).
@@ -92,7 +92,9 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> HashGrid {
     }
     let inv = 1.0 / cell_size;
     let dims = extent.to_array().map(|e| (((e * inv).floor() as i64) + 1).clamp(1, MAX_CELLS_PER_AXIS));
-    let sorted: Vec<MapPhoton> = keyed.par_iter().map(|&(_, i)| photons[i as usize]).collect();
+    let pos = keyed.par_iter().map(|&(_, i)| photons[i as usize].pos).collect();
+    let rest = keyed.par_iter().map(|&(_, i)| photons[i as usize].payload()).collect();
+    let sorted = PhotonArray::from_parts(pos, rest);
     let cells = count_runs(&keyed);
     let cap = (cells * 2).next_power_of_two().max(2);
     let mut grid =
@@ -226,9 +228,10 @@ impl HashGrid {
     fn scan_knn<const FILTERED: bool>(&self, run: (usize, usize), q: &[f32; 3], filter: &PhotonFilter, heap: &mut KnnHeap, stats: &mut QueryStats) {
         let (first, count) = run;
         stats.photons_tested += count as u64;
-        for (j, p) in self.photons[first..first + count].iter().enumerate() {
-            let d2 = dist2(&p.pos, q);
-            if d2 <= heap.bound() && (!FILTERED || filter.accepts(p)) {
+        let rest = self.photons.payloads();
+        for (j, p) in self.photons.positions()[first..first + count].iter().enumerate() {
+            let d2 = dist2(p, q);
+            if d2 <= heap.bound() && (!FILTERED || filter.accepts_payload(&rest[first + j])) {
                 heap.push(d2, (first + j) as u32);
             }
         }
@@ -329,12 +332,12 @@ impl PhotonTree for HashGrid {
         "hash_grid"
     }
 
-    fn photons(&self) -> &[MapPhoton] {
+    fn photons(&self) -> &PhotonArray {
         &self.photons
     }
 
     fn memory_bytes(&self) -> usize {
-        self.photons.len() * size_of::<MapPhoton>() + self.slots.len() * size_of::<Slot>()
+        self.photons.memory_bytes() + self.slots.len() * size_of::<Slot>()
     }
 
     fn depth(&self) -> usize {
@@ -357,8 +360,8 @@ impl PhotonTree for HashGrid {
         }
         let mut scan = |(first, count): (usize, usize), stats: &mut QueryStats| {
             stats.photons_tested += count as u64;
-            for (j, p) in self.photons[first..first + count].iter().enumerate() {
-                let d2 = dist2(&p.pos, &qa);
+            for (j, p) in self.photons.positions()[first..first + count].iter().enumerate() {
+                let d2 = dist2(p, &qa);
                 if d2 <= r2 {
                     f((first + j) as u32, d2);
                 }
@@ -439,8 +442,8 @@ mod tests {
             let (q, _) = synthetic::surface_point(&mut rng);
             for r in [0.01f32, 0.05] {
                 let (mut a, mut b) = (Vec::new(), Vec::new());
-                grid.for_each_within(q, r * r, &mut s1, &mut |i, d| a.push((grid.photons()[i as usize].pos.map(f32::to_bits), d.to_bits())));
-                tree.for_each_within(q, r * r, &mut s2, &mut |i, d| b.push((tree.photons()[i as usize].pos.map(f32::to_bits), d.to_bits())));
+                grid.for_each_within(q, r * r, &mut s1, &mut |i, d| a.push((grid.photons().positions()[i as usize].map(f32::to_bits), d.to_bits())));
+                tree.for_each_within(q, r * r, &mut s2, &mut |i, d| b.push((tree.photons().positions()[i as usize].map(f32::to_bits), d.to_bits())));
                 a.sort();
                 b.sort();
                 assert_eq!(a, b, "within {r} of {q}");
@@ -459,8 +462,9 @@ mod tests {
         let mut n = 0;
         for s in grid.slots.iter().filter(|s| s.key != EMPTY_KEY) {
             let b = grid.cell_box(unpack(s.key));
-            for p in &grid.photons()[s.start as usize..(s.start + s.count) as usize] {
-                assert!(b.dist2(p.position()) <= (1e-5 * grid.cell_size()).powi(2), "{:?} outside {b:?}", p.position());
+            for p in &grid.photons().positions()[s.start as usize..(s.start + s.count) as usize] {
+                let p = Vec3::from_array(*p);
+                assert!(b.dist2(p) <= (1e-5 * grid.cell_size()).powi(2), "{p:?} outside {b:?}");
                 n += 1;
             }
         }

@@ -139,7 +139,7 @@ mod tests {
             let tree = build(photons, &Params::default());
             tree.validate().unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_eq!(tree.photons().len(), n);
-            assert_eq!(tree.memory_bytes(), 36 * n);
+            assert_eq!(tree.memory_bytes(), 36 * n + n / 2);
             conformance::check_all(&tree, what);
         }
         conformance::check_prunes(&build(synthetic::uniform(50_000, 9), &Params::default()));
@@ -177,7 +177,7 @@ mod tests {
     fn point_build_gives_the_photon_moving_tree() {
         for (what, mut photons) in conformance::distributions().into_iter().chain([("surfaces 100k", synthetic::on_surfaces(100_000, 8))]) {
             let tree = build(photons.clone(), &Params::default());
-            assert_eq!(tree.photons(), &reference(&mut photons)[..], "{what}");
+            assert_eq!(tree.photons().to_vec(), reference(&mut photons), "{what}");
         }
     }
 

@@ -44,7 +44,7 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     let leaf = params.leaf_size.clamp(1, KdNode::MAX_INDEX);
     let n = photons.len();
     if n == 0 {
-        return BucketKdTree::from_parts("median", photons, Vec::new(), Bounds::EMPTY, 0);
+        return BucketKdTree::from_parts("median", Default::default(), Vec::new(), Bounds::EMPTY, 0);
     }
     let mut points = build_point::points_of(&photons);
     let bounds = build_point::bounds(&points);
@@ -214,7 +214,7 @@ mod tests {
             let mut nodes = vec![KdNode::default(); node_count(want.len(), leaf)];
             reference_cell(&mut want, 0, &mut nodes, 0, leaf);
             assert_eq!(tree.nodes(), &nodes[..], "{what}");
-            assert_eq!(tree.photons(), &want[..], "{what}");
+            assert_eq!(tree.photons().to_vec(), want, "{what}");
         }
     }
 

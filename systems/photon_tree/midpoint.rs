@@ -46,7 +46,7 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     assert!(photons.len() <= u32::MAX as usize, "more than 2^32 photons");
     let leaf = params.leaf_size.clamp(1, KdNode::MAX_INDEX);
     if photons.is_empty() {
-        return BucketKdTree::from_parts("midpoint", photons, Vec::new(), Bounds::EMPTY, 0);
+        return BucketKdTree::from_parts("midpoint", Default::default(), Vec::new(), Bounds::EMPTY, 0);
     }
     let mut points = build_point::points_of(&photons);
     let bounds = build_point::bounds(&points);
@@ -209,7 +209,7 @@ mod tests {
             let bounds = Bounds::of_points(want.iter().map(MapPhoton::position));
             reference(&mut want, 0, bounds, 1, Params::default().leaf_size, &mut nodes);
             assert_eq!(tree.nodes(), &nodes[..]);
-            assert_eq!(tree.photons(), &want[..]);
+            assert_eq!(tree.photons().to_vec(), want);
         }
     }
 
