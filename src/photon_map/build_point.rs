@@ -37,11 +37,22 @@ pub fn points_of(photons: &[MapPhoton]) -> Vec<BuildPoint> {
 /// Bounds of the points, in parallel for long slices (min/max are exact, so the result
 /// does not depend on the split).
 pub fn bounds(points: &[BuildPoint]) -> Bounds {
-    let seq = |s: &[BuildPoint]| s.iter().fold(Bounds::EMPTY, |b, p| b.grow(glam::Vec3::from_array(p.pos)));
     if points.len() < PARALLEL_MIN {
-        return seq(points);
+        return bounds_seq(points);
     }
-    points.par_chunks(PARALLEL_MIN / 4).map(seq).reduce(|| Bounds::EMPTY, |a, b| Bounds::new(a.min.min(b.min), a.max.max(b.max)))
+    points.par_chunks(PARALLEL_MIN / 4).map(bounds_seq).reduce(|| Bounds::EMPTY, |a, b| Bounds::new(a.min.min(b.min), a.max.max(b.max)))
+}
+
+/// Sequential [`bounds`] with the running min/max in SIMD registers (`Vec3A`: one
+/// `minps`/`maxps` per point instead of three scalar ones each).
+fn bounds_seq(points: &[BuildPoint]) -> Bounds {
+    let (mut lo, mut hi) = (glam::Vec3A::INFINITY, glam::Vec3A::NEG_INFINITY);
+    for p in points {
+        let v = glam::Vec3A::from_array(p.pos);
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    Bounds::new(lo.into(), hi.into())
 }
 
 /// The photons in the order of `order` (`out[j] = photons[order[j].index]`), split

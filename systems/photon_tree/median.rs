@@ -49,7 +49,7 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     let mut points = build_point::points_of(&photons);
     let bounds = build_point::bounds(&points);
     let mut nodes = vec![KdNode::default(); node_count(n, leaf)];
-    build_cell(&mut points, 0, &mut nodes, 0, leaf);
+    build_cell(&mut points, bounds, 0, &mut nodes, 0, leaf);
     let photons = build_point::permute(photons, points);
     BucketKdTree::from_parts("median", photons, nodes, bounds, depth(n, leaf))
 }
@@ -85,43 +85,53 @@ pub fn depth(n: usize, leaf: usize) -> usize {
 }
 
 /// Moves the median (by coordinate `A`) to `points[mid]`, smaller ones before it, and
-/// returns (the median's coordinate, the largest coordinate before it): the two medians
-/// the split lies between. `A` is a constant so that the comparisons index the point
-/// without a bounds check (10^6 photons: see docs/kdtree.md).
-fn select_median<const A: usize>(points: &mut [BuildPoint], mid: usize) -> (f32, f32) {
-    let (lo, median, _) = points.select_nth_unstable_by(mid, |a, b| a.pos[A].total_cmp(&b.pos[A]));
-    let hi_min = median.pos[A];
-    (hi_min, lo.iter().fold(f32::NEG_INFINITY, |m, p| m.max(p.pos[A])))
+/// returns the median's coordinate. `A` is a constant so that the comparisons index the
+/// point without a bounds check (10^6 photons: see docs/kdtree.md).
+fn select_median<const A: usize>(points: &mut [BuildPoint], mid: usize) -> f32 {
+    let (_, median, _) = points.select_nth_unstable_by(mid, |a, b| a.pos[A].total_cmp(&b.pos[A]));
+    median.pos[A]
 }
 
-/// Builds the cell over `points` (tree positions `first..`) into `nodes`, whose first
-/// element has global index `base`.
-fn build_cell(points: &mut [BuildPoint], first: usize, nodes: &mut [KdNode], base: usize, leaf: usize) {
+/// Builds the cell over `points` (tree positions `first..`, bounded exactly by
+/// `bounds`) into `nodes`, whose first element has global index `base`.
+///
+/// The children's bounds are computed here, in one pass over both halves right after
+/// the selection, and handed down: that pass also yields the largest coordinate left
+/// of the median (the left half's `max[axis]`), which a separate fold found before, and
+/// spares each child its own bounds pass (half a pass over the points per level less;
+/// min/max are exact, so the bounds, the axes and the tree are the same).
+fn build_cell(points: &mut [BuildPoint], bounds: Bounds, first: usize, nodes: &mut [KdNode], base: usize, leaf: usize) {
     let n = points.len();
     if n <= leaf {
         nodes[0] = KdNode::leaf(first, n);
         return;
     }
-    let axis = build_point::bounds(points).longest_axis();
+    let axis = bounds.longest_axis();
     let mid = n / 2;
-    let (hi_min, lo_max) = match axis {
+    let hi_min = match axis {
         0 => select_median::<0>(points, mid),
         1 => select_median::<1>(points, mid),
         _ => select_median::<2>(points, mid),
     };
+    let (lp, rp) = points.split_at_mut(mid);
+    let (lb, rb) = if n >= PARALLEL_MIN {
+        rayon::join(|| build_point::bounds(lp), || build_point::bounds(rp))
+    } else {
+        (build_point::bounds(lp), build_point::bounds(rp))
+    };
+    let lo_max = lb.max[axis];
     let mut split = lo_max + (hi_min - lo_max) * 0.5;
     if !(split >= lo_max && split <= hi_min) {
         split = hi_min; // rounding or overflow at extreme coordinates
     }
     let left_nodes = node_count(mid, leaf);
     nodes[0] = KdNode::interior(axis, split, base + 1 + left_nodes);
-    let (lp, rp) = points.split_at_mut(mid);
     let (ln, rn) = nodes[1..].split_at_mut(left_nodes);
     if n >= PARALLEL_MIN {
-        rayon::join(|| build_cell(lp, first, ln, base + 1, leaf), || build_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf));
+        rayon::join(|| build_cell(lp, lb, first, ln, base + 1, leaf), || build_cell(rp, rb, first + mid, rn, base + 1 + left_nodes, leaf));
     } else {
-        build_cell(lp, first, ln, base + 1, leaf);
-        build_cell(rp, first + mid, rn, base + 1 + left_nodes, leaf);
+        build_cell(lp, lb, first, ln, base + 1, leaf);
+        build_cell(rp, rb, first + mid, rn, base + 1 + left_nodes, leaf);
     }
 }
 

@@ -60,13 +60,20 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
 /// Moves the points below the plane `pos[A] = split` to the front (left: < split, right:
 /// >= split) and returns how many there are. `A` is a constant so that the loop indexes
 /// the point without a bounds check.
+///
+/// The Lomuto scan "if below, swap `j` with `m` and advance `m`", written without a
+/// branch: both slots are always written back, with the swapped or the original pair
+/// chosen by the comparison (conditional moves). Same result as the branchy loop, whose
+/// comparison is a coin flip in the upper levels (points in a cell are in no spatial
+/// order), so it mispredicted about every other point.
 fn partition<const A: usize>(points: &mut [BuildPoint], split: f32) -> usize {
     let mut m = 0;
     for j in 0..points.len() {
-        if points[j].pos[A] < split {
-            points.swap(j, m);
-            m += 1;
-        }
+        let (x, y) = (points[j], points[m]);
+        let below = x.pos[A] < split;
+        points[m] = if below { x } else { y };
+        points[j] = if below { y } else { x };
+        m += below as usize;
     }
     m
 }
