@@ -107,4 +107,29 @@ mod tests {
         assert!(!PhotonFilter::ALL.with_normal(-Vec3::Y, 0.7).accepts(&p));
         assert!(!shadow.is_all() && PhotonFilter::default().is_all());
     }
+
+    #[test]
+    fn payload_test_agrees_with_the_whole_photon_test() {
+        let filters = [
+            PhotonFilter::ALL,
+            PhotonFilter::ALL.with_flags(MapPhoton::FLAG_SHADOW, MapPhoton::FLAG_SHADOW),
+            PhotonFilter::ALL.with_flags(MapPhoton::FLAG_SHADOW | MapPhoton::FLAG_DIRECT, MapPhoton::FLAG_DIRECT).with_light(2),
+            PhotonFilter::ALL.with_normal(Vec3::Y, 0.7).with_light(3),
+        ];
+        let (mut kept, mut total) = (0, 0);
+        for flags in 0..16u8 {
+            for light in [2u16, 3] {
+                for n in [Vec3::Y, Vec3::X, Vec3::new(0.2, 0.9, 0.1).normalize()] {
+                    let mut p = MapPhoton::new(Vec3::ONE, -n, n, Vec3::ONE, flags, light, 0);
+                    p.set_tree_axis(2); // tree-internal bits must not matter
+                    for f in &filters {
+                        assert_eq!(f.accepts(&p), f.accepts_payload(&p.payload()), "{f:?} {flags} {light} {n}");
+                        kept += usize::from(f.accepts(&p));
+                        total += 1;
+                    }
+                }
+            }
+        }
+        assert!(kept > 0 && kept < total, "{kept} of {total}");
+    }
 }

@@ -62,17 +62,20 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
 /// the point without a bounds check.
 ///
 /// The Lomuto scan "if below, swap `j` with `m` and advance `m`", written without a
-/// branch: both slots are always written back, with the swapped or the original pair
-/// chosen by the comparison (conditional moves). Same result as the branchy loop, whose
-/// comparison is a coin flip in the upper levels (points in a cell are in no spatial
-/// order), so it mispredicted about every other point.
+/// branch: both slots are always written back, to swapped or to their own places, the
+/// destinations chosen by the comparison with `select_unpredictable` (a conditional
+/// move; LLVM turned a plain `if` on the values back into a branch). Same result as the
+/// branchy loop, whose comparison is a coin flip in the upper levels (points in a cell
+/// are in no spatial order), so it mispredicted about every other point.
 fn partition<const A: usize>(points: &mut [BuildPoint], split: f32) -> usize {
+    use std::hint::select_unpredictable;
     let mut m = 0;
     for j in 0..points.len() {
         let (x, y) = (points[j], points[m]);
         let below = x.pos[A] < split;
-        points[m] = if below { x } else { y };
-        points[j] = if below { y } else { x };
+        let (to_x, to_y) = select_unpredictable(below, (m, j), (j, m));
+        points[to_y] = y;
+        points[to_x] = x;
         m += below as usize;
     }
     m
