@@ -46,7 +46,7 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     assert!(photons.len() <= u32::MAX as usize, "more than 2^32 photons");
     let leaf = params.leaf_size.clamp(1, KdNode::MAX_INDEX);
     if photons.is_empty() {
-        return BucketKdTree::from_parts("midpoint", photons, Vec::new(), Bounds::EMPTY, 0);
+        return BucketKdTree::from_parts("midpoint", Default::default(), Vec::new(), Bounds::EMPTY, 0);
     }
     let mut points = build_point::points_of(&photons);
     let bounds = build_point::bounds(&points);
@@ -60,13 +60,23 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
 /// Moves the points below the plane `pos[A] = split` to the front (left: < split, right:
 /// >= split) and returns how many there are. `A` is a constant so that the loop indexes
 /// the point without a bounds check.
+///
+/// The Lomuto scan "if below, swap `j` with `m` and advance `m`", written without a
+/// branch: both slots are always written back, to swapped or to their own places, the
+/// destinations chosen by the comparison with `select_unpredictable` (a conditional
+/// move; LLVM turned a plain `if` on the values back into a branch). Same result as the
+/// branchy loop, whose comparison is a coin flip in the upper levels (points in a cell
+/// are in no spatial order), so it mispredicted about every other point.
 fn partition<const A: usize>(points: &mut [BuildPoint], split: f32) -> usize {
+    use std::hint::select_unpredictable;
     let mut m = 0;
     for j in 0..points.len() {
-        if points[j].pos[A] < split {
-            points.swap(j, m);
-            m += 1;
-        }
+        let (x, y) = (points[j], points[m]);
+        let below = x.pos[A] < split;
+        let (to_x, to_y) = select_unpredictable(below, (m, j), (j, m));
+        points[to_y] = y;
+        points[to_x] = x;
+        m += below as usize;
     }
     m
 }
@@ -209,7 +219,7 @@ mod tests {
             let bounds = Bounds::of_points(want.iter().map(MapPhoton::position));
             reference(&mut want, 0, bounds, 1, Params::default().leaf_size, &mut nodes);
             assert_eq!(tree.nodes(), &nodes[..]);
-            assert_eq!(tree.photons(), &want[..]);
+            assert_eq!(tree.photons().to_vec(), want);
         }
     }
 
