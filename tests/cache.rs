@@ -109,3 +109,18 @@ fn cache_variants_do_not_depend_on_the_thread_count() {
         assert!(ra.report.counters["cache_entries"] > 0);
     }
 }
+
+/// With indirect-only entries, the precompute makes only the entries the shading variant
+/// reads: `photon_direct_vis` reads first-hit (indirect) values, so one estimate per
+/// entry; `final_gather` also reads full values at its gather hits, so two.
+#[test]
+fn radiance_photons_precompute_only_what_the_shader_reads() {
+    let cache = "cache: radiance_photons(indirect_entries: true)";
+    for (shade, per_entry) in [("photon_direct_vis(spp: 1)", 1), ("final_gather(spp: 1, gather_rays: 4)", 2)] {
+        let (_, mem, counters) = global_map(&format!("{PHOTONS}, {cache}, shade: {shade}"));
+        let entries = counters["cache_entries"];
+        assert!(entries > 1000, "{shade}: {entries} entries");
+        assert_eq!(counters["cache_gather_queries"], per_entry * entries, "{shade}");
+        assert!(mem.0["radiance_cache"] > 0, "{shade}");
+    }
+}

@@ -26,9 +26,9 @@ pub mod tri4;
 pub mod triangle;
 
 pub use aabb::Aabb;
+pub use bvh::WidePath;
 pub use bvh::tuning;
 pub use bvh::{Bvh, TraversalStats};
-pub use bvh::WidePath;
 pub use offset::offset_ray_origin;
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -45,10 +45,20 @@ pub struct RadianceCacheRequest {
     pub indirect_entries: bool,
 }
 
+/// Which global-map values a shading variant reads (it inserts this at install):
+/// `full` = the whole estimate, as a final-gather ray's hit sees it. Absent: assume both
+/// kinds are read. Lets the radiance-photon precompute skip estimates no one reads.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct GlobalMapReads {
+    pub full: bool,
+}
+
 /// The precomputed entries, ready for shading.
 pub struct RadianceCache {
     /// Entries whose irradiance counts every global photon (direct ones included).
-    pub all: Arc<dyn PhotonTree>,
+    /// `None` when the shading variant never reads the full value and the indirect-only
+    /// entries are made (see [`GlobalMapReads`]).
+    pub all: Option<Arc<dyn PhotonTree>>,
     /// Entries whose irradiance counts indirect photons only; `None` when not asked for,
     /// or when the global map holds no direct photons (then it would equal `all`).
     pub indirect: Option<Arc<dyn PhotonTree>>,
@@ -63,12 +73,12 @@ pub struct RadianceCache {
 impl RadianceCache {
     /// Bytes of the entry trees (entries + nodes).
     pub fn memory_bytes(&self) -> usize {
-        self.all.memory_bytes() + self.indirect.as_ref().map_or(0, |t| t.memory_bytes())
+        self.all.as_ref().map_or(0, |t| t.memory_bytes()) + self.indirect.as_ref().map_or(0, |t| t.memory_bytes())
     }
 
     /// Entries per tree.
     pub fn len(&self) -> usize {
-        self.all.photons().len()
+        self.all.as_ref().or(self.indirect.as_ref()).map_or(0, |t| t.photons().len())
     }
 
     pub fn is_empty(&self) -> bool {
@@ -84,9 +94,9 @@ impl RadianceCache {
             return Some(Vec3::ZERO);
         }
         let tree = match (with_direct, &self.indirect) {
-            (true, _) => &self.all,
+            (true, _) => self.all.as_ref()?,
             (false, Some(t)) => t,
-            (false, None) if !self.has_direct => &self.all,
+            (false, None) if !self.has_direct => self.all.as_ref()?,
             (false, None) => return None,
         };
         let filter = PhotonFilter::ALL.with_normal(n, self.min_cos);
@@ -134,6 +144,10 @@ pub fn build_radiance_cache(world: &mut World) {
     // photons than the full one), so it is made only when asked for.
     let indirect_too = has_direct && req.indirect_entries;
     let indirect_only = PhotonFilter::ALL.with_flags(flags::DIRECT | flags::CAUSTIC, 0);
+    // With indirect-only entries made, the full ones are needed only if the shading
+    // variant reads full global-map values (final-gather hits); `photon_direct_vis`
+    // reads first-hit values alone, so half the precompute would be thrown away.
+    let full_too = !indirect_too || world.get_resource::<GlobalMapReads>().is_none_or(|r| r.full);
     let density = world.get_resource::<PhotonMaps>().map_or(0.0, |m| m.global_density);
     let gather = GatherRes(gather.0.resolved(density));
     let kernel = req.kernel;
@@ -144,7 +158,9 @@ pub fn build_radiance_cache(world: &mut World) {
             .with_min_len(256)
             .map(|e| {
                 let mut c = RayCounters::default();
-                e.irradiance = irradiance(global.as_ref(), &gather, e.position, e.normal, PhotonFilter::ALL, kernel, &mut c);
+                if full_too {
+                    e.irradiance = irradiance(global.as_ref(), &gather, e.position, e.normal, PhotonFilter::ALL, kernel, &mut c);
+                }
                 e.irradiance_indirect =
                     if indirect_too { irradiance(global.as_ref(), &gather, e.position, e.normal, indirect_only, kernel, &mut c) } else { e.irradiance };
                 c
@@ -154,7 +170,7 @@ pub fn build_radiance_cache(world: &mut World) {
     let to_photons = |f: fn(&CacheEntry) -> Vec3| -> Vec<MapPhoton> {
         entries.iter().filter(|e| f(e).is_finite()).map(|e| MapPhoton::new(e.position, -e.normal, e.normal, f(e), 0, 0, 0)).collect()
     };
-    let all: Arc<dyn PhotonTree> = Arc::from((builder.0)(to_photons(|e| e.irradiance)));
+    let all: Option<Arc<dyn PhotonTree>> = full_too.then(|| Arc::from((builder.0)(to_photons(|e| e.irradiance))));
     let indirect: Option<Arc<dyn PhotonTree>> = indirect_too.then(|| Arc::from((builder.0)(to_photons(|e| e.irradiance_indirect))));
     let lookup_radius = if req.lookup_radius > 0.0 {
         req.lookup_radius
@@ -163,7 +179,7 @@ pub fn build_radiance_cache(world: &mut World) {
         // surfaces (1/(2√ρ)): an entry lies that close to almost every point (the chance
         // of none is e^(−4π) ≈ 3e-6), and the radius falls like 1/√n with photons.
         let area = world.resource::<crate::ecs::SceneRes>().0.features.surface_area.max(1e-30);
-        let density = all.photons().len() as f64 / area;
+        let density = all.as_ref().or(indirect.as_ref()).map_or(0, |t| t.photons().len()) as f64 / area;
         if density > 0.0 { (4.0 * 0.5 / density.sqrt()) as f32 } else { 0.0 }
     };
     let cache = RadianceCache { all, indirect, has_direct, max_r2: lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
@@ -206,7 +222,7 @@ mod tests {
             MapPhoton::new(Vec3::new(0.52, 0.5, 0.0), -Vec3::X, Vec3::X, Vec3::new(100.0, 100.0, 100.0), 0, 0, 0),
         ];
         let tree: Arc<dyn PhotonTree> = Arc::new(median::build(e.to_vec(), &Default::default()));
-        let mut cache = RadianceCache { all: tree, indirect: None, has_direct: false, max_r2: 0.2 * 0.2, min_cos: 0.7 };
+        let mut cache = RadianceCache { all: Some(tree), indirect: None, has_direct: false, max_r2: 0.2 * 0.2, min_cos: 0.7 };
         let (mut heap, mut c) = (KnnHeap::new(), RayCounters::default());
         let kd = Vec3::new(0.5, 0.25, 1.0);
         let l = cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::Z, kd, true, &mut heap, &mut c).unwrap();
@@ -223,6 +239,12 @@ mod tests {
         cache.has_direct = true;
         assert!(cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, false, &mut heap, &mut c).is_none());
         assert!(cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, true, &mut heap, &mut c).is_some());
+        // Indirect-only entries alone (the shader reads no full values): full lookups are
+        // left to the full estimate, indirect ones answered.
+        cache.indirect = cache.all.take();
+        assert!(cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, true, &mut heap, &mut c).is_none());
+        assert!(cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, false, &mut heap, &mut c).is_some());
+        assert_eq!(cache.len(), 3);
     }
 
     #[test]

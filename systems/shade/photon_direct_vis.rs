@@ -61,6 +61,8 @@ impl Default for Params {
 impl StageSystem for Params {
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         world.insert_resource(self.clone());
+        // Only first-hit global-map values are read (direct light comes by shadow rays).
+        world.insert_resource(crate::render::radiance_cache::GlobalMapReads { full: false });
         schedule.add_systems(shade.in_set(Stage::Shade));
     }
 }
