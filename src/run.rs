@@ -286,7 +286,8 @@ pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Opt
 }
 
 /// Writes the run directory's files. The encoders (EXR, the PNGs, the error map) are
-/// independent and each single-threaded, so they run side by side on the pool's threads.
+/// independent and each single-threaded, so they run side by side, on the run's thread
+/// count.
 pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &RunOutcome) -> Result<()> {
     use rayon::prelude::*;
     type Job<'a> = Box<dyn Fn() -> Result<()> + Send + Sync + 'a>;
@@ -306,6 +307,8 @@ pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &RunOutcome) -> Resu
         jobs.push(Box::new(move || film::write_png(img, &dir.join(format!("{name}.png")), 0.0)));
     }
     let _s = tracing::info_span!("write_outputs").entered();
-    jobs.par_iter().map(|job| job()).collect::<Result<Vec<()>>>()?;
+    // On as many threads as the run was given (not rayon's global pool, which has one per core).
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(outcome.report.threads.max(1)).build().context("starting the output threads")?;
+    pool.install(|| jobs.par_iter().map(|job| job()).collect::<Result<Vec<()>>>())?;
     Ok(())
 }
