@@ -149,22 +149,20 @@ pub fn build_photon_maps(world: &mut World) {
     let (ng, nc) = (global.len(), caustic.len());
     let ns = shadow.as_ref().map_or(0, |v| v.len());
     let mut maps = world.remove_resource::<PhotonMaps>().unwrap_or_default();
-    let mut mem = 0u64;
-    let mut build = |v: Vec<MapPhoton>, name: &str| -> Option<Arc<dyn PhotonTree>> {
+    let build = |v: Vec<MapPhoton>, name: &str| -> Option<Arc<dyn PhotonTree>> {
         if v.is_empty() {
             return None;
         }
         let _span = tracing::info_span!("build_tree", map = name, photons = v.len()).entered();
-        let t: Arc<dyn PhotonTree> = Arc::from((builder.0)(v));
-        mem += t.memory_bytes() as u64;
-        Some(t)
+        Some(Arc::from((builder.0)(v)))
     };
     let area = world.resource::<crate::ecs::SceneRes>().0.features.surface_area.max(1e-30);
     maps.global_density = ng as f64 / area;
     maps.caustic_density = nc as f64 / area;
     maps.global_has_caustic_paths = global.iter().any(|p| p.flags() & flags::CAUSTIC != 0);
-    maps.global = build(global, "global");
-    maps.caustic = build(caustic, "caustic");
+    // The two maps are built side by side: each build is parallel inside, but its top
+    // levels and its final permutation are not, and the caustic map is often small.
+    (maps.global, maps.caustic) = rayon::join(|| build(global, "global"), || build(caustic, "caustic"));
     if let Some(t) = &maps.caustic {
         // Never a wider automatic disc than the global map's: where a specular surface
         // scatters its caustic thinly over the walls (the Cornell box's mirror sphere:
@@ -196,7 +194,7 @@ pub fn build_photon_maps(world: &mut World) {
     let mut memory = world.resource_mut::<MemoryUsage>();
     memory.set("photon_map_global", gm as u64);
     memory.set("photon_map_caustic", cm as u64);
-    memory.set("photon_maps", mem);
+    memory.set("photon_maps", (gm + cm + sm.unwrap_or(0)) as u64);
     if let Some(t) = sm {
         memory.set("photon_map_shadow", t as u64);
     }
