@@ -124,9 +124,13 @@ enum Layout {
     /// node only for single rays, every entered child for streams).
     Wide8Pf,
     Stream8Pf,
+    /// `wide8` / `stream8` as in round 1 of session 4: the winner's `Hit` built by re-running
+    /// the scalar triangle test (without `tuning::LANE_HIT`).
+    Wide8R1,
+    Stream8R1,
 }
 
-const LAYOUTS: [Layout; 14] = [
+const LAYOUTS: [Layout; 16] = [
     Layout::Binary,
     Layout::Wide4,
     Layout::PrefetchChildren,
@@ -141,6 +145,8 @@ const LAYOUTS: [Layout; 14] = [
     Layout::Stream8W16,
     Layout::Wide8Pf,
     Layout::Stream8Pf,
+    Layout::Wide8R1,
+    Layout::Stream8R1,
 ];
 /// The table's default rows.
 const STEPS: usize = 8;
@@ -162,6 +168,8 @@ impl Layout {
             Layout::Stream8W16 => "stream8w16",
             Layout::Wide8Pf => "wide8pf",
             Layout::Stream8Pf => "stream8pf",
+            Layout::Wide8R1 => "wide8r1",
+            Layout::Stream8R1 => "stream8r1",
         }
     }
 
@@ -213,6 +221,12 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                 Layout::Wide8Pf | Layout::Stream8Pf => {
                     let mut out = Vec::with_capacity(chunk.len());
                     wide8.closest_hits_other_prefetch(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8Pf);
+                    out.iter().filter(|h| h.is_some()).count()
+                }
+                Layout::Wide8R1 | Layout::Stream8R1 => {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    const R1: u32 = BEST & !LANE_HIT;
+                    wide8.closest_hits_tuned::<R1>(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8R1);
                     out.iter().filter(|h| h.is_some()).count()
                 }
                 Layout::Stream | Layout::Stream4 | Layout::Stream16 => {

@@ -27,7 +27,7 @@ use super::bvh8_build::collapse8;
 use super::huge_pages::PageBuf;
 use super::shapes::{self, is_degenerate_shape};
 use super::tri4::{Tri4, Tri4Ray};
-use super::triangle::WatertightRay;
+use super::triangle::{TriangleHit, WatertightRay};
 use super::{Aabb, Hit, Primitive, Ray};
 use glam::Vec3;
 
@@ -41,8 +41,11 @@ pub mod tuning {
     pub const PREFETCH_CHILDREN: u32 = 1;
     /// Prefetch the `Primitive` of each new closest hit, read once after the traversal.
     pub const PREFETCH_PRIM: u32 = 2;
+    /// Build the winner's [`crate::geometry::Hit`] from the distance, barycentrics and side
+    /// its leaf test already found, instead of re-running the scalar triangle test.
+    pub const LANE_HIT: u32 = 4;
     /// What [`super::Bvh::closest_hit`] uses.
-    pub const BEST: u32 = PREFETCH_CHILDREN | PREFETCH_PRIM;
+    pub const BEST: u32 = PREFETCH_CHILDREN | PREFETCH_PRIM | LANE_HIT;
 }
 
 /// Which wide tree the queries traverse, chosen once per BVH when it is built.
@@ -225,19 +228,29 @@ impl Bvh {
         self.nodes.first().map_or(Aabb::empty(), |n| n.bounds())
     }
 
-    /// Calls `hit(prim, t)` for every primitive of `blocks` hit in `(0, t_max)` with
-    /// `t ≤ t_best`: triangles four at a time, other shapes one by one. Returns the number of
+    /// Calls `hit(prim, t, lane)` for every primitive of `blocks` hit in `(0, t_max)` with
+    /// `t ≤ t_best`: triangles four at a time (`lane` = the scalar test's full result for
+    /// that triangle), other shapes one by one (`lane` = `None`). Returns the number of
     /// primitives tested.
     #[inline(always)]
-    pub(super) fn leaf_hits(&self, blocks: &[Tri4], ray: &Ray, r4: &Tri4Ray, t_max: f32, t_best: f32, mut hit: impl FnMut(u32, f32)) -> u64 {
+    pub(super) fn leaf_hits(
+        &self,
+        blocks: &[Tri4],
+        ray: &Ray,
+        r4: &Tri4Ray,
+        t_max: f32,
+        t_best: f32,
+        mut hit: impl FnMut(u32, f32, Option<TriangleHit>),
+    ) -> u64 {
         let mut tests = 0u64;
         for b in blocks {
             tests += b.lanes as u64;
-            let (t, mut mask) = b.intersect(r4, t_max, t_best);
+            let h = b.intersect_bary(r4, t_max, t_best);
+            let mut mask = h.mask;
             while mask != 0 {
                 let l = mask.trailing_zeros();
                 mask &= mask - 1;
-                hit(b.first + l, t[l as usize]);
+                hit(b.first + l, h.t[l as usize], Some(h.lane(l as usize)));
             }
             let mut other = b.other_mask();
             while other != 0 {
@@ -246,7 +259,7 @@ impl Bvh {
                 if let Some(t) = shapes::hit_t(&self.prims[i as usize].shape, ray, &r4.wt, t_max)
                     && t <= t_best
                 {
-                    hit(i, t);
+                    hit(i, t, None);
                 }
             }
         }
@@ -259,7 +272,7 @@ impl Bvh {
         #[cfg(target_arch = "x86_64")]
         if self.path == WidePath::Avx2x8 {
             // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected (`with_path`, `detect`).
-            return unsafe { self.closest_hit8::<{ avx2::SINGLE_NEXT_ONLY }>(ray, t_max, stats) };
+            return unsafe { self.closest_hit8::<{ avx2::SINGLE_NEXT_ONLY }, { avx2::TUNE8 }>(ray, t_max, stats) };
         }
         self.closest_hit_tuned::<{ tuning::BEST }>(ray, t_max, stats)
     }
@@ -274,10 +287,10 @@ impl Bvh {
             out.clear();
             if stream {
                 // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected.
-                unsafe { self.closest_hits8::<STREAM_WIDTH, { !avx2::STREAM_NEXT_ONLY }>(rays, t_max, stats, out) };
+                unsafe { self.closest_hits8::<STREAM_WIDTH, { !avx2::STREAM_NEXT_ONLY }, { avx2::TUNE8 }>(rays, t_max, stats, out) };
             } else {
                 // SAFETY: as above.
-                out.extend(rays.iter().map(|r| unsafe { self.closest_hit8::<{ !avx2::SINGLE_NEXT_ONLY }>(r, t_max, stats) }));
+                out.extend(rays.iter().map(|r| unsafe { self.closest_hit8::<{ !avx2::SINGLE_NEXT_ONLY }, { avx2::TUNE8 }>(r, t_max, stats) }));
             }
             return;
         }
@@ -286,6 +299,33 @@ impl Bvh {
         } else {
             out.clear();
             out.extend(rays.iter().map(|r| self.closest_hit(r, t_max, stats)));
+        }
+    }
+
+    /// On [`WidePath::Avx2x8`], [`Bvh::closest_hit`] per ray (`stream` false) or
+    /// [`Bvh::closest_hits`] (`stream` true) on the 8-wide tree with the [`tuning`] bits
+    /// `TUNE` instead of [`tuning::BEST`], so the benchmark and tests can compare the steps
+    /// of docs/bvh.md in one run; on [`WidePath::Sse4`], `closest_hit_tuned::<TUNE>` per ray
+    /// or the 4-wide stream. Every choice returns the same hits, bit for bit.
+    #[doc(hidden)]
+    pub fn closest_hits_tuned<const TUNE: u32>(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>, stream: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if self.path == WidePath::Avx2x8 {
+            out.clear();
+            if stream {
+                // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected.
+                unsafe { self.closest_hits8::<STREAM_WIDTH, { avx2::STREAM_NEXT_ONLY }, TUNE>(rays, t_max, stats, out) };
+            } else {
+                // SAFETY: as above.
+                out.extend(rays.iter().map(|r| unsafe { self.closest_hit8::<{ avx2::SINGLE_NEXT_ONLY }, TUNE>(r, t_max, stats) }));
+            }
+            return;
+        }
+        if stream {
+            self.closest_hits(rays, t_max, stats, out);
+        } else {
+            out.clear();
+            out.extend(rays.iter().map(|r| self.closest_hit_tuned::<TUNE>(r, t_max, stats)));
         }
     }
 
@@ -299,7 +339,7 @@ impl Bvh {
             c.leaf::<TUNE>(self, blocks, ray, t_max, t_cur);
             false
         });
-        c.finish(self, ray, stats)
+        c.finish::<TUNE>(self, ray, stats)
     }
 
     /// Whether anything is hit with `t ∈ (0, t_max)` (occlusion); stops at the first hit.
@@ -313,7 +353,7 @@ impl Bvh {
         let mut found = false;
         let mut tests = 0u64;
         stats.nodes_visited += self.wide.traverse::<false, { tuning::BEST }>(ray, t_max, |blocks, _| {
-            tests += self.leaf_hits(blocks, ray, &r4, t_max, t_max, |_, _| found = true);
+            tests += self.leaf_hits(blocks, ray, &r4, t_max, t_max, |_, _, _| found = true);
             found
         });
         stats.prim_tests += tests;
@@ -349,32 +389,38 @@ impl Bvh {
     }
 }
 
-/// The closest-hit search state of one ray: only `(t, primitive)` of the best hit so far;
-/// the full [`Hit`] is built once, at the end ([`Closest::finish`]).
+/// The closest-hit search state of one ray: `(t, primitive)` of the best hit so far and,
+/// for a triangle, its leaf test's barycentrics and side; the full [`Hit`] is built once,
+/// at the end ([`Closest::finish`]).
 #[derive(Clone, Copy)]
 pub(super) struct Closest {
     r4: Tri4Ray,
     best: u32,
     t_best: f32,
+    /// The winner's triangle-test result when it came from a `Tri4` lane.
+    lane: Option<TriangleHit>,
     tests: u64,
 }
 
 impl Closest {
     #[inline(always)]
     pub(super) fn new(ray: &Ray, t_max: f32) -> Closest {
-        Closest { r4: Tri4Ray::new(WatertightRay::new(ray.o, ray.d)), best: u32::MAX, t_best: t_max, tests: 0 }
+        Closest { r4: Tri4Ray::new(WatertightRay::new(ray.o, ray.d)), best: u32::MAX, t_best: t_max, lane: None, tests: 0 }
     }
 
     /// Tests a leaf's blocks and shrinks `t_cur` to the closest hit so far.
     #[inline(always)]
     pub(super) fn leaf<const TUNE: u32>(&mut self, bvh: &Bvh, blocks: &[Tri4], ray: &Ray, t_max: f32, t_cur: &mut f32) {
         const { assert!(TUNE & !tuning::BEST == 0) };
-        let (best, t_best) = (&mut self.best, &mut self.t_best);
-        self.tests += bvh.leaf_hits(blocks, ray, &self.r4, t_max, *t_cur, |i, t| {
+        let (best, t_best, kept) = (&mut self.best, &mut self.t_best, &mut self.lane);
+        self.tests += bvh.leaf_hits(blocks, ray, &self.r4, t_max, *t_cur, |i, t, lane| {
             // Lanes report t ≤ t_best: a tie goes to the lower index.
             if t < *t_best || (t == *t_best && i < *best) {
                 *t_best = t;
                 *best = i;
+                if TUNE & tuning::LANE_HIT != 0 {
+                    *kept = lane;
+                }
                 if TUNE & tuning::PREFETCH_PRIM != 0
                     && let Some(p) = bvh.prims.get(i as usize)
                 {
@@ -387,11 +433,20 @@ impl Closest {
         *t_cur = self.t_best;
     }
 
-    /// The full [`Hit`] of the winner, built by the scalar code; adds the primitive tests.
+    /// The full [`Hit`] of the winner; adds the primitive tests. With
+    /// [`tuning::LANE_HIT`], a triangle's `Hit` comes from its lane's kept result
+    /// ([`shapes::triangle_hit`]), else (and for other shapes) from the scalar test run
+    /// again: both give the same `Hit`, bit for bit, because the lane computed exactly the
+    /// scalar test's values.
     #[inline(always)]
-    pub(super) fn finish(self, bvh: &Bvh, ray: &Ray, stats: &mut TraversalStats) -> Option<Hit> {
+    pub(super) fn finish<const TUNE: u32>(self, bvh: &Bvh, ray: &Ray, stats: &mut TraversalStats) -> Option<Hit> {
         stats.prim_tests += self.tests;
         let prim = bvh.prims.get(self.best as usize)?;
+        if TUNE & tuning::LANE_HIT != 0
+            && let Some(h) = self.lane
+        {
+            return shapes::triangle_hit(prim, self.best, h);
+        }
         // Same arithmetic as the hot loop, so the same root is found below next_up(t).
         shapes::intersect_with(prim, self.best, ray, &self.r4.wt, self.t_best.next_up())
     }
@@ -409,6 +464,10 @@ pub use stream::STREAM_WIDTH;
 #[cfg(target_arch = "x86_64")]
 #[path = "bvh_avx2.rs"]
 mod avx2;
+
+#[cfg(test)]
+#[path = "bvh_final_tests.rs"]
+mod final_tests;
 
 #[cfg(test)]
 #[path = "bvh_tests.rs"]

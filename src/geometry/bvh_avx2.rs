@@ -5,11 +5,13 @@
 //! AVX2; the public queries call them only after detecting it.
 use super::super::bvh8::Walk8;
 use super::{Bvh, Closest, TraversalStats, tuning};
+
 use crate::geometry::tri4::Tri4Ray;
 use crate::geometry::triangle::WatertightRay;
 use crate::geometry::{Hit, Ray, shapes};
 
-const TUNE: u32 = tuning::BEST;
+/// The [`tuning`] bits the public queries use on this path.
+pub(super) const TUNE8: u32 = tuning::BEST;
 /// The [`Walk8::step`] prefetch policy the public queries use (docs/bvh.md, session 4):
 /// every entered child, for single rays and in ray streams (next-only measured no better
 /// in streams and 0.8–0.9x for single rays).
@@ -20,7 +22,7 @@ impl Bvh {
     /// [`Bvh::closest_hit`] on the 8-wide tree, with the prefetch policy `NEXT_ONLY` of
     /// [`Walk8::step`].
     #[target_feature(enable = "avx2,bmi1,popcnt")]
-    pub(super) fn closest_hit8<const NEXT_ONLY: bool>(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
+    pub(super) fn closest_hit8<const NEXT_ONLY: bool, const TUNE: u32>(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
         let mut c = Closest::new(ray, t_max);
         let mut w = Walk8::idle();
         if w.start(&self.wide8, ray, t_max) {
@@ -32,7 +34,7 @@ impl Bvh {
             while w.step::<NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {}
         }
         stats.nodes_visited += w.visited;
-        c.finish(self, ray, stats)
+        c.finish::<TUNE>(self, ray, stats)
     }
 
     /// [`Bvh::any_hit`] on the 8-wide tree (visited near to far, which finds a blocker
@@ -45,7 +47,7 @@ impl Bvh {
         if w.start(&self.wide8, ray, t_max) {
             let blocks = &self.wide.blocks[..];
             let mut leaf = |b: &[_], _: &mut f32| {
-                tests += self.leaf_hits(b, ray, &r4, t_max, t_max, |_, _| found = true);
+                tests += self.leaf_hits(b, ray, &r4, t_max, t_max, |_, _, _| found = true);
                 found
             };
             while w.step::<SINGLE_NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {}
@@ -81,7 +83,7 @@ impl Bvh {
     /// [`Bvh::closest_hits_width`] on the 8-wide tree: `W` walks interleaved round robin,
     /// one node or leaf per turn, exactly as in `bvh_stream.rs`.
     #[target_feature(enable = "avx2,bmi1,popcnt")]
-    pub(super) fn closest_hits8<const W: usize, const NEXT_ONLY: bool>(
+    pub(super) fn closest_hits8<const W: usize, const NEXT_ONLY: bool, const TUNE: u32>(
         &self,
         rays: &[Ray],
         t_max: f32,
@@ -130,7 +132,7 @@ impl Bvh {
                     continue;
                 }
                 stats.nodes_visited += s.walk.visited;
-                out[s.ray] = s.closest.finish(self, ray, stats);
+                out[s.ray] = s.closest.finish::<TUNE>(self, ray, stats);
                 if !refill(s, &mut next, stats, out) {
                     live[k] = false;
                     active -= 1;

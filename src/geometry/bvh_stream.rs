@@ -43,7 +43,7 @@ impl Bvh {
         #[cfg(target_arch = "x86_64")]
         if self.path == super::WidePath::Avx2x8 {
             // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected.
-            return unsafe { self.closest_hits8::<W, { super::avx2::STREAM_NEXT_ONLY }>(rays, t_max, stats, out) };
+            return unsafe { self.closest_hits8::<W, { super::avx2::STREAM_NEXT_ONLY }, { super::avx2::TUNE8 }>(rays, t_max, stats, out) };
         }
         const TUNE: u32 = tuning::BEST;
         out.clear();
@@ -88,7 +88,7 @@ impl Bvh {
                     continue;
                 }
                 stats.nodes_visited += s.walk.visited;
-                out[s.ray] = s.closest.finish(self, ray, stats);
+                out[s.ray] = s.closest.finish::<TUNE>(self, ray, stats);
                 if !refill(s, &mut next, stats, out) {
                     live[k] = false;
                     active -= 1;

@@ -6,7 +6,7 @@
 //! exactly the same arithmetic, so a BVH and a brute-force loop over [`intersect`] agree to
 //! the bit.
 use super::quadrics::{annulus_surface, annulus_t, cylinder_roots, cylinder_surface, cylinder_t, cylinder_y_ok, sphere_roots, sphere_surface, sphere_t};
-use super::triangle::{WatertightRay, interpolate, intersect_triangle, is_degenerate, triangle_area};
+use super::triangle::{TriangleHit, WatertightRay, interpolate, intersect_triangle, is_degenerate, triangle_area, triangle_cross_f64};
 use super::{Aabb, Hit, Primitive, Ray, Shape};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -50,17 +50,39 @@ pub fn intersect_with(prim: &Primitive, prim_index: u32, ray: &Ray, wt: &Waterti
                 return None;
             }
             let h = intersect_triangle(p, two_sided, wt, t_max)?;
-            let (pos, uv) = interpolate(p, uv, h.b);
-            // The orientation of the watertight test decides the side, so `front` agrees
-            // with one-sided culling even for grazing rays where `d · n` rounds to 0.
-            let n = triangle_normal(p);
-            let ng = if h.front { n } else { -n };
-            Some(Hit { t: h.t, p: pos, ng, front: h.front, uv, material: prim.material, prim: prim_index })
+            Some(triangle_surface(p, uv, prim.material, prim_index, h))
         }
         _ => {
             let t = hit_t(&prim.shape, ray, wt, t_max)?;
             Some(quadric_hit(prim, prim_index, ray, t))
         }
+    }
+}
+
+/// The [`Hit`] of a triangle from its watertight-test result `h` (the scalar
+/// [`intersect_triangle`]'s, or a `Tri4` lane's, which is the same to the bit). `p` must not
+/// be degenerate (callers have checked, so the normal skips [`triangle_normal`]'s check).
+#[inline]
+fn triangle_surface(p: &[Vec3; 3], uv: &[Vec2; 3], material: u32, prim_index: u32, h: TriangleHit) -> Hit {
+    let (pos, uv) = interpolate(p, uv, h.b);
+    // The orientation of the watertight test decides the side, so `front` agrees with
+    // one-sided culling even for grazing rays where `d · n` rounds to 0.
+    let n = triangle_cross_f64(p).normalize().as_vec3();
+    let ng = if h.front { n } else { -n };
+    Hit { t: h.t, p: pos, ng, front: h.front, uv, material, prim: prim_index }
+}
+
+/// The [`Hit`] of triangle `prim` from a leaf test's result `h` (BVH finalisation, without
+/// re-running the test); `None` when `prim` is not a triangle. `prim` must not be
+/// degenerate: a BVH keeps degenerate shapes out of its tree, so its lanes never hit one.
+#[inline]
+pub fn triangle_hit(prim: &Primitive, prim_index: u32, h: TriangleHit) -> Option<Hit> {
+    match prim.shape {
+        Shape::Triangle { ref p, ref uv, .. } => {
+            debug_assert!(!is_degenerate(p));
+            Some(triangle_surface(p, uv, prim.material, prim_index, h))
+        }
+        _ => None,
     }
 }
 

@@ -12,7 +12,7 @@
 //!
 //! Lanes that hold no triangle (padding, or a sphere / cylinder / annulus sharing the leaf)
 //! have NaN vertices, which no comparison accepts; the BVH tests those shapes separately.
-use super::triangle::{WatertightRay, intersect_triangle};
+use super::triangle::{TriangleHit, WatertightRay, intersect_triangle};
 use glam::{Vec3, Vec4};
 
 /// Four triangles of one leaf, `v[3·vertex + axis]` holding that coordinate for the four
@@ -72,6 +72,18 @@ impl Tri4 {
     /// [`intersect_triangle`] with the same limits.
     #[inline(always)]
     pub fn intersect(&self, r: &Tri4Ray, t_max: f32, t_best: f32) -> (Vec4, u32) {
+        let h = self.intersect_bary(r, t_max, t_best);
+        (h.t, h.mask)
+    }
+
+    /// [`Tri4::intersect`] that also keeps what the scalar test returns besides `t` — the
+    /// barycentrics `u·(1/det), v·(1/det), w·(1/det)` and the side (`det > 0`) — so the
+    /// winner's [`super::Hit`] is built without re-running the test (docs/bvh.md, session 4
+    /// round 2). Each lane's values are those of [`intersect_triangle`], bit for bit: the
+    /// same products of the same operands (unused outputs are dead code for the callers
+    /// that only need `t`).
+    #[inline(always)]
+    pub fn intersect_bary(&self, r: &Tri4Ray, t_max: f32, t_best: f32) -> Tri4Hits {
         let v = &self.v;
         let (ox, oy, oz) = (r.o[r.wt.kx], r.o[r.wt.ky], r.o[r.wt.kz]);
         let (kx, ky, kz) = (r.wt.kx, r.wt.ky, r.wt.kz);
@@ -91,24 +103,48 @@ impl Tri4 {
         let back = (u.cmple(zero) & vv.cmple(zero) & w.cmple(zero)).bitmask() & self.two_sided;
         let det = u + vv + w;
         let tz = u * (r.sz * az) + vv * (r.sz * bz) + w * (r.sz * cz);
-        let t = tz * (Vec4::ONE / det);
+        let inv_det = Vec4::ONE / det;
+        let t = tz * inv_det;
         let t_ok = (det.cmpne(zero) & t.cmpgt(zero) & t.cmplt(Vec4::splat(t_max)) & t.cmple(Vec4::splat(t_best))).bitmask();
-        let mut hit = (front | back) & t_ok & !tie;
-        let mut t = t;
+        let mut h = Tri4Hits { t, b: [u * inv_det, vv * inv_det, w * inv_det], front: det.cmpgt(zero).bitmask(), mask: (front | back) & t_ok & !tie };
         // Edge functions exactly zero: the scalar test redoes them in f64 (rare).
         let mut ties = tie & self.tri_mask;
         while ties != 0 {
             let l = ties.trailing_zeros() as usize;
             ties &= ties - 1;
             let two = self.two_sided >> l & 1 == 1;
-            if let Some(h) = intersect_triangle(&self.triangle(l), two, &r.wt, t_max)
-                && h.t <= t_best
+            if let Some(s) = intersect_triangle(&self.triangle(l), two, &r.wt, t_max)
+                && s.t <= t_best
             {
-                t[l] = h.t;
-                hit |= 1 << l;
+                h.t[l] = s.t;
+                for k in 0..3 {
+                    h.b[k][l] = s.b[k];
+                }
+                h.front = h.front & !(1 << l) | (s.front as u32) << l;
+                h.mask |= 1 << l;
             }
         }
-        (t, hit)
+        h
+    }
+}
+
+/// What [`Tri4::intersect_bary`] finds: per lane the distance, barycentrics and side of the
+/// scalar [`intersect_triangle`], and the mask of lanes that hit (only those lanes' values
+/// mean anything).
+#[derive(Clone, Copy, Debug)]
+pub struct Tri4Hits {
+    pub t: Vec4,
+    pub b: [Vec4; 3],
+    /// Bit `l`: lane `l` hit its front side (`det > 0`).
+    pub front: u32,
+    pub mask: u32,
+}
+
+impl Tri4Hits {
+    /// Lane `l` as the scalar test's [`TriangleHit`].
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> TriangleHit {
+        TriangleHit { t: self.t[l], b: [self.b[0][l], self.b[1][l], self.b[2][l]], front: self.front >> l & 1 == 1 }
     }
 }
 
@@ -183,10 +219,14 @@ mod tests {
             let t_max = if i % 5 == 0 { rng.range(0.0, 6.0) } else { f32::INFINITY };
             let t_best = if i % 7 == 0 { rng.range(0.0, 6.0) } else { f32::INFINITY };
             let (t, mask) = block.intersect(&Tri4Ray::new(wt), t_max, t_best);
+            let full = block.intersect_bary(&Tri4Ray::new(wt), t_max, t_best);
             for l in 0..4 {
                 let want = intersect_triangle(&tris[l], two_sided ^ (l == 3), &wt, t_max).filter(|h| h.t <= t_best);
                 let got = (mask >> l & 1 == 1).then_some(t[l]);
                 assert_eq!(got.map(f32::to_bits), want.map(|h| h.t.to_bits()), "lane {l} case {i}");
+                // The kept barycentrics and side are the scalar test's, to the bit.
+                let bits = |h: TriangleHit| (h.t.to_bits(), h.b.map(f32::to_bits), h.front);
+                assert_eq!((full.mask >> l & 1 == 1).then(|| bits(full.lane(l))), want.map(bits), "lane {l} case {i}");
                 hits += got.is_some() as usize;
             }
             ties += tris.iter().any(|t| has_zero_edge_function(t, &wt)) as usize;
