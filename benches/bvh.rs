@@ -128,9 +128,12 @@ enum Layout {
     /// the scalar triangle test (without `tuning::LANE_HIT`).
     Wide8R1,
     Stream8R1,
+    /// `wide8` / `stream8` on the quantised 8-wide nodes (`tuning::QUANT8`, `bvh8q`).
+    Wide8Q,
+    Stream8Q,
 }
 
-const LAYOUTS: [Layout; 16] = [
+const LAYOUTS: [Layout; 18] = [
     Layout::Binary,
     Layout::Wide4,
     Layout::PrefetchChildren,
@@ -147,6 +150,8 @@ const LAYOUTS: [Layout; 16] = [
     Layout::Stream8Pf,
     Layout::Wide8R1,
     Layout::Stream8R1,
+    Layout::Wide8Q,
+    Layout::Stream8Q,
 ];
 /// The table's default rows.
 const STEPS: usize = 8;
@@ -170,6 +175,8 @@ impl Layout {
             Layout::Stream8Pf => "stream8pf",
             Layout::Wide8R1 => "wide8r1",
             Layout::Stream8R1 => "stream8r1",
+            Layout::Wide8Q => "wide8q",
+            Layout::Stream8Q => "stream8q",
         }
     }
 
@@ -229,6 +236,11 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                     wide8.closest_hits_tuned::<R1>(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8R1);
                     out.iter().filter(|h| h.is_some()).count()
                 }
+                Layout::Wide8Q | Layout::Stream8Q => {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    wide8.closest_hits_tuned::<ALL>(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8Q);
+                    out.iter().filter(|h| h.is_some()).count()
+                }
                 Layout::Stream | Layout::Stream4 | Layout::Stream16 => {
                     let mut out = Vec::with_capacity(chunk.len());
                     match layout {
@@ -263,7 +275,10 @@ fn anon_huge_kb() -> Option<u64> {
 }
 
 fn bench(c: &mut Criterion) {
-    let prims = torus(224, 224);
+    // `BVH_TORUS=N`: an N × N torus (2·N² triangles) instead of 224 × 224 (100 352), e.g. to
+    // see layouts whose nodes no longer fit the L2 cache.
+    let side = std::env::var("BVH_TORUS").ok().and_then(|v| v.parse().ok()).unwrap_or(224usize);
+    let prims = torus(side, side);
     let n_tris = prims.len();
     let t0 = Instant::now();
     let bvh = Bvh::build(prims);

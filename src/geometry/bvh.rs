@@ -44,6 +44,12 @@ pub mod tuning {
     /// Build the winner's [`crate::geometry::Hit`] from the distance, barycentrics and side
     /// its leaf test already found, instead of re-running the scalar triangle test.
     pub const LANE_HIT: u32 = 4;
+    /// On the 8-wide path, traverse the quantised nodes (`bvh8q`, 2 cache lines a node
+    /// instead of 4); the 4-wide path ignores it. Measured no faster on the torus bench
+    /// (docs/bvh.md, session 4 round 2), so not in [`BEST`].
+    pub const QUANT8: u32 = 8;
+    /// Every bit.
+    pub const ALL: u32 = BEST | QUANT8;
     /// What [`super::Bvh::closest_hit`] uses.
     pub const BEST: u32 = PREFETCH_CHILDREN | PREFETCH_PRIM | LANE_HIT;
 }
@@ -161,7 +167,7 @@ impl Bvh {
     #[doc(hidden)]
     pub fn on_small_pages(&self) -> Bvh {
         let wide = Bvh4 { nodes: PageBuf::new(&self.wide.nodes, false), blocks: PageBuf::new(&self.wide.blocks, false), root: self.wide.root };
-        let wide8 = Bvh8 { nodes: PageBuf::new(&self.wide8.nodes, false), root: self.wide8.root };
+        let wide8 = Bvh8::new(&self.wide8.nodes, self.wide8.root, false);
         Bvh { nodes: self.nodes.clone(), wide, wide8, path: self.path, prims: PageBuf::new(&self.prims, false), in_tree: self.in_tree, depth: self.depth }
     }
 
@@ -411,7 +417,7 @@ impl Closest {
     /// Tests a leaf's blocks and shrinks `t_cur` to the closest hit so far.
     #[inline(always)]
     pub(super) fn leaf<const TUNE: u32>(&mut self, bvh: &Bvh, blocks: &[Tri4], ray: &Ray, t_max: f32, t_cur: &mut f32) {
-        const { assert!(TUNE & !tuning::BEST == 0) };
+        const { assert!(TUNE & !tuning::ALL == 0) };
         let (best, t_best, kept) = (&mut self.best, &mut self.t_best, &mut self.lane);
         self.tests += bvh.leaf_hits(blocks, ray, &self.r4, t_max, *t_cur, |i, t, lane| {
             // Lanes report t ≤ t_best: a tie goes to the lower index.

@@ -28,6 +28,7 @@
 //! called after `is_x86_feature_detected!` ([`super::bvh::WidePath`]); the 4-wide SSE tree of
 //! [`super::bvh4`] stays the portable fallback.
 use super::aabb::gamma;
+use super::bvh8q::QNode8;
 use super::huge_pages::PageBuf;
 use super::tri4::Tri4;
 use glam::Vec3;
@@ -106,13 +107,23 @@ impl Bvh8Node {
 #[derive(Clone, Debug, Default)]
 pub struct Bvh8 {
     pub nodes: PageBuf<Bvh8Node>,
+    /// `nodes` with quantised child boxes ([`super::bvh8q`]), same indices and references:
+    /// what the queries traverse with `tuning::QUANT8`.
+    pub qnodes: PageBuf<QNode8>,
     /// A node, a single leaf, or [`REF_EMPTY`].
     pub root: ChildRef,
 }
 
 impl Bvh8 {
+    /// The tree over `nodes` (quantised copies made here), root `root`; huge pages as in
+    /// [`PageBuf::new`].
+    pub fn new(nodes: &[Bvh8Node], root: ChildRef, huge: bool) -> Bvh8 {
+        let q: Vec<QNode8> = nodes.iter().map(QNode8::new).collect();
+        Bvh8 { nodes: PageBuf::new(nodes, huge), qnodes: PageBuf::new(&q, huge), root }
+    }
+
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity_bytes()
+        self.nodes.capacity_bytes() + self.qnodes.capacity_bytes()
     }
 }
 
@@ -157,6 +168,32 @@ mod avx2 {
             t1 = _mm256_min_ps(far, t1);
         }
         (t0, _mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1))
+    }
+
+    /// [`slab8`] on a quantised node's decoded boxes ([`super::super::bvh8q::decode`]:
+    /// `origin + q · step`, multiply then add, as the builder checked them), with empty
+    /// slots masked out by their reference.
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
+    fn slab8q(node: &QNode8, r: &BoxRay8, t_max: f32) -> (__m256, __m256) {
+        let mut t0 = _mm256_setzero_ps();
+        let mut t1 = _mm256_set1_ps(t_max);
+        let scale = _mm256_set1_ps(FAR_SCALE);
+        let bound = |k: usize, a: usize| {
+            // SAFETY: a row is 8 bytes inside the node; unaligned 64-bit load.
+            let q = unsafe { _mm_loadl_epi64(node.q[k].as_ptr().cast()) };
+            let qf = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(q));
+            _mm256_add_ps(_mm256_set1_ps(node.origin[a]), _mm256_mul_ps(qf, _mm256_set1_ps(node.step[a])))
+        };
+        for a in 0..3 {
+            let near = _mm256_mul_ps(_mm256_sub_ps(bound(r.near[a], a), r.o[a]), r.inv_d[a]);
+            let far = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(bound(r.near[a] ^ 1, a), r.o[a]), r.inv_d[a]), scale);
+            t0 = _mm256_max_ps(near, t0);
+            t1 = _mm256_min_ps(far, t1);
+        }
+        // SAFETY: `refs` is 8 u32 inside the node.
+        let refs = unsafe { _mm256_loadu_si256(node.refs.as_ptr().cast()) };
+        let empty = _mm256_castsi256_ps(_mm256_cmpeq_epi32(refs, _mm256_setzero_si256()));
+        (t0, _mm256_andnot_ps(empty, _mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)))
     }
 
     /// One compare-exchange layer of the sorting network: `p` holds each lane's partner;
@@ -236,13 +273,24 @@ mod avx2 {
         /// leaf this walk visits next, at the end of the step — in a ray stream that is
         /// `W − 1` other rays' steps ahead of its use, and subtrees later culled on pop are
         /// never fetched. Both give the same results; docs/bvh.md measures them.
+        ///
+        /// With `tuning::QUANT8` in `TUNE`, the node boxes come from [`Bvh8::qnodes`] (2 lines
+        /// a node) instead of [`Bvh8::nodes`] (4 lines); same hits.
         #[target_feature(enable = "avx2,bmi1,popcnt")]
-        pub fn step<const NEXT_ONLY: bool>(&mut self, tree: &Bvh8, blocks: &[Tri4], leaf: &mut impl FnMut(&[Tri4], &mut f32) -> bool) -> bool {
+        pub fn step<const NEXT_ONLY: bool, const TUNE: u32>(&mut self, tree: &Bvh8, blocks: &[Tri4], leaf: &mut impl FnMut(&[Tri4], &mut f32) -> bool) -> bool {
+            let quant = TUNE & crate::geometry::bvh::tuning::QUANT8 != 0;
             let (idx, kind) = decode(self.cur);
             if kind == REF_INTERIOR {
-                let node = &tree.nodes[idx];
                 self.visited += 1;
-                let (t0, hit) = slab8(node, &self.r, self.t_cur);
+                let (t0, hit, node_refs) = if quant {
+                    let node = &tree.qnodes[idx];
+                    let (t0, hit) = slab8q(node, &self.r, self.t_cur);
+                    (t0, hit, &node.refs)
+                } else {
+                    let node = &tree.nodes[idx];
+                    let (t0, hit) = slab8(node, &self.r, self.t_cur);
+                    (t0, hit, &node.refs)
+                };
                 let mask = _mm256_movemask_ps(hit) as u32;
                 // Ask for every child the ray enters now, so their (mostly missing) loads
                 // overlap (as `bvh4::Walk` with PREFETCH_CHILDREN).
@@ -250,14 +298,14 @@ mod avx2 {
                 while m != 0 {
                     let i = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    prefetch_ref(tree, blocks, node.refs[i]);
+                    prefetch_ref(quant, tree, blocks, node_refs[i]);
                 }
                 match mask.count_ones() {
                     0 => {}
                     1 => {
-                        self.cur = node.refs[mask.trailing_zeros() as usize];
+                        self.cur = node_refs[mask.trailing_zeros() as usize];
                         if NEXT_ONLY {
-                            prefetch_ref(tree, blocks, self.cur);
+                            prefetch_ref(quant, tree, blocks, self.cur);
                         }
                         return true;
                     }
@@ -272,7 +320,7 @@ mod avx2 {
                         let key = _mm256_and_si256(_mm256_or_si256(_mm256_or_si256(dist, top), lane), _mm256_castps_si256(hit));
                         let s = sort8_desc(key);
                         // SAFETY: `refs` is 8 u32 inside the node.
-                        let refs = unsafe { _mm256_loadu_si256(node.refs.as_ptr().cast()) };
+                        let refs = unsafe { _mm256_loadu_si256(node_refs.as_ptr().cast()) };
                         let sorted = _mm256_permutevar8x32_epi32(refs, _mm256_and_si256(s, _mm256_set1_epi32(7)));
                         let ts = _mm256_and_si256(s, _mm256_set1_epi32(0x7FFF_FFF8));
                         let sp = self.sp;
@@ -287,7 +335,7 @@ mod avx2 {
                         self.cur = unsafe { self.refs[sp + n - 1].assume_init() };
                         self.sp = sp + n - 1;
                         if NEXT_ONLY {
-                            prefetch_ref(tree, blocks, self.cur);
+                            prefetch_ref(quant, tree, blocks, self.cur);
                         }
                         return true;
                     }
@@ -303,7 +351,7 @@ mod avx2 {
                 if t <= self.t_cur {
                     self.cur = r;
                     if NEXT_ONLY {
-                        prefetch_ref(tree, blocks, self.cur);
+                        prefetch_ref(quant, tree, blocks, self.cur);
                     }
                     return true;
                 }
@@ -312,13 +360,17 @@ mod avx2 {
         }
     }
 
-    /// Prefetch a child's data: the node's four lines, or the leaf's first two blocks
-    /// (three lines each).
+    /// Prefetch a child's data: the node's four lines (its two quantised lines when
+    /// `quant`), or the leaf's first two blocks (three lines each).
     #[inline(always)]
-    fn prefetch_ref(tree: &Bvh8, blocks: &[Tri4], r: ChildRef) {
+    fn prefetch_ref(quant: bool, tree: &Bvh8, blocks: &[Tri4], r: ChildRef) {
         let (idx, kind) = decode(r);
         if kind == REF_INTERIOR {
-            if let Some(n) = tree.nodes.get(idx) {
+            if quant {
+                if let Some(n) = tree.qnodes.get(idx) {
+                    prefetch_bytes(n, &[0, 64]);
+                }
+            } else if let Some(n) = tree.nodes.get(idx) {
                 prefetch_bytes(n, &[0, 64, 128, 192]);
             }
         } else if let Some(b) = blocks.get(idx) {

@@ -8,7 +8,6 @@
 //! references those same blocks, so both trees share one block array.
 use super::bvh::LinearBvhNode;
 use super::bvh8::{Bvh8, Bvh8Node, ChildRef, MAX_LEAF_BLOCKS, REF_EMPTY, interior_ref, leaf_ref};
-use super::huge_pages::PageBuf;
 use super::tri4::Tri4;
 
 /// Children per wide node.
@@ -20,7 +19,7 @@ const WIDTH: usize = 8;
 pub fn collapse8(bin: &[LinearBvhNode], blocks: &[Tri4], huge: bool) -> Bvh8 {
     let mut nodes = Vec::with_capacity(bin.len() / 7 + 1);
     let root = if bin.is_empty() { REF_EMPTY } else { child_ref(bin, 0, blocks, &mut nodes) };
-    Bvh8 { nodes: PageBuf::new(&nodes, huge), root }
+    Bvh8::new(&nodes, root, huge)
 }
 
 /// The reference for binary node `i`: a new wide node, or a leaf's blocks.

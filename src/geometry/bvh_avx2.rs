@@ -31,7 +31,7 @@ impl Bvh {
                 c.leaf::<TUNE>(self, b, ray, t_max, t_cur);
                 false
             };
-            while w.step::<NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {}
+            while w.step::<NEXT_ONLY, TUNE>(&self.wide8, blocks, &mut leaf) {}
         }
         stats.nodes_visited += w.visited;
         c.finish::<TUNE>(self, ray, stats)
@@ -50,7 +50,7 @@ impl Bvh {
                 tests += self.leaf_hits(b, ray, &r4, t_max, t_max, |_, _, _| found = true);
                 found
             };
-            while w.step::<SINGLE_NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {}
+            while w.step::<SINGLE_NEXT_ONLY, TUNE8>(&self.wide8, blocks, &mut leaf) {}
         }
         stats.nodes_visited += w.visited;
         stats.prim_tests += tests;
@@ -74,7 +74,7 @@ impl Bvh {
                 }
                 false
             };
-            while w.step::<SINGLE_NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {}
+            while w.step::<SINGLE_NEXT_ONLY, TUNE8>(&self.wide8, blocks, &mut leaf) {}
         }
         stats.nodes_visited += w.visited;
         stats.prim_tests += tests;
@@ -128,7 +128,7 @@ impl Bvh {
                     c.leaf::<TUNE>(self, b, ray, t_max, t_cur);
                     false
                 };
-                if s.walk.step::<NEXT_ONLY>(&self.wide8, blocks, &mut leaf) {
+                if s.walk.step::<NEXT_ONLY, TUNE>(&self.wide8, blocks, &mut leaf) {
                     continue;
                 }
                 stats.nodes_visited += s.walk.visited;

@@ -14,6 +14,7 @@ pub mod bvh4;
 mod bvh4_build;
 pub mod bvh8;
 mod bvh8_build;
+pub mod bvh8q;
 pub mod bvh_binary;
 mod bvh_build;
 pub mod huge_pages;
