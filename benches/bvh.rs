@@ -124,9 +124,16 @@ enum Layout {
     /// node only for single rays, every entered child for streams).
     Wide8Pf,
     Stream8Pf,
+    /// `wide8` / `stream8` as in round 1 of session 4: the winner's `Hit` built by re-running
+    /// the scalar triangle test (without `tuning::LANE_HIT`).
+    Wide8R1,
+    Stream8R1,
+    /// `wide8` / `stream8` on the quantised 8-wide nodes (`tuning::QUANT8`, `bvh8q`).
+    Wide8Q,
+    Stream8Q,
 }
 
-const LAYOUTS: [Layout; 14] = [
+const LAYOUTS: [Layout; 18] = [
     Layout::Binary,
     Layout::Wide4,
     Layout::PrefetchChildren,
@@ -141,6 +148,10 @@ const LAYOUTS: [Layout; 14] = [
     Layout::Stream8W16,
     Layout::Wide8Pf,
     Layout::Stream8Pf,
+    Layout::Wide8R1,
+    Layout::Stream8R1,
+    Layout::Wide8Q,
+    Layout::Stream8Q,
 ];
 /// The table's default rows.
 const STEPS: usize = 8;
@@ -162,6 +173,10 @@ impl Layout {
             Layout::Stream8W16 => "stream8w16",
             Layout::Wide8Pf => "wide8pf",
             Layout::Stream8Pf => "stream8pf",
+            Layout::Wide8R1 => "wide8r1",
+            Layout::Stream8R1 => "stream8r1",
+            Layout::Wide8Q => "wide8q",
+            Layout::Stream8Q => "stream8q",
         }
     }
 
@@ -215,6 +230,17 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                     wide8.closest_hits_other_prefetch(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8Pf);
                     out.iter().filter(|h| h.is_some()).count()
                 }
+                Layout::Wide8R1 | Layout::Stream8R1 => {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    const R1: u32 = BEST & !LANE_HIT;
+                    wide8.closest_hits_tuned::<R1>(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8R1);
+                    out.iter().filter(|h| h.is_some()).count()
+                }
+                Layout::Wide8Q | Layout::Stream8Q => {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    wide8.closest_hits_tuned::<ALL>(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8Q);
+                    out.iter().filter(|h| h.is_some()).count()
+                }
                 Layout::Stream | Layout::Stream4 | Layout::Stream16 => {
                     let mut out = Vec::with_capacity(chunk.len());
                     match layout {
@@ -249,7 +275,10 @@ fn anon_huge_kb() -> Option<u64> {
 }
 
 fn bench(c: &mut Criterion) {
-    let prims = torus(224, 224);
+    // `BVH_TORUS=N`: an N × N torus (2·N² triangles) instead of 224 × 224 (100 352), e.g. to
+    // see layouts whose nodes no longer fit the L2 cache.
+    let side = std::env::var("BVH_TORUS").ok().and_then(|v| v.parse().ok()).unwrap_or(224usize);
+    let prims = torus(side, side);
     let n_tris = prims.len();
     let t0 = Instant::now();
     let bvh = Bvh::build(prims);
