@@ -60,7 +60,8 @@ struct Slot {
 pub struct HashGrid {
     photons: PhotonArray,
     slots: Vec<Slot>,
-    mask: usize,
+    /// Table slots (`slots.len()`), kept for the index computation.
+    cap: usize,
     /// Occupied cells (table entries in use).
     cells: usize,
     origin: Vec3,
@@ -96,9 +97,11 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> HashGrid {
     let rest = keyed.par_iter().map(|&(_, i)| photons[i as usize].payload()).collect();
     let sorted = PhotonArray::from_parts(pos, rest);
     let cells = count_runs(&keyed);
-    let cap = (cells * 2).next_power_of_two().max(2);
-    let mut grid =
-        HashGrid { photons: sorted, slots: vec![Slot { key: EMPTY_KEY, start: 0, count: 0 }; cap], mask: cap - 1, cells, origin, cell_size, inv, dims };
+    // Load factor ≤ 3/4 with any table size (not a power of two: rounding up to one made
+    // the table up to 4x the cells, 4.2 B per photon at 10^6 and the map 40.2 B per
+    // photon, over the 40-B budget); slots are addressed by multiply-shift (Lemire 2019).
+    let cap = (cells + cells / 3 + 1).max(2);
+    let mut grid = HashGrid { photons: sorted, slots: vec![Slot { key: EMPTY_KEY, start: 0, count: 0 }; cap], cap, cells, origin, cell_size, inv, dims };
     let mut start = 0usize;
     while start < keyed.len() {
         let key = keyed[start].0;
@@ -169,9 +172,9 @@ fn unpack(k: u64) -> [i64; 3] {
 
 impl HashGrid {
     fn insert(&mut self, slot: Slot) {
-        let mut i = mix64(slot.key) as usize & self.mask;
+        let mut i = self.home(slot.key);
         while self.slots[i].key != EMPTY_KEY {
-            i = (i + 1) & self.mask;
+            i = if i + 1 == self.cap { 0 } else { i + 1 };
         }
         self.slots[i] = slot;
     }
@@ -181,7 +184,7 @@ impl HashGrid {
     fn lookup(&self, c: [i64; 3], stats: &mut QueryStats) -> (usize, usize) {
         stats.nodes_visited += 1;
         let key = pack(c);
-        let mut i = mix64(key) as usize & self.mask;
+        let mut i = self.home(key);
         loop {
             let s = self.slots[i];
             if s.key == key {
@@ -190,8 +193,15 @@ impl HashGrid {
             if s.key == EMPTY_KEY {
                 return (0, 0);
             }
-            i = (i + 1) & self.mask;
+            i = if i + 1 == self.cap { 0 } else { i + 1 };
         }
+    }
+
+    /// The first slot probed for `key`: its hash mapped onto `0..cap` by a multiply-shift
+    /// (Lemire 2019, "Fast random integer generation in an interval"), no division.
+    #[inline(always)]
+    fn home(&self, key: u64) -> usize {
+        ((mix64(key) as u128 * self.cap as u128) >> 64) as usize
     }
 
     pub fn cell_size(&self) -> f32 {
@@ -417,6 +427,22 @@ mod tests {
     use super::*;
     use crate::photon_map::{conformance, synthetic};
     use crate::systems::photon_tree::median;
+
+    #[test]
+    fn automatic_grid_stays_within_40_bytes_per_photon() {
+        // Issue #3's shading-time budget. With the automatic cell size a cell holds ≥ 8
+        // photons on average and the table ≤ 4/3 slot per cell: ≤ 36 + 16·(4/3)/8 B.
+        for (what, photons) in [
+            ("surfaces 20k", synthetic::on_surfaces(20_000, 2)),
+            ("surfaces 300k", synthetic::on_surfaces(300_000, 3)),
+            ("uniform 100k", synthetic::uniform(100_000, 4)),
+        ] {
+            let grid = build(photons, &Params::default());
+            let b = grid.bytes_per_photon();
+            assert!(b <= 38.7, "{what}: {b:.2} B per photon");
+            assert!(grid.cells * 4 <= grid.slots.len() * 3 + 4, "{what}: load factor above 3/4");
+        }
+    }
 
     #[test]
     fn agrees_with_brute_force() {
