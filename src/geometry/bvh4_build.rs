@@ -35,12 +35,14 @@ fn child_ref(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Wid
     (wide_node(bin, i, prims, out), INTERIOR)
 }
 
-/// Builds the wide node replacing binary interior node `i` and its subtree; returns its
-/// index.
-fn wide_node(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Wide) -> u32 {
-    let mut kids: Vec<usize> = Vec::with_capacity(4);
+/// The binary nodes that become the children of the wide node replacing interior node
+/// `i`: starting from its two children, the interior child of largest surface area is
+/// opened until there are `width` (Wald, Benthin & Boulos 2008). Binary order is kept
+/// (left subtree before right). Shared by the 4-wide and 8-wide collapses.
+pub(crate) fn collapse_children(bin: &[LinearBvhNode], i: usize, width: usize) -> Vec<usize> {
+    let mut kids: Vec<usize> = Vec::with_capacity(width);
     kids.extend([i + 1, bin[i].offset as usize]);
-    while kids.len() < 4 {
+    while kids.len() < width {
         let open = kids
             .iter()
             .enumerate()
@@ -49,9 +51,15 @@ fn wide_node(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Wid
             .map(|(slot, _)| slot);
         let Some(slot) = open else { break };
         let k = kids[slot];
-        // Keep the binary order of the children (left subtree before right).
         kids.splice(slot..=slot, [k + 1, bin[k].offset as usize]);
     }
+    kids
+}
+
+/// Builds the wide node replacing binary interior node `i` and its subtree; returns its
+/// index.
+fn wide_node(bin: &[LinearBvhNode], i: usize, prims: &[Primitive], out: &mut Wide) -> u32 {
+    let kids = collapse_children(bin, i, 4);
     let me = out.nodes.len();
     out.nodes.push(Bvh4Node::empty());
     for (slot, &k) in kids.iter().enumerate() {

@@ -29,20 +29,7 @@ fn child_ref(bin: &[LinearBvhNode], i: usize, blocks: &[Tri4], nodes: &mut Vec<B
         let first = first_block(blocks, n.offset);
         return leaf_chunks(n, first, (n.n_prims as u32).div_ceil(4), nodes);
     }
-    let mut kids: Vec<usize> = Vec::with_capacity(WIDTH);
-    kids.extend([i + 1, bin[i].offset as usize]);
-    while kids.len() < WIDTH {
-        let open = kids
-            .iter()
-            .enumerate()
-            .filter(|(_, k)| bin[**k].n_prims == 0)
-            .max_by(|a, b| bin[*a.1].bounds().surface_area_f64().total_cmp(&bin[*b.1].bounds().surface_area_f64()))
-            .map(|(slot, _)| slot);
-        let Some(slot) = open else { break };
-        let k = kids[slot];
-        // Keep the binary order of the children (left subtree before right).
-        kids.splice(slot..=slot, [k + 1, bin[k].offset as usize]);
-    }
+    let kids = super::bvh4_build::collapse_children(bin, i, WIDTH);
     let me = nodes.len();
     nodes.push(Bvh8Node::empty());
     for (slot, &k) in kids.iter().enumerate() {
