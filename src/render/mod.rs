@@ -4,6 +4,7 @@ pub mod antiphoton_trace;
 pub mod direct_light;
 pub mod photon_lookup;
 pub mod photon_maps;
+pub mod photon_pool;
 pub mod photon_store;
 pub mod photon_trace;
 pub mod pixel_loop;

@@ -61,7 +61,14 @@ pub const ENTITY_COMPONENT_BYTES: usize = size_of::<Photon>() + size_of::<LightI
 /// Moves every photon entity into the world's [`PhotonStore`] (created if absent) and
 /// despawns it. Casting systems call it after each batch they spawn.
 pub fn drain_photon_entities(world: &mut World) {
-    let _span = tracing::info_span!("drain_photon_entities").entered();
+    collect_photon_entities(world, true);
+}
+
+/// Copies every photon entity into the world's [`PhotonStore`]; despawns them when
+/// `despawn` (a [`PhotonPool`](super::photon_pool::PhotonPool) keeps its entities for the
+/// next batch and despawns them itself).
+pub fn collect_photon_entities(world: &mut World, despawn: bool) {
+    let _span = tracing::info_span!("drain_photon_entities", despawn).entered();
     let mut store = world.remove_resource::<PhotonStore>().unwrap_or_default();
     let mut entities = Vec::new();
     drain_into::<With<Global>>(world, 0, &mut store.global, &mut entities);
@@ -71,14 +78,16 @@ pub fn drain_photon_entities(world: &mut World) {
     // Last row first: each despawn then removes its table's (and archetype's) last row,
     // so bevy's swap-remove moves no other entity into the hole and updates no other
     // entity's location.
-    for e in entities.iter().rev() {
-        world.despawn(*e);
+    if despawn {
+        for e in entities.iter().rev() {
+            world.despawn(*e);
+        }
+        // Despawning records a removed-component message per component; two updates free
+        // the double buffer's older half, so the messages of one batch are all that is
+        // ever held (at 5 M photons they had cost 73 B per photon).
+        world.clear_trackers();
+        world.clear_trackers();
     }
-    // Despawning records a removed-component message per component; two updates free
-    // the double buffer's older half, so the messages of one batch are all that is ever
-    // held (at 5 M photons they had cost 73 B per photon).
-    world.clear_trackers();
-    world.clear_trackers();
     let mut memory = world.resource_mut::<MemoryUsage>();
     memory.set("photon_entities", (store.peak_entities * ENTITY_COMPONENT_BYTES) as u64);
     memory.set("photon_store", store.bytes());

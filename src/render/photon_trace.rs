@@ -270,10 +270,12 @@ pub const WAVEFRONT_MIN_BVH_BYTES: usize = 2 << 20;
 const CHUNK: u64 = 8192;
 /// Chunks traced in parallel before their landings go to the sink: bounds the landings
 /// (two batches: one traced, one being stored) and photon entities (one batch) alive at
-/// once, whatever `n` is: 8 chunks × 8192 photons × up to ~4 stores per photon (closed
-/// Cornell box) ≈ 260k landings of 56 B, and as many entities of ~160 B. Still 4 chunks
-/// per thread on 2 cores for load balance.
-const CHUNKS_PER_BATCH: u64 = 8;
+/// once, whatever `n` is: 2 chunks × 8192 photons × up to ~4 stores per photon (closed
+/// Cornell box) ≈ 65k landings of 56 B, and as many pooled entities
+/// (`render::photon_pool`), which the next batch reuses. Small batches keep the pool, and
+/// with it the bevy tables first touched, small; the sink of one batch runs on one thread
+/// while the other traces the next batch's first chunk.
+const CHUNKS_PER_BATCH: u64 = 2;
 
 /// [`cast_pass`] that hands the landings to `sink` batch by batch, in photon order, instead
 /// of returning them all: the caller can move each batch into its own storage (the ECS

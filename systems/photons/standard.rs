@@ -7,7 +7,8 @@ use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem};
-use crate::render::photon_store::drain_photon_entities;
+use crate::render::photon_pool::PhotonPool;
+use crate::render::photon_store::collect_photon_entities;
 use crate::render::photon_trace::{Landing, PassKind, cast_pass_batched};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
@@ -129,7 +130,9 @@ pub fn cast_photons(world: &mut World) {
     // reusing the table rows the previous batch's drain freed), which are then drained
     // into the photon store: neither the full landing array nor all photons as entities
     // ever exist (`render::photon_store` says why).
-    let spawn = |world: &mut World, batch: &[Landing], caustic_pass: bool| {
+    // The entities are reused from batch to batch (`render::photon_pool` says why).
+    let mut pool = PhotonPool::new();
+    let spawn = |world: &mut World, pool: &mut PhotonPool, batch: &[Landing], caustic_pass: bool| {
         let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
         let class = |l: &Landing| -> u8 {
             if caustic_pass {
@@ -164,26 +167,27 @@ pub fn cast_photons(world: &mut World) {
             order[fill[c]] = l;
             fill[c] += 1;
         }
-        let run = |c: usize| order[start[c]..start[c + 1]].iter().copied();
-        world.spawn_batch(run(0).map(|l| (comp(l), Global, Direct, LightId(l.light))));
-        world.spawn_batch(run(1).map(|l| (comp(l), Global, LightId(l.light))));
-        world.spawn_batch(run(2).map(|l| (comp(l), Global, CausticPath, LightId(l.light))));
-        world.spawn_batch(run(3).map(|l| (comp(l), Caustic, LightId(l.light))));
-        drain_photon_entities(world);
+        let run = |c: usize| order[start[c]..start[c + 1]].iter().map(|l| (comp(l), LightId(l.light)));
+        pool.fill(world, 0, (Global, Direct), run(0));
+        pool.fill(world, 1, Global, run(1));
+        pool.fill(world, 2, (Global, CausticPath), run(2));
+        pool.fill(world, 3, Caustic, run(3));
+        collect_photon_entities(world, false);
     };
     let (mut n_global, mut n_caustic) = (0usize, 0usize);
     let cg = cast_pass_batched(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct }, p.max_bounces, |b| {
         n_global += b.len();
-        spawn(world, b, false)
+        spawn(world, &mut pool, b, false)
     });
     let cc = if p.caustic_count > 0 {
         cast_pass_batched(&scene, settings.seed, 1, p.caustic_count, p.caustic_pass(), p.max_bounces, |b| {
             n_caustic += b.len();
-            spawn(world, b, true)
+            spawn(world, &mut pool, b, true)
         })
     } else {
         Default::default()
     };
+    pool.release(world);
     let mut counters = world.resource_mut::<Counters>();
     counters.add("photons_emitted_global", p.count);
     counters.add("photons_emitted_caustic", p.caustic_count);
