@@ -7,10 +7,13 @@
 //!   edges over the render dimmed to a quarter: the seed's Figure 1;
 //! - `radius`: the gather radius per pixel as false colour, blue (0) to red (largest):
 //!   `sppm`'s final per-pixel radius, or for the photon-map shaders the kNN radius of
-//!   the global map at the first hit.
+//!   the global map at the first hit;
+//! - `albedo`: the diffuse reflectance seen through mirrors ([`albedo`]), with the error
+//!   the seed's 0.1 ambient term would add, in the run's notes.
 //!
 //! One output-stage system draws them after the film is assembled
 //! ([`install`] adds it only when one of these names is requested).
+pub mod albedo;
 pub mod pictures;
 pub mod raster;
 
@@ -24,7 +27,7 @@ use crate::render::photon_maps::{GatherRes, PhotonMaps};
 use crate::scene::{Camera, Scene};
 
 /// The debug picture names this module draws.
-pub const PICTURES: [&str; 3] = ["photons", "kdtree", "radius"];
+pub const PICTURES: [&str; 4] = ["photons", "kdtree", "radius", "albedo"];
 
 /// A gather radius per pixel (row-major; NaN where there is none), left by a shading
 /// variant that has one (`sppm`) for the `radius` picture.
@@ -93,6 +96,23 @@ fn debug_pictures(world: &mut World) {
                 images.push(("radius".to_string(), crate::film::Film::new(w, h)));
             }
         }
+    }
+    if req.wants("albedo") {
+        let (w, h) = (w as usize, h as usize);
+        let mut hits: Vec<(crate::geometry::Ray, Option<crate::geometry::Hit>)> = vec![(crate::geometry::Ray::new(glam::Vec3::ZERO, glam::Vec3::Z), None); w * h];
+        let mut q = world.query::<(&Pixel, &Hit)>();
+        for (p, hit) in q.iter(world) {
+            if let Some(slot) = hits.get_mut(p.y as usize * w + p.x as usize) {
+                *slot = (hit.ray, hit.hit);
+            }
+        }
+        let film = albedo::albedo_film(&scene, &hits, w as u32, h as u32, settings.seed);
+        let k = albedo::SEED_AMBIENT;
+        notes.push(format!(
+            "debug picture `albedo`: k_d through mirrors; an ambient term {k}·k_d (the seed's) added to a perfect image would give RMSE {:.5}",
+            albedo::ambient_rmse(&film, k)
+        ));
+        images.push(("albedo".to_string(), film));
     }
     world.resource_mut::<DebugImages>().0.extend(images);
     world.resource_mut::<Notes>().0.extend(notes);
