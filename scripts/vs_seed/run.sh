@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# photonlab against the seed's program (issue #10 target 1; see run.py and docs/vs_seed.md).
+#   scripts/vs_seed/run.sh [--runs 5] [--only ring_sppm_1,cornell_seed_settings] [--out DIR]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+TARGET=${CARGO_TARGET_DIR:-$PWD/target}
+echo "== cargo build --release"
+cargo build --release --quiet
+exec python3 scripts/vs_seed/run.py --photonlab "$TARGET/release/photonlab" "$@"
