@@ -91,8 +91,9 @@ def main():
             rmse = rep["error"]["rmse"] if rep.get("error") else float("nan")
         w = statistics.median(walls)
         lo, hi = SEED_SECONDS[scene]
+        ratio = f"{lo / w:.0f}-{hi / w:.0f}x"
         below = "<" if rmse < floor[scene] else ">="
-        print(f"{name:24s} {w:8.3f} ({min(walls):.3f}-{max(walls):.3f}) {statistics.median(stages):9.3f} {f"{lo / w:.0f}-{hi / w:.0f}x":>12s} {rmse:7.4f} {below}{floor[scene]:.4f}")
+        print(f"{name:24s} {w:8.3f} ({min(walls):.3f}-{max(walls):.3f}) {statistics.median(stages):9.3f} {ratio:>12s} {rmse:7.4f} {below}{floor[scene]:.4f}")
     print("x seed best: the seed's best wall time (ring 12-15 s, Cornell 16-17.5 s) over the median; the 100x")
     print("target is ring <= 0.12-0.15 s and Cornell <= 0.16-0.175 s, with RMSE below the seed's ambient floor")
     print(f"runs in {out}")
