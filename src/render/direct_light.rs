@@ -125,6 +125,13 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
         }
         let wi = frame.to_world(local).normalize_or(n);
         let o = offset_ray_origin(p, n);
+        // Only an emitter the ray ends on adds anything: a direction whose line meets no
+        // light needs no ray, whatever lies in the way. Exact (the BVH's own triangle
+        // test on the same vertices), and nearly every cosine sample toward a small
+        // light is such a direction: this halves the rays of the shadow-ray shaders.
+        if !emitter_on_line(scene, o, wi) {
+            continue;
+        }
         if !shadow.is_off() {
             match nearest_emitter(scene, o, wi) {
                 Some((tri, t)) => match class_of(tri.light_id) {
@@ -159,6 +166,19 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
         }
     }
     sum / samples as f32
+}
+
+/// Whether any emitting triangle meets the ray `o + t·d`, t > 0, by the test the BVH
+/// applies to it (its own vertices and sidedness): when none does, the ray's closest hit
+/// is not an emitter.
+fn emitter_on_line(scene: &Scene, o: Vec3, d: Vec3) -> bool {
+    let wt = WatertightRay::new(o, d);
+    let prims = scene.bvh.prims();
+    scene.lights.tris.iter().any(|tri| match prims.get(tri.prim as usize).map(|p| &p.shape) {
+        Some(crate::geometry::Shape::Triangle { p, two_sided, .. }) => intersect_triangle(p, *two_sided, &wt, f32::INFINITY).is_some(),
+        // Not a triangle: cannot happen (lights are made from triangles); trace the ray.
+        _ => true,
+    })
 }
 
 /// The nearest emitting triangle (front side) along `o + t·d`, ignoring every other

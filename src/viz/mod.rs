@@ -99,7 +99,8 @@ fn debug_pictures(world: &mut World) {
     }
     if req.wants("albedo") {
         let (w, h) = (w as usize, h as usize);
-        let mut hits: Vec<(crate::geometry::Ray, Option<crate::geometry::Hit>)> = vec![(crate::geometry::Ray::new(glam::Vec3::ZERO, glam::Vec3::Z), None); w * h];
+        let mut hits: Vec<(crate::geometry::Ray, Option<crate::geometry::Hit>)> =
+            vec![(crate::geometry::Ray::new(glam::Vec3::ZERO, glam::Vec3::Z), None); w * h];
         let mut q = world.query::<(&Pixel, &Hit)>();
         for (p, hit) in q.iter(world) {
             if let Some(slot) = hits.get_mut(p.y as usize * w + p.x as usize) {
