@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Per-stage 1 -> 2 thread scaling (issue #10 target 4); see run.py.
+#   scripts/scaling/run.sh [--rounds 5] [EXPERIMENT] [--set PATH=VALUE ...]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+TARGET=${CARGO_TARGET_DIR:-$PWD/target}
+echo "== cargo build --release"
+cargo build --release --quiet
+exec python3 scripts/scaling/run.py --photonlab "$TARGET/release/photonlab" "$@"
