@@ -47,7 +47,10 @@ fn no_occluder_is_never_shadowed_and_casts_almost_no_shadow_rays() {
     let pen = counter(&full, "points_in_penumbra");
     assert!(lit > 50 * pen.max(1), "lit {lit}, penumbra {pen}");
     let (rays_full, rays_off) = (counter(&full, "shadow_rays"), counter(&off, "shadow_rays"));
-    assert!(rays_off > 10_000 && rays_full * 100 <= rays_off, "full {rays_full} vs off {rays_off}");
+    // `off` casts one ray per light sample (32·32 pixels · 2 spp · 4 samples = 8192, a few
+    // fewer where a point faces away from the light) plus one per cosine sample whose line
+    // meets the light; `full` casts almost none.
+    assert!(rays_off > 7_500 && rays_full * 100 <= rays_off, "full {rays_full} vs off {rays_off}");
     // Lit points take their samples as visible: the image is the same where nothing occludes.
     let m = compare(&full.film, &off.film).unwrap();
     assert!(m.relmse < 1e-6, "{m:?}");
