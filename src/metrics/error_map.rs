@@ -59,10 +59,25 @@ pub fn scale_position(e: f64) -> f64 {
     ((e.log10() - lo) / (hi - lo)).clamp(0.0, 1.0)
 }
 
-/// The viridis colour of a position in [0, 1].
+/// Entries of the colour table [`colour`] reads (the map is 8-bit per channel, so 4096
+/// steps are finer than any colour step of the map).
+const COLOUR_STEPS: usize = 4096;
+
+/// The viridis colour of a position in [0, 1], from a table built once (plotters'
+/// `get_color` interpolates per call: ~1.5 % of a one-pass ring render's CPU went to the
+/// error map's 250k calls).
 pub fn colour(t: f64) -> [u8; 3] {
-    let c = ViridisRGB::get_color(t.clamp(0.0, 1.0) as f32);
-    [c.0, c.1, c.2]
+    static TABLE: std::sync::OnceLock<Vec<[u8; 3]>> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        (0..COLOUR_STEPS)
+            .map(|i| {
+                let c = ViridisRGB::get_color(i as f32 / (COLOUR_STEPS - 1) as f32);
+                [c.0, c.1, c.2]
+            })
+            .collect()
+    });
+    let t = if t.is_nan() { 1.0 } else { t.clamp(0.0, 1.0) };
+    table[(t * (COLOUR_STEPS - 1) as f64).round() as usize]
 }
 
 /// False-colour image of per-pixel errors.
