@@ -131,9 +131,23 @@ enum Layout {
     /// `wide8` / `stream8` on the quantised 8-wide nodes (`tuning::QUANT8`, `bvh8q`).
     Wide8Q,
     Stream8Q,
+    /// Session 5 (docs/bvh.md), all through `Bvh::closest_hits_tuned`: the stream with the
+    /// tuning bits of the end of session 4 (`tuning::S4`), + the deferred triangle `Hit`
+    /// (`tuning::DEFER_HIT`), + the ray/output prefetch (`tuning::PREFETCH_IO`: = `BEST`),
+    /// + leaves as block pairs in one 8-lane test (`tuning::PAIR8`, not in `BEST`).
+    Stream8S4,
+    Stream8D,
+    Stream8IO,
+    Stream8P,
+    /// Single rays (`closest_hit`) with `tuning::S4`, and with `S4 | PAIR8`.
+    Wide8S4,
+    Wide8P,
+    /// `stream8` with 6 and 12 rays in flight.
+    Stream8W6,
+    Stream8W12,
 }
 
-const LAYOUTS: [Layout; 18] = [
+const LAYOUTS: [Layout; 26] = [
     Layout::Binary,
     Layout::Wide4,
     Layout::PrefetchChildren,
@@ -152,6 +166,14 @@ const LAYOUTS: [Layout; 18] = [
     Layout::Stream8R1,
     Layout::Wide8Q,
     Layout::Stream8Q,
+    Layout::Stream8S4,
+    Layout::Stream8D,
+    Layout::Stream8IO,
+    Layout::Stream8P,
+    Layout::Wide8S4,
+    Layout::Wide8P,
+    Layout::Stream8W6,
+    Layout::Stream8W12,
 ];
 /// The table's default rows.
 const STEPS: usize = 8;
@@ -177,6 +199,14 @@ impl Layout {
             Layout::Stream8R1 => "stream8r1",
             Layout::Wide8Q => "wide8q",
             Layout::Stream8Q => "stream8q",
+            Layout::Stream8S4 => "stream8s4",
+            Layout::Stream8D => "stream8d",
+            Layout::Stream8IO => "stream8io",
+            Layout::Stream8P => "stream8p",
+            Layout::Wide8S4 => "wide8s4",
+            Layout::Wide8P => "wide8p",
+            Layout::Stream8W6 => "stream8w6",
+            Layout::Stream8W12 => "stream8w12",
         }
     }
 
@@ -216,10 +246,12 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                 }
                 Layout::HugePages => chunk.iter().filter(|r| huge.closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
                 Layout::Wide8 => chunk.iter().filter(|r| wide8.closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
-                Layout::Stream8 | Layout::Stream8W4 | Layout::Stream8W16 => {
+                Layout::Stream8 | Layout::Stream8W4 | Layout::Stream8W6 | Layout::Stream8W12 | Layout::Stream8W16 => {
                     let mut out = Vec::with_capacity(chunk.len());
                     match layout {
                         Layout::Stream8W4 => wide8.closest_hits_width::<4>(chunk, f32::INFINITY, st_ref, &mut out),
+                        Layout::Stream8W6 => wide8.closest_hits_width::<6>(chunk, f32::INFINITY, st_ref, &mut out),
+                        Layout::Stream8W12 => wide8.closest_hits_width::<12>(chunk, f32::INFINITY, st_ref, &mut out),
                         Layout::Stream8W16 => wide8.closest_hits_width::<16>(chunk, f32::INFINITY, st_ref, &mut out),
                         _ => wide8.closest_hits(chunk, f32::INFINITY, st_ref, &mut out),
                     }
@@ -238,9 +270,15 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                 }
                 Layout::Wide8Q | Layout::Stream8Q => {
                     let mut out = Vec::with_capacity(chunk.len());
-                    wide8.closest_hits_tuned::<ALL>(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8Q);
+                    wide8.closest_hits_tuned::<{ S4 | QUANT8 }>(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8Q);
                     out.iter().filter(|h| h.is_some()).count()
                 }
+                Layout::Stream8S4 => tuned::<S4>(wide8, chunk, st_ref, true),
+                Layout::Stream8D => tuned::<{ S4 | DEFER_HIT }>(wide8, chunk, st_ref, true),
+                Layout::Stream8IO => tuned::<{ S4 | DEFER_HIT | PREFETCH_IO }>(wide8, chunk, st_ref, true),
+                Layout::Stream8P => tuned::<{ BEST | PAIR8 }>(wide8, chunk, st_ref, true),
+                Layout::Wide8S4 => tuned::<S4>(wide8, chunk, st_ref, false),
+                Layout::Wide8P => tuned::<{ S4 | PAIR8 }>(wide8, chunk, st_ref, false),
                 Layout::Stream | Layout::Stream4 | Layout::Stream16 => {
                     let mut out = Vec::with_capacity(chunk.len());
                     match layout {
@@ -260,6 +298,13 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                 (a.0 + b.0, st)
             },
         )
+}
+
+/// Hits of `Bvh::closest_hits_tuned::<TUNE>` on `chunk` (the stream, or one ray at a time).
+fn tuned<const TUNE: u32>(bvh: &Bvh, chunk: &[Ray], st: &mut TraversalStats, stream: bool) -> usize {
+    let mut out = Vec::with_capacity(chunk.len());
+    bvh.closest_hits_tuned::<TUNE>(chunk, f32::INFINITY, st, &mut out, stream);
+    out.iter().filter(|h| h.is_some()).count()
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -290,6 +335,23 @@ fn bench(c: &mut Criterion) {
         bvh.node_count(),
         bvh.depth(),
         bvh.memory_bytes() as f64 / 1e6
+    );
+    // Leaf statistics of the 8-wide tree: references by number of blocks, lanes per block.
+    let mut by_kind = [0usize; 8];
+    for n in bvh.wide8().nodes.iter() {
+        for &r in &n.refs {
+            by_kind[(r & 7) as usize] += 1;
+        }
+    }
+    let blocks = &bvh.wide().blocks;
+    let lanes: usize = blocks.iter().map(|b| b.lanes as usize).sum();
+    println!(
+        "8-wide: {} nodes, leaf references by blocks (1..6) {:?}, {} empty slots; {} blocks, {:.2} lanes per block",
+        bvh.wide8().nodes.len(),
+        &by_kind[1..7],
+        by_kind[0],
+        blocks.len(),
+        lanes as f64 / blocks.len() as f64
     );
     let bin = bvh.binary_reference();
     let small = bvh.on_small_pages().with_path(WidePath::Sse4);

@@ -34,25 +34,13 @@ use glam::Vec3;
 /// Traversal stack depth. The builder bounds the tree depth below this (see `bvh_build`).
 pub const STACK_SIZE: usize = 64;
 
-/// Traversal refinements of [`Bvh::closest_hit_tuned`], as bits; measured one by one in
-/// docs/bvh.md (`cargo bench --bench bvh`).
-pub mod tuning {
-    /// Prefetch every child a node's box test accepts (nodes and leaf blocks).
-    pub const PREFETCH_CHILDREN: u32 = 1;
-    /// Prefetch the `Primitive` of each new closest hit, read once after the traversal.
-    pub const PREFETCH_PRIM: u32 = 2;
-    /// Build the winner's [`crate::geometry::Hit`] from the distance, barycentrics and side
-    /// its leaf test already found, instead of re-running the scalar triangle test.
-    pub const LANE_HIT: u32 = 4;
-    /// On the 8-wide path, traverse the quantised nodes (`bvh8q`, 2 cache lines a node
-    /// instead of 4); the 4-wide path ignores it. Measured no faster on the torus bench
-    /// (docs/bvh.md, session 4 round 2), so not in [`BEST`].
-    pub const QUANT8: u32 = 8;
-    /// Every bit.
-    pub const ALL: u32 = BEST | QUANT8;
-    /// What [`super::Bvh::closest_hit`] uses.
-    pub const BEST: u32 = PREFETCH_CHILDREN | PREFETCH_PRIM | LANE_HIT;
-}
+/// Finished rays whose triangle [`Hit`] the 8-wide stream builds together with
+/// [`tuning::DEFER_HIT`].
+pub const DEFER_BATCH: usize = 16;
+
+/// Traversal refinements of [`Bvh::closest_hit_tuned`], as bits (`bvh_tuning.rs`).
+#[path = "bvh_tuning.rs"]
+pub mod tuning;
 
 /// Which wide tree the queries traverse, chosen once per BVH when it is built.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -418,25 +406,44 @@ impl Closest {
     #[inline(always)]
     pub(super) fn leaf<const TUNE: u32>(&mut self, bvh: &Bvh, blocks: &[Tri4], ray: &Ray, t_max: f32, t_cur: &mut f32) {
         const { assert!(TUNE & !tuning::ALL == 0) };
-        let (best, t_best, kept) = (&mut self.best, &mut self.t_best, &mut self.lane);
-        self.tests += bvh.leaf_hits(blocks, ray, &self.r4, t_max, *t_cur, |i, t, lane| {
-            // Lanes report t ≤ t_best: a tie goes to the lower index.
-            if t < *t_best || (t == *t_best && i < *best) {
-                *t_best = t;
-                *best = i;
-                if TUNE & tuning::LANE_HIT != 0 {
-                    *kept = lane;
-                }
-                if TUNE & tuning::PREFETCH_PRIM != 0
-                    && let Some(p) = bvh.prims.get(i as usize)
-                {
-                    // The winner's `Primitive` is read once, after the traversal: ask for
-                    // it now so the miss overlaps the rest of the traversal.
-                    prefetch_bytes(p, &[0, size_of::<Primitive>() - 1]);
-                }
-            }
-        });
+        let r4 = self.r4;
+        let tests = bvh.leaf_hits(blocks, ray, &r4, t_max, *t_cur, |i, t, lane| self.offer::<TUNE>(bvh, i, t, lane));
+        self.tests += tests;
         *t_cur = self.t_best;
+    }
+
+    /// A hit of primitive `i` at `t ≤ t_best` (and its lane's test result, for a triangle):
+    /// kept when nearer, or as near with a lower index (the tie rule).
+    #[inline(always)]
+    pub(super) fn offer<const TUNE: u32>(&mut self, bvh: &Bvh, i: u32, t: f32, lane: Option<TriangleHit>) {
+        if t < self.t_best || (t == self.t_best && i < self.best) {
+            self.t_best = t;
+            self.best = i;
+            if TUNE & tuning::LANE_HIT != 0 {
+                self.lane = lane;
+            }
+            if TUNE & tuning::PREFETCH_PRIM != 0
+                && let Some(p) = bvh.prims.get(i as usize)
+            {
+                // The winner's `Primitive` is read once, after the traversal: ask for
+                // it now so the miss overlaps the rest of the traversal.
+                prefetch_bytes(p, &[0, size_of::<Primitive>() - 1]);
+            }
+        }
+    }
+
+    /// With [`tuning::LANE_HIT`] in `TUNE` and a triangle winner from a `Tri4` lane, its
+    /// primitive and kept test result, to build the same [`Hit`] later with
+    /// [`shapes::triangle_hit`] (as [`Closest::finish`] would now); adds the primitive tests
+    /// then. Else `None`, and the caller runs [`Closest::finish`].
+    #[inline(always)]
+    pub(super) fn deferred<const TUNE: u32>(&self, stats: &mut TraversalStats) -> Option<(u32, TriangleHit)> {
+        if TUNE & tuning::LANE_HIT == 0 {
+            return None;
+        }
+        let h = self.lane?;
+        stats.prim_tests += self.tests;
+        Some((self.best, h))
     }
 
     /// The full [`Hit`] of the winner; adds the primitive tests. With
@@ -474,6 +481,10 @@ mod avx2;
 #[cfg(test)]
 #[path = "bvh_final_tests.rs"]
 mod final_tests;
+
+#[cfg(test)]
+#[path = "bvh_s5_tests.rs"]
+mod s5_tests;
 
 #[cfg(test)]
 #[path = "bvh_tests.rs"]

@@ -147,6 +147,7 @@ mod avx2 {
         near: [usize; 3],
     }
 
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     fn row(node: &Bvh8Node, k: usize) -> __m256 {
         // SAFETY: a row is 8 f32 inside the node; unaligned load, so no alignment needed.
@@ -156,6 +157,7 @@ mod avx2 {
     /// Entry distances and the lanes (all bits set) whose range within `[0, t_max]` is not
     /// empty: [`super::super::Aabb::intersect_range`] on eight boxes. `_mm256_max_ps(a, b)`
     /// returns `b` unless `a > b`, so a NaN bound (a ray in a slab plane) keeps the old one.
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     fn slab8(node: &Bvh8Node, r: &BoxRay8, t_max: f32) -> (__m256, __m256) {
         let mut t0 = _mm256_setzero_ps();
@@ -173,6 +175,7 @@ mod avx2 {
     /// [`slab8`] on a quantised node's decoded boxes ([`super::super::bvh8q::decode`]:
     /// `origin + q · step`, multiply then add, as the builder checked them), with empty
     /// slots masked out by their reference.
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     fn slab8q(node: &QNode8, r: &BoxRay8, t_max: f32) -> (__m256, __m256) {
         let mut t0 = _mm256_setzero_ps();
@@ -198,6 +201,7 @@ mod avx2 {
 
     /// One compare-exchange layer of the sorting network: `p` holds each lane's partner;
     /// lanes in `MAX` keep the larger key (descending order), the others the smaller.
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     fn layer<const MAX: i32>(v: __m256i, p: __m256i) -> __m256i {
         _mm256_blend_epi32::<MAX>(_mm256_min_epu32(v, p), _mm256_max_epu32(v, p))
@@ -206,6 +210,7 @@ mod avx2 {
     /// Sorts eight unsigned keys in descending order: Batcher's odd–even merge sort for 8
     /// inputs (Knuth, TAOCP vol. 3 §5.3.4), 19 comparators in 6 layers. The in-lane layers
     /// use the 1-cycle `vpshufd`, the others `vpermd`.
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     pub(in crate::geometry) fn sort8_desc(v: __m256i) -> __m256i {
         let v = layer::<0x55>(v, _mm256_shuffle_epi32::<0xB1>(v)); // (0,1)(2,3)(4,5)(6,7)
@@ -235,6 +240,7 @@ mod avx2 {
 
     impl Walk8 {
         /// A walk with nothing to do; the stack is left uninitialised (no memset per ray).
+        #[inline]
         #[target_feature(enable = "avx2,bmi1,popcnt")]
         pub fn idle() -> Walk8 {
             let z = _mm256_setzero_ps();
@@ -244,6 +250,7 @@ mod avx2 {
 
         /// Restarts the walk at the root for `ray` within `[0, t_cur]`; false when there is
         /// nothing to search (empty tree, `t_cur ≤ 0` or NaN).
+        #[inline]
         #[target_feature(enable = "avx2,bmi1,popcnt")]
         pub fn start(&mut self, tree: &Bvh8, ray: &Ray, t_cur: f32) -> bool {
             self.visited = 0;
@@ -276,6 +283,7 @@ mod avx2 {
         ///
         /// With `tuning::QUANT8` in `TUNE`, the node boxes come from [`Bvh8::qnodes`] (2 lines
         /// a node) instead of [`Bvh8::nodes`] (4 lines); same hits.
+        #[inline]
         #[target_feature(enable = "avx2,bmi1,popcnt")]
         pub fn step<const NEXT_ONLY: bool, const TUNE: u32>(&mut self, tree: &Bvh8, blocks: &[Tri4], leaf: &mut impl FnMut(&[Tri4], &mut f32) -> bool) -> bool {
             let quant = TUNE & crate::geometry::bvh::tuning::QUANT8 != 0;

@@ -4,10 +4,11 @@
 //! rule, same final [`Hit`] — with [`Walk8`] as the traversal. Every function here needs
 //! AVX2; the public queries call them only after detecting it.
 use super::super::bvh8::Walk8;
-use super::{Bvh, Closest, TraversalStats, tuning};
+use super::{Bvh, Closest, DEFER_BATCH, TraversalStats, tuning};
 
-use crate::geometry::tri4::Tri4Ray;
-use crate::geometry::triangle::WatertightRay;
+use crate::geometry::tri4::{Tri4, Tri4Ray};
+use crate::geometry::tri8::closest_in_pair;
+use crate::geometry::triangle::{TriangleHit, WatertightRay};
 use crate::geometry::{Hit, Ray, shapes};
 
 /// The [`tuning`] bits the public queries use on this path.
@@ -21,6 +22,7 @@ pub(super) const STREAM_NEXT_ONLY: bool = false;
 impl Bvh {
     /// [`Bvh::closest_hit`] on the 8-wide tree, with the prefetch policy `NEXT_ONLY` of
     /// [`Walk8::step`].
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     pub(super) fn closest_hit8<const NEXT_ONLY: bool, const TUNE: u32>(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
         let mut c = Closest::new(ray, t_max);
@@ -28,7 +30,7 @@ impl Bvh {
         if w.start(&self.wide8, ray, t_max) {
             let blocks = &self.wide.blocks[..];
             let mut leaf = |b: &[_], t_cur: &mut f32| {
-                c.leaf::<TUNE>(self, b, ray, t_max, t_cur);
+                c.leaf8::<TUNE>(self, b, ray, t_max, t_cur);
                 false
             };
             while w.step::<NEXT_ONLY, TUNE>(&self.wide8, blocks, &mut leaf) {}
@@ -39,6 +41,7 @@ impl Bvh {
 
     /// [`Bvh::any_hit`] on the 8-wide tree (visited near to far, which finds a blocker
     /// sooner than the unordered 4-wide walk; the answer is the same).
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     pub(super) fn any_hit8(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> bool {
         let r4 = Tri4Ray::new(WatertightRay::new(ray.o, ray.d));
@@ -58,6 +61,7 @@ impl Bvh {
     }
 
     /// [`Bvh::all_hits`] on the 8-wide tree, unsorted (the caller sorts).
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     pub(super) fn all_hits8(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Hit>) {
         let wt = WatertightRay::new(ray.o, ray.d);
@@ -82,6 +86,7 @@ impl Bvh {
 
     /// [`Bvh::closest_hits_width`] on the 8-wide tree: `W` walks interleaved round robin,
     /// one node or leaf per turn, exactly as in `bvh_stream.rs`.
+    #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
     pub(super) fn closest_hits8<const W: usize, const NEXT_ONLY: bool, const TUNE: u32>(
         &self,
@@ -102,6 +107,14 @@ impl Bvh {
             while let Some(ray) = rays.get(*next) {
                 let i = *next;
                 *next += 1;
+                if TUNE & tuning::PREFETCH_IO != 0 {
+                    // The batch is read and written in order, a few rays apart: ask for the
+                    // ray and output slot `RAY_AHEAD` rays on (the profile showed the ray
+                    // loads and output stores missing; the hardware prefetcher competes
+                    // with the traversal's own prefetches).
+                    prefetch_ptr(rays.as_ptr().wrapping_add(i + RAY_AHEAD), size_of::<Ray>());
+                    prefetch_ptr(out.as_ptr().wrapping_add(i + RAY_AHEAD), size_of::<Option<Hit>>());
+                }
                 s.closest = Closest::new(ray, t_max);
                 s.ray = i;
                 if s.walk.start(&self.wide8, ray, t_max) {
@@ -117,6 +130,9 @@ impl Bvh {
             *l = refill(s, &mut next, stats, out);
         }
         let mut active = live.iter().filter(|&&l| l).count();
+        let no_hit = TriangleHit { t: 0.0, b: [0.0; 3], front: false };
+        let mut pending = [Pending { ray: 0, prim: 0, h: no_hit }; DEFER_BATCH];
+        let mut n_pending = 0;
         while active > 0 {
             for (k, s) in slots.iter_mut().enumerate() {
                 if !live[k] {
@@ -125,21 +141,106 @@ impl Bvh {
                 let ray = &rays[s.ray];
                 let c = &mut s.closest;
                 let mut leaf = |b: &[_], t_cur: &mut f32| {
-                    c.leaf::<TUNE>(self, b, ray, t_max, t_cur);
+                    c.leaf8::<TUNE>(self, b, ray, t_max, t_cur);
                     false
                 };
                 if s.walk.step::<NEXT_ONLY, TUNE>(&self.wide8, blocks, &mut leaf) {
                     continue;
                 }
                 stats.nodes_visited += s.walk.visited;
-                out[s.ray] = s.closest.finish::<TUNE>(self, ray, stats);
+                match if TUNE & tuning::DEFER_HIT != 0 { s.closest.deferred::<TUNE>(stats) } else { None } {
+                    Some((prim, h)) => {
+                        pending[n_pending] = Pending { ray: s.ray, prim, h };
+                        n_pending += 1;
+                        if n_pending == DEFER_BATCH {
+                            self.finish_pending(&pending, out);
+                            n_pending = 0;
+                        }
+                    }
+                    _ => out[s.ray] = s.closest.finish::<TUNE>(self, ray, stats),
+                }
                 if !refill(s, &mut next, stats, out) {
                     live[k] = false;
                     active -= 1;
                 }
             }
         }
+        self.finish_pending(&pending[..n_pending], out);
     }
+
+    /// The [`Hit`]s of deferred triangle winners ([`tuning::DEFER_HIT`]): the same
+    /// [`shapes::triangle_hit`] as [`Closest::finish`] runs, on the same kept lane result, so
+    /// the same bits; done for several rays at once, long after their primitives were
+    /// prefetched, and the loads of independent rays overlap.
+    #[inline(always)]
+    fn finish_pending(&self, pending: &[Pending], out: &mut [Option<Hit>]) {
+        for p in pending {
+            out[p.ray] = shapes::triangle_hit(&self.prims[p.prim as usize], p.prim, p.h);
+        }
+    }
+}
+
+impl Closest {
+    /// [`Closest::leaf`] on the 8-wide path: with [`tuning::PAIR8`], the leaf's blocks two
+    /// at a time through one 8-lane test reduced to its closest lane
+    /// ([`crate::geometry::tri8::closest_in_pair`]), then the same update under the same tie
+    /// rule (so the same winner); without it, [`Closest::leaf`].
+    #[inline]
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
+    fn leaf8<const TUNE: u32>(&mut self, bvh: &Bvh, blocks: &[Tri4], ray: &Ray, t_max: f32, t_cur: &mut f32) {
+        if TUNE & tuning::PAIR8 == 0 {
+            return self.leaf::<TUNE>(bvh, blocks, ray, t_max, t_cur);
+        }
+        for pair in blocks.chunks(2) {
+            let lo = &pair[0];
+            let (hi, hi_used) = match pair.get(1) {
+                Some(hi) => (hi, true),
+                None => (lo, false),
+            };
+            self.tests += (lo.lanes + if hi_used { hi.lanes } else { 0 }) as u64;
+            if let Some((l, h)) = closest_in_pair(lo, hi, hi_used, &self.r4, t_max, self.t_best) {
+                let i = if l < 4 { lo.first + l } else { hi.first + l - 4 };
+                self.offer::<TUNE>(bvh, i, h.t, Some(h));
+            }
+            for b in &pair[..1 + hi_used as usize] {
+                let mut other = b.other_mask();
+                while other != 0 {
+                    let i = b.first + other.trailing_zeros();
+                    other &= other - 1;
+                    if let Some(t) = shapes::hit_t(&bvh.prims[i as usize].shape, ray, &self.r4.wt, t_max)
+                        && t <= self.t_best
+                    {
+                        self.offer::<TUNE>(bvh, i, t, None);
+                    }
+                }
+            }
+        }
+        *t_cur = self.t_best;
+    }
+}
+
+/// How many rays ahead [`tuning::PREFETCH_IO`] asks for the input ray and output slot.
+const RAY_AHEAD: usize = 16;
+
+/// Prefetches the first and last byte of `len` bytes at `p` (any address: a prefetch never
+/// faults, so `p` may lie past the end of its slice).
+#[inline(always)]
+fn prefetch_ptr<T>(p: *const T, len: usize) {
+    use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+    let b = p.cast::<i8>();
+    // SAFETY: SSE prefetch, part of the x86_64 baseline; it reads nothing architecturally.
+    unsafe {
+        _mm_prefetch::<_MM_HINT_T0>(b);
+        _mm_prefetch::<_MM_HINT_T0>(b.wrapping_add(len - 1));
+    }
+}
+
+/// A finished ray whose triangle [`Hit`] is still to be built ([`tuning::DEFER_HIT`]).
+#[derive(Clone, Copy)]
+struct Pending {
+    ray: usize,
+    prim: u32,
+    h: TriangleHit,
 }
 
 /// One ray in flight: its 8-wide walk, closest-hit state and index in the batch.

@@ -8,15 +8,15 @@ use crate::geometry::test_util::{Rng, random_prim};
 use glam::{Vec2, Vec3};
 
 /// Every field of a hit as bits, so `-0.0` vs `+0.0` or a last-bit difference fails.
-type HitBits = (u32, [u32; 3], [u32; 3], bool, [u32; 2], u32, u32);
+pub(super) type HitBits = (u32, [u32; 3], [u32; 3], bool, [u32; 2], u32, u32);
 
-fn bits(h: &Option<Hit>) -> Option<HitBits> {
+pub(super) fn bits(h: &Option<Hit>) -> Option<HitBits> {
     h.map(|h| {
         (h.t.to_bits(), h.p.to_array().map(f32::to_bits), h.ng.to_array().map(f32::to_bits), h.front, h.uv.to_array().map(f32::to_bits), h.material, h.prim)
     })
 }
 
-fn brute_closest(prims: &[Primitive], ray: &Ray, t_max: f32) -> Option<Hit> {
+pub(super) fn brute_closest(prims: &[Primitive], ray: &Ray, t_max: f32) -> Option<Hit> {
     let mut best: Option<Hit> = None;
     for (i, p) in prims.iter().enumerate() {
         if let Some(h) = intersect(p, i as u32, ray, t_max)
@@ -30,7 +30,7 @@ fn brute_closest(prims: &[Primitive], ray: &Ray, t_max: f32) -> Option<Hit> {
 
 /// Scenes with every shape kind, a closed tessellated sphere and a triangle grid hit
 /// through its shared vertices and edges (exact ties, f64 tie-break lanes), with rays.
-fn scenes() -> Vec<(Vec<Primitive>, Vec<Ray>)> {
+pub(super) fn scenes() -> Vec<(Vec<Primitive>, Vec<Ray>)> {
     let mut rng = Rng(0xf1a1);
     let mut out = Vec::new();
     for n in [1usize, 40, 2500] {

@@ -24,6 +24,7 @@ pub mod shapes;
 #[cfg(test)]
 mod test_util;
 pub mod tri4;
+pub mod tri8;
 pub mod triangle;
 
 pub use aabb::Aabb;
