@@ -185,8 +185,11 @@ impl Closest {
     /// at a time through one 8-lane test reduced to its closest lane
     /// ([`crate::geometry::tri8::closest_in_pair`]), then the same update under the same tie
     /// rule (so the same winner); without it, [`Closest::leaf`].
-    #[inline]
-    #[target_feature(enable = "avx2,bmi1,popcnt")]
+    ///
+    /// `inline(always)`, so it cannot carry `target_feature`: it is only called from the
+    /// AVX2 traversal functions of this file, inlined into them. (An `#[inline]`
+    /// `target_feature` version was left out of line by LLVM, one call per leaf.)
+    #[inline(always)]
     fn leaf8<const TUNE: u32>(&mut self, bvh: &Bvh, blocks: &[Tri4], ray: &Ray, t_max: f32, t_cur: &mut f32) {
         if TUNE & tuning::PAIR8 == 0 {
             return self.leaf::<TUNE>(bvh, blocks, ray, t_max, t_cur);
@@ -198,7 +201,9 @@ impl Closest {
                 None => (lo, false),
             };
             self.tests += (lo.lanes + if hi_used { hi.lanes } else { 0 }) as u64;
-            if let Some((l, h)) = closest_in_pair(lo, hi, hi_used, &self.r4, t_max, self.t_best) {
+            // SAFETY: only reached on `WidePath::Avx2x8` (the callers are this file's AVX2
+            // traversals), where AVX2, BMI1 and POPCNT were detected.
+            if let Some((l, h)) = unsafe { closest_in_pair(lo, hi, hi_used, &self.r4, t_max, self.t_best) } {
                 let i = if l < 4 { lo.first + l } else { hi.first + l - 4 };
                 self.offer::<TUNE>(bvh, i, h.t, Some(h));
             }
