@@ -85,6 +85,13 @@ fn full_and_no_direct_keep_the_error_of_off() {
     eprintln!("cornell relMSE off {ec_off:.5} full {ec_full:.5}; shadow rays {} {}", counter(&c_off, "shadow_rays"), counter(&c_full, "shadow_rays"));
     assert!(ec_full <= ec_off * 1.01, "full {ec_full} vs off {ec_off}");
     assert!(counter(&c_full, "shadow_rays") * 2 < counter(&c_off, "shadow_rays"));
+    // `no_direct` at its default threshold keeps the error too (at the seed's 1/4 it
+    // called the Cornell box's penumbrae lit once the power-weighted roulette kept more
+    // indirect photons: +15 % relMSE; systems/shadow_test/no_direct.rs).
+    let (c_nd, ec_nd) = run(cornell, &cornell_ref, "no_direct()");
+    eprintln!("cornell no_direct relMSE {ec_nd:.5}; shadow rays {}", counter(&c_nd, "shadow_rays"));
+    assert!(ec_nd <= ec_off * 1.02, "no_direct {ec_nd} vs off {ec_off}");
+    assert!(counter(&c_nd, "shadow_rays") * 2 < counter(&c_off, "shadow_rays"));
 }
 
 #[test]

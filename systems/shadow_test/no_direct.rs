@@ -13,13 +13,26 @@ use crate::render::shadow_classify::{ShadowTest, ShadowTestMode};
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Params {
-    /// Lit when shadow photons < `threshold` × photons gathered (seed: 1/4).
+    /// Lit when shadow photons < `threshold` × photons gathered (seed: 1/4; default 0.1).
     pub threshold: f32,
 }
 
+/// Why 0.1 and not the seed's 1/4: the fraction of shadow photons among the photons
+/// gathered depends on how many indirect photons the global map holds, i.e. on the
+/// photon Russian roulette. The seed's roulette (and ours until session 4) used the
+/// mean reflectance; the power-weighted roulette of Jensen 2001 Eqs. 5.9–5.10 (which
+/// fixed colour blotches, `render::photon_trace::roulette_probabilities`) keeps more
+/// indirect photons, which dilutes the shadow photons, and at 1/4 the test then called
+/// almost every penumbra point lit: Cornell mirror relMSE +15 % over `off` (12,725
+/// shadow rays, 2,732 penumbra point·lights). At 0.1: +0.6 % (110,778 rays, 9.4x fewer
+/// than `off`); Cornell diffuse +0.5 % (106,593, 9.9x fewer); the ring's error is
+/// unchanged at either (727k rays vs 687k). Measured with the seed's Table 2 settings
+/// (`experiments/paper/table2_shadow_photons.ron`, docs/shadow_photons.md).
+pub const DEFAULT_THRESHOLD: f32 = 0.1;
+
 impl Default for Params {
     fn default() -> Self {
-        Params { threshold: 0.25 }
+        Params { threshold: DEFAULT_THRESHOLD }
     }
 }
 
