@@ -122,6 +122,21 @@ fn framework_skips(scene: &Scene) -> Vec<(&'static str, String)> {
     out
 }
 
+/// A reference smaller than the image cannot be compared (it is box-filtered down, never
+/// up): refused from the file's header, before any stage runs or any file is written.
+pub fn check_reference_size(exp: &Experiment) -> Result<()> {
+    let Some(r) = &exp.reference else { return Ok(()) };
+    let (rw, rh) = image::image_dimensions(r).with_context(|| format!("reading the reference image {}", r.display()))?;
+    let (w, h) = exp.resolution;
+    if rw < w || rh < h {
+        anyhow::bail!(
+            "reference {} is {rw}x{rh}, the image {w}x{h}: the reference must be at least as large (it is box-filtered down); render smaller or name another reference",
+            r.display()
+        );
+    }
+    Ok(())
+}
+
 /// Runs an experiment in memory (no files): what tests and sweeps call.
 pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &RunOptions) -> Result<RunOutcome> {
     let threads = resolve_threads(exp.threads);
@@ -136,8 +151,9 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     let slots = exp.stages.slots();
     let plan_rows: Vec<PlannedSlot> =
         slots.iter().map(|s| PlannedSlot { slot: s.slot.into(), stage: s.stage.name().into(), variant: s.variant.into(), params: s.params.clone() }).collect();
+    check_reference_size(exp)?;
     let mut pipeline = plan(exp, scene.clone(), settings);
-    // The reference is decoded (EXR, PIZ-compressed: ~10-20 ms for 500x500) on its own
+    // The reference is decoded (EXR, ~8 ms for the shipped 500x500 RLE files) on its own
     // thread while the stages run, so its decoding overlaps their serial parts instead of
     // adding to the run's wall time.
     let reference_loader = exp.reference.clone().map(|r| {
@@ -263,6 +279,7 @@ fn utc_stamp() -> String {
 /// Runs an experiment into a new directory under `root` and writes image.exr, image.png,
 /// experiment.ron, report.json, trace.json and any debug pictures.
 pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Option<&Tracer>, opts: &RunOptions) -> Result<(PathBuf, RunOutcome)> {
+    check_reference_size(exp)?;
     let dir = create_run_dir(root, name, exp.name())?;
     let tracing_on = exp.output.trace && tracer.is_some();
     if let (true, Some(t)) = (tracing_on, tracer) {

@@ -109,3 +109,22 @@ fn render_takes_a_scene_file() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("ring/image.exr").exists());
 }
+
+#[test]
+fn reference_smaller_than_the_image_is_refused_before_rendering() {
+    let out = tmp("smallref");
+    let runs = out.join("runs");
+    // 600x600 against the 500x500 reference: refused from the EXR header, before any
+    // stage runs (an 8x8 image against the same file is fine: it is box-filtered down).
+    let t = std::time::Instant::now();
+    let o = photonlab(
+        &["run", repo().join("experiments/cornell_mirror.ron").to_str().unwrap(), "--size", "600", "600", "--out", runs.to_str().unwrap(), "-q"],
+        &repo(),
+    );
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("500x500") && err.contains("600x600") && err.contains("at least as large"), "{err}");
+    // Nothing was rendered or written (the default stages at 600x600 take seconds).
+    assert!(!runs.exists(), "a refused run must write nothing");
+    eprintln!("refused in {:?}", t.elapsed());
+}
