@@ -129,7 +129,7 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
         // light needs no ray, whatever lies in the way. Exact (the BVH's own triangle
         // test on the same vertices), and nearly every cosine sample toward a small
         // light is such a direction: this halves the rays of the shadow-ray shaders.
-        if !emitter_on_line(scene, o, wi) {
+        if scene.lights.tris.len() <= EMITTER_TEST_MAX_TRIS && !emitter_on_line(scene, o, wi) {
             continue;
         }
         if !shadow.is_off() {
@@ -167,6 +167,11 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
     }
     sum / samples as f32
 }
+
+/// Emitting triangles up to which a cosine sample is first tested against the lights
+/// alone: the test is a loop over them, so with an emissive mesh of thousands of
+/// triangles it would cost more than the BVH traversal it saves.
+const EMITTER_TEST_MAX_TRIS: usize = 32;
 
 /// Whether any emitting triangle meets the ray `o + t·d`, t > 0, by the test the BVH
 /// applies to it (its own vertices and sidedness): when none does, the ray's closest hit
