@@ -98,16 +98,8 @@ fn debug_pictures(world: &mut World) {
         }
     }
     if req.wants("albedo") {
-        let (w, h) = (w as usize, h as usize);
-        let mut hits: Vec<(crate::geometry::Ray, Option<crate::geometry::Hit>)> =
-            vec![(crate::geometry::Ray::new(glam::Vec3::ZERO, glam::Vec3::Z), None); w * h];
-        let mut q = world.query::<(&Pixel, &Hit)>();
-        for (p, hit) in q.iter(world) {
-            if let Some(slot) = hits.get_mut(p.y as usize * w + p.x as usize) {
-                *slot = (hit.ray, hit.hit);
-            }
-        }
-        let film = albedo::albedo_film(&scene, &hits, w as u32, h as u32, settings.seed);
+        let hits: Vec<(crate::geometry::Ray, Option<crate::geometry::Hit>)> = camera_hits(world, w, h).iter().map(|h| (h.ray, h.hit)).collect();
+        let film = albedo::albedo_film(&scene, &hits, w, h, settings.seed);
         let k = albedo::SEED_AMBIENT;
         notes.push(format!(
             "debug picture `albedo`: k_d through mirrors; an ambient term {k}·k_d (the seed's) added to a perfect image would give RMSE {:.5}",
@@ -128,17 +120,11 @@ fn knn_radius_map(world: &mut World, scene: &Scene) -> Option<RadiusMap> {
     let gather = GatherRes(world.get_resource::<GatherRes>()?.0.resolved(density));
     let settings = world.resource::<RunSettings>().clone();
     let (w, h) = (settings.width as usize, settings.height as usize);
-    let mut hits: Vec<Option<crate::geometry::Hit>> = vec![None; w * h];
-    let mut q = world.query::<(&Pixel, &Hit)>();
-    for (p, hit) in q.iter(world) {
-        if let Some(slot) = hits.get_mut(p.y as usize * w + p.x as usize) {
-            *slot = hit.hit;
-        }
-    }
+    let hits = camera_hits(world, settings.width, settings.height);
     let radius: Vec<f32> = hits
         .par_iter()
         .map_init(GatherScratch::new, |scratch, hit| {
-            let Some(hit) = hit else { return f32::NAN };
+            let Some(hit) = &hit.hit else { return f32::NAN };
             if !scene.bsdf(hit).has_diffuse() {
                 return f32::NAN;
             }
@@ -149,4 +135,18 @@ fn knn_radius_map(world: &mut World, scene: &Scene) -> Option<RadiusMap> {
         })
         .collect();
     Some(RadiusMap { width: w as u32, height: h as u32, radius, what: format!("{} radius of the global map at the first diffuse hit", tree.name()) })
+}
+
+/// Each pixel's camera ray and first hit (the `Hit` components) in row-major order; a
+/// pixel without an entity gets a ray that hit nothing.
+fn camera_hits(world: &mut World, width: u32, height: u32) -> Vec<Hit> {
+    let w = width as usize;
+    let mut hits = vec![Hit { ray: crate::geometry::Ray::new(glam::Vec3::ZERO, glam::Vec3::Z), hit: None }; w * height as usize];
+    let mut q = world.query::<(&Pixel, &Hit)>();
+    for (p, hit) in q.iter(world) {
+        if let Some(slot) = hits.get_mut(p.y as usize * w + p.x as usize) {
+            *slot = *hit;
+        }
+    }
+    hits
 }
