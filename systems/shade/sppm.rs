@@ -21,7 +21,8 @@ use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 use crate::ecs::{
-    Counters, DebugImages, Hit, MemoryUsage, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageErrors, StageSystem, par_rows,
+    Counters, DebugImages, Hit, MemoryUsage, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageErrors, StageSystem, is_row_major,
+    par_rows,
 };
 use crate::film::Film;
 use crate::metrics::report::{Snapshot, Snapshots};
@@ -31,6 +32,7 @@ use crate::render::sppm::pixel::PixelStats;
 use crate::render::sppm::{CameraPoint, VisiblePoint, auto_initial_radius, camera_path, photon_pass};
 use crate::scene::Camera;
 use crate::viz::RadiusMap;
+use rayon::prelude::*;
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
@@ -110,37 +112,114 @@ fn shade(
     let t0 = Instant::now();
     let scene = &scene.0;
     let (w, h) = (settings.width as usize, settings.height as usize);
-    let npix = w * h;
-    // The camera-hits stage's first ray and hit of each pixel, reused in pass 0 (it is
-    // the same jittered sample 0).
-    let mut first: Vec<Option<&Hit>> = vec![None; npix];
-    for (p, hit, _) in q.iter() {
-        let i = p.y as usize * w + p.x as usize;
-        if let Some(slot) = first.get_mut(i) {
-            *slot = Some(hit);
-        }
-    }
     let r0 = if params.initial_radius > 0.0 { params.initial_radius } else { auto_initial_radius(scene, params.photons_per_pass) };
     notes.0.push(format!("sppm: initial radius {r0:.4} ({})", if params.initial_radius > 0.0 { "given" } else { "automatic" }));
-    let mut stats = vec![PixelStats::new(r0); npix];
-    let mut pass_px = vec![PassPixel::default(); npix];
-    let mut vps: Vec<Option<VisiblePoint>> = vec![None; npix];
-    let mut radius = vec![0.0f32; npix];
-    let mut phi = vec![Vec3::ZERO; npix];
-    let mut m = vec![0u32; npix];
+    // The camera-hits stage's first ray and hit of each pixel, reused in pass 0 (it is
+    // the same jittered sample 0): the pixels' own `Hit` column when they form one
+    // row-major table (as spawned), else gathered by pixel index. Either way the passes
+    // see the same hits, so the image does not depend on the table layout.
+    let mut tables: Vec<_> = q.contiguous_iter_mut().map(|t| t.collect()).unwrap_or_default();
+    let out = if let [(pixels, hits, radiance)] = tables.as_mut_slice()
+        && is_row_major(pixels, settings.width, settings.height)
+    {
+        let hits: &[Hit] = hits;
+        let out = run_passes(scene, &settings, &params, r0, t0, &|i| hits.get(i));
+        let radiance: &mut [Radiance] = radiance;
+        radiance.par_iter_mut().zip(&out.stats).for_each(|(r, s)| r.0 = s.radiance(out.passes));
+        out
+    } else {
+        drop(tables);
+        let mut first: Vec<Option<&Hit>> = vec![None; w * h];
+        for (p, hit, _) in q.iter() {
+            if let Some(slot) = first.get_mut(p.y as usize * w + p.x as usize) {
+                *slot = Some(hit);
+            }
+        }
+        let out = run_passes(scene, &settings, &params, r0, t0, &|i| first.get(i).copied().flatten());
+        drop(first);
+        for (p, _, mut rad) in q.iter_mut() {
+            if let Some(s) = out.stats.get(p.y as usize * w + p.x as usize) {
+                rad.0 = s.radiance(out.passes);
+            }
+        }
+        out
+    };
+    let Outcome { stats, passes: pass, rays, landings, contributions, grid_bytes, snapshots, images } = out;
+    let npix = stats.len();
+    debug.0.extend(images);
+    let snaps = snapshots;
+    let radii = stats.iter().map(|s| if s.seen { s.radius } else { f32::NAN }).collect();
+    commands.insert_resource(RadiusMap { width: settings.width, height: settings.height, radius: radii, what: "sppm final per-pixel radius".into() });
+    commands.insert_resource(Snapshots(snaps));
+    rays.record(&mut counters);
+    counters.add("sppm_passes", pass as u64);
+    counters.add("photons_emitted_sppm", pass as u64 * params.photons_per_pass);
+    counters.add("sppm_photon_landings", landings);
+    counters.add("sppm_photon_contributions", contributions);
+    memory.set("sppm_pixels", (npix * BYTES_PER_PIXEL) as u64);
+    memory.set("sppm_grid", grid_bytes as u64);
+    let r_final: Vec<f32> = stats.iter().filter(|s| s.seen).map(|s| s.radius).collect();
+    if !r_final.is_empty() {
+        let mean = r_final.iter().sum::<f32>() / r_final.len() as f32;
+        notes.0.push(format!("sppm: {pass} passes, mean final radius {mean:.4} (from {r0:.4})"));
+    }
+}
+
+/// What the passes leave: each pixel's statistics and the run's totals.
+struct Outcome {
+    stats: Vec<PixelStats>,
+    passes: u32,
+    rays: RayCounters,
+    landings: u64,
+    contributions: u64,
+    grid_bytes: usize,
+    snapshots: Vec<Snapshot>,
+    images: Vec<(String, Film)>,
+}
+
+/// Bytes per pixel of the passes' working arrays (statistics, this pass's camera point and
+/// visible point, the photon pass's flux and count).
+const BYTES_PER_PIXEL: usize = size_of::<PixelStats>() + size_of::<PassPixel>() + size_of::<Option<VisiblePoint>>() + size_of::<Vec3>() + size_of::<u32>();
+
+/// Runs the passes. `first(i)` is pixel `i`'s camera-hits `Hit` (row-major index).
+/// Every per-pixel step runs in parallel over the pixels (the arrays are also first
+/// touched there, so the kernel's page faults are shared by the threads); the only serial
+/// steps are the grid's counting sort and the photon contributions' sum in photon order.
+fn run_passes<'h>(
+    scene: &crate::scene::Scene,
+    settings: &RunSettings,
+    params: &Params,
+    r0: f32,
+    t0: Instant,
+    first: &(dyn Fn(usize) -> Option<&'h Hit> + Sync),
+) -> Outcome {
+    let (w, h) = (settings.width as usize, settings.height as usize);
+    let npix = w * h;
+    let mut stats: Vec<PixelStats> = (0..npix).into_par_iter().map(|_| PixelStats::new(r0)).collect();
+    let mut pass_px: Vec<PassPixel> = (0..npix).into_par_iter().map(|_| PassPixel::default()).collect();
+    let mut vps: Vec<Option<VisiblePoint>> = (0..npix).into_par_iter().map(|_| None).collect();
+    let mut phi: Vec<Vec3> = (0..npix).into_par_iter().map(|_| Vec3::ZERO).collect();
+    let mut m: Vec<u32> = vec![0u32; npix];
     let camera = Camera::new(&scene.camera, settings.width, settings.height);
-    let mut rays = RayCounters::default();
-    let (mut landings, mut contributions, mut grid_bytes) = (0u64, 0u64, 0usize);
-    let mut snaps = Vec::new();
+    let mut out = Outcome {
+        stats: Vec::new(),
+        passes: 0,
+        rays: RayCounters::default(),
+        landings: 0,
+        contributions: 0,
+        grid_bytes: 0,
+        snapshots: Vec::new(),
+        images: Vec::new(),
+    };
     let mut pass = 0u32;
     loop {
         let _span = tracing::info_span!("sppm_pass", pass).entered();
         // Camera pass: one jittered path per pixel, in parallel by row.
-        rays += par_rows(&mut pass_px, w, "sppm_camera", None, |y, row, c| {
+        out.rays += par_rows(&mut pass_px, w, "sppm_camera", None, |y, row, c| {
             for (x, px) in row.iter_mut().enumerate() {
                 let index = (y * w + x) as u64;
                 let (mut rng, jitter) = camera_sample(settings.seed, index, pass);
-                let (ray, hit) = match first[index as usize] {
+                let (ray, hit) = match first(index as usize) {
                     Some(h) if pass == 0 => (h.ray, h.hit),
                     _ => {
                         let ray = camera.generate_ray(x as u32, y as u32, jitter);
@@ -164,64 +243,45 @@ fn shade(
                 px.point = point;
             }
         });
-        for i in 0..npix {
-            let p = pass_px[i].point;
-            stats[i].ld += p.ld;
-            vps[i] = p.vp;
-            stats[i].seen |= p.vp.is_some();
-            radius[i] = stats[i].radius;
-        }
         // Photon pass through a grid over this pass's visible points.
         let grid = {
             let _s = tracing::info_span!("sppm_grid", pass).entered();
-            let pts: Vec<Option<(Vec3, f32)>> = vps.iter().zip(&radius).map(|(v, &r)| v.map(|v| (v.p, r))).collect();
+            let pts: Vec<Option<(Vec3, f32)>> = (stats.par_iter_mut(), vps.par_iter_mut(), &pass_px)
+                .into_par_iter()
+                .map(|(s, vp, px)| {
+                    s.ld += px.point.ld;
+                    *vp = px.point.vp;
+                    s.seen |= vp.is_some();
+                    vp.map(|v| (v.p, s.radius))
+                })
+                .collect();
             VisiblePointGrid::build(&pts)
         };
-        grid_bytes = grid_bytes.max(grid.memory_bytes());
+        out.grid_bytes = out.grid_bytes.max(grid.memory_bytes());
         let ps = photon_pass(scene, &grid, &vps, settings.seed, pass as u64, params.photons_per_pass, params.max_bounces, &mut phi, &mut m);
-        rays += ps.rays;
-        landings += ps.landings;
-        contributions += ps.contributions;
-        for i in 0..npix {
-            stats[i].update(m[i], phi[i], params.alpha);
-            phi[i] = Vec3::ZERO;
-            m[i] = 0;
-        }
+        out.rays += ps.rays;
+        out.landings += ps.landings;
+        out.contributions += ps.contributions;
+        (stats.par_iter_mut(), phi.par_iter_mut(), m.par_iter_mut()).into_par_iter().for_each(|(s, phi, m)| {
+            s.update(*m, *phi, params.alpha);
+            *phi = Vec3::ZERO;
+            *m = 0;
+        });
         pass += 1;
         let out_of_time = params.seconds > 0.0 && t0.elapsed().as_secs_f64() >= params.seconds;
         let done = out_of_time || (params.passes > 0 && pass >= params.passes);
         if pass.is_power_of_two() || done {
             let mut img = Film::new(settings.width, settings.height);
-            for (o, s) in img.pixels.iter_mut().zip(&stats) {
-                *o = s.radiance(pass);
-            }
+            img.pixels.par_iter_mut().zip(&stats).for_each(|(o, s)| *o = s.radiance(pass));
             let name = snapshot_name(pass);
-            snaps.push(Snapshot { image: name.clone(), pass, photons: pass as u64 * params.photons_per_pass, seconds: t0.elapsed().as_secs_f64() });
-            debug.0.push((name, img));
+            out.snapshots.push(Snapshot { image: name.clone(), pass, photons: pass as u64 * params.photons_per_pass, seconds: t0.elapsed().as_secs_f64() });
+            out.images.push((name, img));
         }
         if done {
             break;
         }
     }
-    for (p, _, mut rad) in q.iter_mut() {
-        let i = p.y as usize * w + p.x as usize;
-        if let Some(s) = stats.get(i) {
-            rad.0 = s.radiance(pass);
-        }
-    }
-    let radii = stats.iter().map(|s| if s.seen { s.radius } else { f32::NAN }).collect();
-    commands.insert_resource(RadiusMap { width: settings.width, height: settings.height, radius: radii, what: "sppm final per-pixel radius".into() });
-    commands.insert_resource(Snapshots(snaps));
-    rays.record(&mut counters);
-    counters.add("sppm_passes", pass as u64);
-    counters.add("photons_emitted_sppm", pass as u64 * params.photons_per_pass);
-    counters.add("sppm_photon_landings", landings);
-    counters.add("sppm_photon_contributions", contributions);
-    memory.set("sppm_pixels", (npix * (size_of::<PixelStats>() + size_of::<Option<VisiblePoint>>() + 2 * size_of::<f32>() + size_of::<Vec3>())) as u64);
-    memory.set("sppm_grid", grid_bytes as u64);
-    let r_final: Vec<f32> = stats.iter().filter(|s| s.seen).map(|s| s.radius).collect();
-    if !r_final.is_empty() {
-        let mean = r_final.iter().sum::<f32>() / r_final.len() as f32;
-        notes.0.push(format!("sppm: {pass} passes, mean final radius {mean:.4} (from {r0:.4})"));
-    }
+    out.stats = stats;
+    out.passes = pass;
+    out
 }

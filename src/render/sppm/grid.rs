@@ -50,16 +50,18 @@ impl VisiblePointGrid {
     /// A grid over `points` (position, radius); `None` entries are pixels without a
     /// visible point this pass.
     pub fn build(points: &[Option<(Vec3, f32)>]) -> VisiblePointGrid {
-        let mut lo = Vec3::INFINITY;
-        let mut hi = Vec3::NEG_INFINITY;
-        let mut r_max = 0.0f32;
-        let mut n = 0usize;
-        for &(p, r) in points.iter().flatten() {
-            lo = lo.min(p - Vec3::splat(r));
-            hi = hi.max(p + Vec3::splat(r));
-            r_max = r_max.max(r);
-            n += 1;
-        }
+        use rayon::prelude::*;
+        // Bounds, largest radius and count: a parallel reduction (exact: min/max/count).
+        let (lo, hi, r_max, n) = points
+            .par_iter()
+            .fold(
+                || (Vec3::INFINITY, Vec3::NEG_INFINITY, 0.0f32, 0usize),
+                |(lo, hi, rm, n), pr| match *pr {
+                    Some((p, r)) => (lo.min(p - Vec3::splat(r)), hi.max(p + Vec3::splat(r)), rm.max(r), n + 1),
+                    None => (lo, hi, rm, n),
+                },
+            )
+            .reduce(|| (Vec3::INFINITY, Vec3::NEG_INFINITY, 0.0f32, 0usize), |a, b| (a.0.min(b.0), a.1.max(b.1), a.2.max(b.2), a.3 + b.3));
         let cap = n.next_power_of_two().max(2);
         let mask = cap - 1;
         // Keep the cell coordinates within i32 however small the radii get.
@@ -67,11 +69,13 @@ impl VisiblePointGrid {
         let cell = (2.0 * r_max).max(extent / 1.0e6).max(f32::MIN_POSITIVE);
         let inv = if n > 0 { 1.0 / cell } else { 1.0 };
         let origin = if n > 0 { lo } else { Vec3::ZERO };
-        // Count, prefix-sum, fill: one bucket per point.
-        let bucket = |p: Vec3| hash(cell_of(origin, inv, p), mask);
+        // Each point's bucket, hashed in parallel (u32::MAX: no point); then the counting
+        // sort's count, prefix sum and fill, serial but without hashing. `cap` ≤ 2^31 as
+        // long as there are fewer than 2^31 points (pixels), so buckets fit in u32.
+        let bucket: Vec<u32> = points.par_iter().map(|pr| pr.map_or(u32::MAX, |(p, _)| hash(cell_of(origin, inv, p), mask) as u32)).collect();
         let mut starts = vec![0u32; cap + 1];
-        for &(p, _) in points.iter().flatten() {
-            starts[bucket(p) + 1] += 1;
+        for &b in bucket.iter().filter(|&&b| b != u32::MAX) {
+            starts[b as usize + 1] += 1;
         }
         for i in 0..cap {
             starts[i + 1] += starts[i];
@@ -79,12 +83,12 @@ impl VisiblePointGrid {
         let mut entries = vec![0u32; n];
         let mut spheres = vec![[0.0f32; 4]; n];
         let mut fill = starts[..cap].to_vec();
-        for (i, pr) in points.iter().enumerate() {
+        for (i, (pr, &b)) in points.iter().zip(&bucket).enumerate() {
             if let Some((p, r)) = *pr {
-                let b = bucket(p);
-                entries[fill[b] as usize] = i as u32;
-                spheres[fill[b] as usize] = [p.x, p.y, p.z, r];
-                fill[b] += 1;
+                let f = &mut fill[b as usize];
+                entries[*f as usize] = i as u32;
+                spheres[*f as usize] = [p.x, p.y, p.z, r];
+                *f += 1;
             }
         }
         VisiblePointGrid { origin, inv, r_max, lo, hi, mask, starts, entries, spheres }
