@@ -46,11 +46,16 @@ pub fn build(mut photons: Vec<MapPhoton>, params: &Params) -> BucketKdTree {
     if n == 0 {
         return BucketKdTree::from_parts("median", Default::default(), Vec::new(), Bounds::EMPTY, 0);
     }
-    let mut points = build_point::points_of(&photons);
-    let bounds = build_point::bounds(&points);
+    // Spans per phase (Perfetto shows which are serial: the top cells' selections).
+    let (mut points, bounds) = {
+        let _s = tracing::info_span!("median_points").entered();
+        let points = build_point::points_of(&photons);
+        let bounds = build_point::bounds(&points);
+        (points, bounds)
+    };
     let mut nodes = vec![KdNode::default(); node_count(n, leaf)];
-    build_cell(&mut points, bounds, 0, &mut nodes, 0, leaf);
-    let photons = build_point::permute(photons, points);
+    tracing::info_span!("median_cells").in_scope(|| build_cell(&mut points, bounds, 0, &mut nodes, 0, leaf));
+    let photons = tracing::info_span!("median_permute").in_scope(|| build_point::permute(photons, points));
     BucketKdTree::from_parts("median", photons, nodes, bounds, depth(n, leaf))
 }
 
@@ -108,6 +113,7 @@ fn build_cell(points: &mut [BuildPoint], bounds: Bounds, first: usize, nodes: &m
     }
     let axis = bounds.longest_axis();
     let mid = n / 2;
+    let _s = (n >= PARALLEL_MIN).then(|| tracing::info_span!("median_cell", photons = n).entered());
     let hi_min = match axis {
         0 => select_median::<0>(points, mid),
         1 => select_median::<1>(points, mid),
