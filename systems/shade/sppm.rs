@@ -22,14 +22,14 @@ use std::time::Instant;
 
 use crate::ecs::{
     Counters, DebugImages, Hit, MemoryUsage, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageErrors, StageSystem, is_row_major,
-    par_rows,
+    par_row_iter,
 };
 use crate::film::Film;
 use crate::metrics::report::{Snapshot, Snapshots};
 use crate::render::camera_sample;
 use crate::render::sppm::grid::VisiblePointGrid;
 use crate::render::sppm::pixel::PixelStats;
-use crate::render::sppm::{CameraPoint, VisiblePoint, auto_initial_radius, camera_path, photon_pass};
+use crate::render::sppm::{VisiblePoint, auto_initial_radius, camera_path, photon_pass};
 use crate::scene::Camera;
 use crate::viz::RadiusMap;
 use rayon::prelude::*;
@@ -73,12 +73,6 @@ impl StageSystem for Params {
 /// The name of the intermediate image after `pass` passes.
 pub fn snapshot_name(pass: u32) -> String {
     format!("sppm_pass_{pass:04}")
-}
-
-/// Per-pixel working state of one pass.
-#[derive(Clone, Copy, Default)]
-struct PassPixel {
-    point: CameraPoint,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -177,9 +171,9 @@ struct Outcome {
     images: Vec<(String, Film)>,
 }
 
-/// Bytes per pixel of the passes' working arrays (statistics, this pass's camera point and
-/// visible point, the photon pass's flux and count).
-const BYTES_PER_PIXEL: usize = size_of::<PixelStats>() + size_of::<PassPixel>() + size_of::<Option<VisiblePoint>>() + size_of::<Vec3>() + size_of::<u32>();
+/// Bytes per pixel of the passes' working arrays (statistics, this pass's visible point
+/// and path radiance, the photon pass's flux and count).
+const BYTES_PER_PIXEL: usize = size_of::<PixelStats>() + size_of::<Option<VisiblePoint>>() + 2 * size_of::<Vec3>() + size_of::<u32>();
 
 /// Runs the passes. `first(i)` is pixel `i`'s camera-hits `Hit` (row-major index).
 /// Every per-pixel step runs in parallel over the pixels (the arrays are also first
@@ -196,8 +190,10 @@ fn run_passes<'h>(
     let (w, h) = (settings.width as usize, settings.height as usize);
     let npix = w * h;
     let mut stats: Vec<PixelStats> = (0..npix).into_par_iter().map(|_| PixelStats::new(r0)).collect();
-    let mut pass_px: Vec<PassPixel> = (0..npix).into_par_iter().map(|_| PassPixel::default()).collect();
+    // This pass's camera points, split in two arrays: the visible points are what the
+    // photon pass reads, the path radiance only goes into the statistics.
     let mut vps: Vec<Option<VisiblePoint>> = (0..npix).into_par_iter().map(|_| None).collect();
+    let mut lds: Vec<Vec3> = (0..npix).into_par_iter().map(|_| Vec3::ZERO).collect();
     let mut phi: Vec<Vec3> = (0..npix).into_par_iter().map(|_| Vec3::ZERO).collect();
     let mut m: Vec<u32> = vec![0u32; npix];
     let camera = Camera::new(&scene.camera, settings.width, settings.height);
@@ -215,8 +211,9 @@ fn run_passes<'h>(
     loop {
         let _span = tracing::info_span!("sppm_pass", pass).entered();
         // Camera pass: one jittered path per pixel, in parallel by row.
-        out.rays += par_rows(&mut pass_px, w, "sppm_camera", None, |y, row, c| {
-            for (x, px) in row.iter_mut().enumerate() {
+        let rows = vps.par_chunks_mut(w.max(1)).zip(lds.par_chunks_mut(w.max(1)));
+        out.rays += par_row_iter(rows, "sppm_camera", None, |y, (vp_row, ld_row), c| {
+            for (x, (vp_out, ld_out)) in vp_row.iter_mut().zip(ld_row).enumerate() {
                 let index = (y * w + x) as u64;
                 let (mut rng, jitter) = camera_sample(settings.seed, index, pass);
                 let (ray, hit) = match first(index as usize) {
@@ -240,17 +237,17 @@ fn run_passes<'h>(
                     c.nonfinite_samples += 1;
                     point.vp = None;
                 }
-                px.point = point;
+                *vp_out = point.vp;
+                *ld_out = point.ld;
             }
         });
         // Photon pass through a grid over this pass's visible points.
         let grid = {
             let _s = tracing::info_span!("sppm_grid", pass).entered();
-            let pts: Vec<Option<(Vec3, f32)>> = (stats.par_iter_mut(), vps.par_iter_mut(), &pass_px)
+            let pts: Vec<Option<(Vec3, f32)>> = (stats.par_iter_mut(), &vps, &lds)
                 .into_par_iter()
-                .map(|(s, vp, px)| {
-                    s.ld += px.point.ld;
-                    *vp = px.point.vp;
+                .map(|(s, vp, ld)| {
+                    s.ld += *ld;
                     s.seen |= vp.is_some();
                     vp.map(|v| (v.p, s.radius))
                 })
