@@ -1,6 +1,6 @@
 //! The framework's own systems: the setup stage spawns the pixels, the output stage
 //! assembles the film. They are not swappable.
-use super::components::{Hit, Pixel, Radiance, Row};
+use super::components::{Hit, Pixel, Radiance};
 use super::resources::{FilmRes, RunSettings};
 use crate::film::Film;
 use crate::geometry::Ray;
@@ -17,7 +17,7 @@ pub fn spawn_pixels(mut commands: Commands, settings: Res<RunSettings>) {
     let n = w as u64 * h as u64;
     commands.spawn_batch((0..n).map(move |i| {
         let (y, x) = ((i / w.max(1) as u64) as u32, (i % w.max(1) as u64) as u32);
-        (Pixel { y, x }, Row(y), blank, Radiance::default())
+        (Pixel { y, x }, blank, Radiance::default())
     }));
 }
 

@@ -3,16 +3,16 @@ use crate::geometry::{self, Ray};
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
-/// A pixel of the film (x to the right, y down from the top row).
+/// A pixel of the film (x to the right, y down from the top row). `y` is its row:
+/// shading is parallel over rows (the seed's §3.4), and pixels are spawned row-major so
+/// that a row is a contiguous run of the table. (A separate `Row(y)` component was
+/// dropped: nothing queried it, and each component costs every pixel a write and two
+/// change ticks at spawn.)
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Pixel {
     pub y: u32,
     pub x: u32,
 }
-
-/// The row a pixel belongs to: shading is parallel over rows (the seed's §3.4).
-#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Row(pub u32);
 
 /// The first camera ray of a pixel and what it hit (the camera-hits stage writes it).
 #[derive(Component, Clone, Copy, Debug)]
