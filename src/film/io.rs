@@ -23,13 +23,12 @@ pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) ->
     std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
+/// Linear RGB, f32, uncompressed scan lines ([`super::exr_write`]: any EXR reader,
+/// including [`read_exr`], reads it).
 pub fn write_exr(film: &Film, path: &Path) -> Result<()> {
-    let data: Vec<f32> = film.pixels.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
-    let img = image::Rgb32FImage::from_raw(film.width, film.height, data).context("image buffer size")?;
-    write_atomically(path, |tmp| {
-        img.save_with_format(tmp, image::ImageFormat::OpenExr)?;
-        Ok(())
-    })
+    anyhow::ensure!(film.pixels.len() == film.width as usize * film.height as usize, "image buffer size");
+    let bytes = super::exr_write::encode(film);
+    write_atomically(path, |tmp| Ok(std::fs::write(tmp, &bytes)?))
 }
 
 /// sRGB PNG of `film · 2^exposure`, clamped to [0, 1]; NaN shows as magenta so it is seen.

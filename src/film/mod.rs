@@ -1,4 +1,5 @@
 //! The film: a linear-RGB image buffer, and its reading and writing (EXR, PNG).
+pub mod exr_write;
 pub mod io;
 pub mod srgb8;
 pub use io::{read_exr, write_exr, write_png};
