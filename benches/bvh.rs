@@ -16,6 +16,7 @@ use common::cpu_seconds;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
 use photonlab::geometry::bvh_binary::BinaryBvh;
+use photonlab::geometry::bvh::{BuildOptions, CollapseCosts};
 use photonlab::geometry::{Bvh, Primitive, Ray, Shape, TraversalStats, WidePath};
 use rayon::prelude::*;
 use std::f32::consts::TAU;
@@ -145,9 +146,16 @@ enum Layout {
     /// `stream8` with 6 and 12 rays in flight.
     Stream8W6,
     Stream8W12,
+    /// Session 6: `stream8` / `wide8` on the trees built with the options of `BVH_V1` ..
+    /// `BVH_V4` (see `variant_options`; compared with `stream8` / `wide8`).
+    Stream8V(usize),
+    Wide8V(usize),
 }
 
-const LAYOUTS: [Layout; 26] = [
+/// Session 6 variant trees (`BVH_V1` .. `BVH_V4`).
+const N_VARIANTS: usize = 4;
+
+const LAYOUTS: [Layout; 34] = [
     Layout::Binary,
     Layout::Wide4,
     Layout::PrefetchChildren,
@@ -174,6 +182,14 @@ const LAYOUTS: [Layout; 26] = [
     Layout::Wide8P,
     Layout::Stream8W6,
     Layout::Stream8W12,
+    Layout::Stream8V(0),
+    Layout::Stream8V(1),
+    Layout::Stream8V(2),
+    Layout::Stream8V(3),
+    Layout::Wide8V(0),
+    Layout::Wide8V(1),
+    Layout::Wide8V(2),
+    Layout::Wide8V(3),
 ];
 /// The table's default rows.
 const STEPS: usize = 8;
@@ -207,6 +223,8 @@ impl Layout {
             Layout::Wide8P => "wide8p",
             Layout::Stream8W6 => "stream8w6",
             Layout::Stream8W12 => "stream8w12",
+            Layout::Stream8V(k) => ["stream8v1", "stream8v2", "stream8v3", "stream8v4"][k],
+            Layout::Wide8V(k) => ["wide8v1", "wide8v2", "wide8v3", "wide8v4"][k],
         }
     }
 
@@ -216,6 +234,8 @@ impl Layout {
         match self {
             Layout::Wide8 => Some(Layout::HugePages),
             Layout::Stream8 => Some(Layout::Stream),
+            Layout::Stream8V(_) => Some(Layout::Stream8),
+            Layout::Wide8V(_) => Some(Layout::Wide8),
             _ => None,
         }
     }
@@ -228,10 +248,12 @@ struct Trees<'a> {
     wide8: &'a Bvh,
     small: &'a Bvh,
     bin: &'a BinaryBvh<'a>,
+    /// The session 6 variant trees, on the 8-wide path.
+    variants: &'a [Bvh],
 }
 
 fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalStats) {
-    let Trees { huge, wide8, small: bvh, bin } = trees;
+    let Trees { huge, wide8, small: bvh, bin, variants } = trees;
     use photonlab::geometry::tuning::*;
     rays.par_chunks(1024)
         .map(|chunk| {
@@ -273,6 +295,12 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                     wide8.closest_hits_tuned::<{ S4 | QUANT8 }>(chunk, f32::INFINITY, st_ref, &mut out, layout == Layout::Stream8Q);
                     out.iter().filter(|h| h.is_some()).count()
                 }
+                Layout::Stream8V(k) => {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    variants[k].closest_hits(chunk, f32::INFINITY, st_ref, &mut out);
+                    out.iter().filter(|h| h.is_some()).count()
+                }
+                Layout::Wide8V(k) => chunk.iter().filter(|r| variants[k].closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
                 Layout::Stream8S4 => tuned::<S4>(wide8, chunk, st_ref, true),
                 Layout::Stream8D => tuned::<{ S4 | DEFER_HIT }>(wide8, chunk, st_ref, true),
                 Layout::Stream8IO => tuned::<{ S4 | DEFER_HIT | PREFETCH_IO }>(wide8, chunk, st_ref, true),
@@ -307,6 +335,58 @@ fn tuned<const TUNE: u32>(bvh: &Bvh, chunk: &[Ray], st: &mut TraversalStats, str
     out.iter().filter(|h| h.is_some()).count()
 }
 
+/// Build options of variant tree `k` from `BVH_V{k+1}`, comma-separated `key=value`:
+/// `bins=32`, `tc=1.0` (binary SAH traversal cost), `leaf=8` (most primitives per binary
+/// leaf), `sah=NODE:BLOCK:MAXBLOCKS` (the SAH-optimal 8-wide collapse with these costs) or
+/// `greedy`. Unset: v1 `sah=1:0.5:2`, v2 `sah=1:0.25:2`, v3 `sah=1:1:2`, v4 `bins=32`.
+fn variant_options(k: usize) -> (String, BuildOptions) {
+    let spec = std::env::var(format!("BVH_V{}", k + 1)).unwrap_or_else(|_| ["sah=1:0.5:2", "sah=1:0.25:2", "sah=1:1:2", "bins=32"][k].to_string());
+    let mut o = BuildOptions::default();
+    for kv in spec.split(',').filter(|s| !s.is_empty()) {
+        let (key, val) = kv.split_once('=').unwrap_or((kv, ""));
+        let num = |v: &str| v.parse::<f64>().unwrap_or_else(|e| panic!("BVH_V{}: {kv}: {e}", k + 1));
+        match key {
+            "bins" => o.bins = num(val) as usize,
+            "tc" => o.traversal_cost = num(val),
+            "leaf" => o.max_leaf = num(val) as usize,
+            "greedy" => o.collapse8 = None,
+            "sah" => {
+                let p: Vec<f64> = val.split(':').map(num).collect();
+                let d = CollapseCosts::default();
+                o.collapse8 = Some(CollapseCosts {
+                    node: p.first().copied().unwrap_or(d.node),
+                    block: p.get(1).copied().unwrap_or(d.block),
+                    max_leaf_blocks: p.get(2).map_or(d.max_leaf_blocks, |&b| b as u32),
+                });
+            }
+            _ => panic!("BVH_V{}: unknown key {key} (bins, tc, leaf, sah, greedy)", k + 1),
+        }
+    }
+    (spec, o)
+}
+
+/// Node and slot statistics of a tree's 8-wide nodes.
+fn wide8_stats(bvh: &Bvh) -> String {
+    let mut by_kind = [0usize; 8];
+    for n in bvh.wide8().nodes.iter() {
+        for &r in &n.refs {
+            by_kind[(r & 7) as usize] += 1;
+        }
+    }
+    let blocks = &bvh.wide().blocks;
+    let lanes: usize = blocks.iter().map(|b| b.lanes as usize).sum();
+    let slots = 8 * bvh.wide8().nodes.len();
+    format!(
+        "8-wide: {} nodes, leaf references by blocks (1..6) {:?}, {} empty slots ({:.0}%); {} blocks, {:.2} lanes per block",
+        bvh.wide8().nodes.len(),
+        &by_kind[1..7],
+        by_kind[0],
+        100.0 * by_kind[0] as f64 / slots.max(1) as f64,
+        blocks.len(),
+        lanes as f64 / blocks.len().max(1) as f64
+    )
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -326,7 +406,7 @@ fn bench(c: &mut Criterion) {
     let prims = torus(side, side);
     let n_tris = prims.len();
     let t0 = Instant::now();
-    let bvh = Bvh::build(prims);
+    let bvh = Bvh::build(prims.clone());
     let build = t0.elapsed();
     let b = bvh.bounds();
     println!(
@@ -336,23 +416,22 @@ fn bench(c: &mut Criterion) {
         bvh.depth(),
         bvh.memory_bytes() as f64 / 1e6
     );
-    // Leaf statistics of the 8-wide tree: references by number of blocks, lanes per block.
-    let mut by_kind = [0usize; 8];
-    for n in bvh.wide8().nodes.iter() {
-        for &r in &n.refs {
-            by_kind[(r & 7) as usize] += 1;
-        }
-    }
-    let blocks = &bvh.wide().blocks;
-    let lanes: usize = blocks.iter().map(|b| b.lanes as usize).sum();
-    println!(
-        "8-wide: {} nodes, leaf references by blocks (1..6) {:?}, {} empty slots; {} blocks, {:.2} lanes per block",
-        bvh.wide8().nodes.len(),
-        &by_kind[1..7],
-        by_kind[0],
-        blocks.len(),
-        lanes as f64 / blocks.len() as f64
-    );
+    println!("{}", wide8_stats(&bvh));
+    // Session 6 variant trees: built only when a row needs them.
+    let pick = std::env::var("BVH_LAYOUTS").unwrap_or_default();
+    let variants: Vec<Bvh> = (0..N_VARIANTS)
+        .map(|k| {
+            let (v8, w8) = (Layout::Stream8V(k).name(), Layout::Wide8V(k).name());
+            if !pick.split(',').any(|n| n == v8 || n == w8) {
+                return Bvh::default();
+            }
+            let (spec, o) = variant_options(k);
+            let t0 = Instant::now();
+            let v = Bvh::build_with(prims.clone(), &o);
+            println!("v{} ({spec}): build {:.1} ms, {} binary nodes, depth {}; {}", k + 1, t0.elapsed().as_secs_f64() * 1e3, v.node_count(), v.depth(), wide8_stats(&v));
+            v.with_path(WidePath::Avx2x8)
+        })
+        .collect();
     let bin = bvh.binary_reference();
     let small = bvh.on_small_pages().with_path(WidePath::Sse4);
     let sse = bvh.clone().with_path(WidePath::Sse4);
@@ -360,7 +439,7 @@ fn bench(c: &mut Criterion) {
     if wide8.path() != WidePath::Avx2x8 {
         println!("no AVX2 on this CPU: the wide8/stream8 rows run the 4-wide SSE path");
     }
-    let trees = Trees { huge: &sse, wide8: &wide8, small: &small, bin: &bin };
+    let trees = Trees { huge: &sse, wide8: &wide8, small: &small, bin: &bin, variants: &variants };
     println!("{} kB of this process on transparent huge pages (AnonHugePages)", anon_huge_kb().map_or("?".to_string(), |k| k.to_string()));
     let cases = [("coherent", camera_rays(512, 512)), ("incoherent", random_rays(1 << 18, b.min, b.max))];
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -376,7 +455,6 @@ fn bench(c: &mut Criterion) {
     // e.g. for profiling one case with `perf record`.
     let only = std::env::var("BVH_CASES").unwrap_or_default();
     // `BVH_LAYOUTS=wide4,+prim` restricts (and orders) the layouts compared.
-    let pick = std::env::var("BVH_LAYOUTS").unwrap_or_default();
     let layouts: Vec<Layout> =
         if pick.is_empty() { LAYOUTS[..STEPS].to_vec() } else { pick.split(',').filter_map(|n| LAYOUTS.into_iter().find(|l| l.name() == n)).collect() };
     assert!(!layouts.is_empty(), "BVH_LAYOUTS={pick}: none of {:?}", LAYOUTS.map(Layout::name));

@@ -15,11 +15,15 @@
 //! as [`Bvh::binary_reference`] for comparison.
 //!
 //! Queries never allocate. Closest-hit traversal only tracks `(t, primitive)`, breaking
-//! ties in `t` towards the lower primitive index, so the winner does not depend on the
-//! traversal order; the full [`Hit`] is built once, for the winner, by the same code a
+//! ties in `t` towards the lower *scene* index (the primitive's position in the list given
+//! to [`Bvh::build`], [`Bvh::scene_index`]), so the winner depends neither on the traversal
+//! order nor on the tree (its leaf order): any build gives the same hits (docs/bvh.md,
+//! session 6). The full [`Hit`] is built once, for the winner, by the same code a
 //! brute-force loop over [`shapes::intersect`] runs, so both agree to the bit.
 use super::bvh_binary::BinaryBvh;
 use super::bvh_build::{BuildPrim, build_nodes};
+pub use super::bvh_build::BuildOptions;
+pub use collapse_sah::CollapseCosts;
 use super::bvh4::{Bvh4, prefetch_bytes};
 use super::bvh4_build::collapse;
 use super::bvh8::Bvh8;
@@ -123,6 +127,9 @@ pub struct Bvh {
     prims: PageBuf<Primitive>,
     /// Number of primitives in the tree (the first `in_tree` of `prims`).
     in_tree: usize,
+    /// `scene[i]`: the index in the list given to [`Bvh::build`] of `prims[i]`; exact-`t`
+    /// ties go to the lower one, whatever the leaf order. Read only on ties.
+    scene: Vec<u32>,
     depth: usize,
 }
 
@@ -131,6 +138,14 @@ impl Bvh {
     /// primitives (zero-area triangles, zero radius, NaN) are kept in [`Bvh::prims`], after
     /// all others, but are not in the tree: they are never hit.
     pub fn build(prims: Vec<Primitive>) -> Bvh {
+        Bvh::build_with(prims, &BuildOptions::default())
+    }
+
+    /// [`Bvh::build`] with other build choices (bins, SAH constants, leaf size, the 8-wide
+    /// collapse), to compare trees. Queries return the same hits on every tree, bit for bit
+    /// (ties by scene index), up to [`Hit::prim`], which is in each tree's leaf order
+    /// ([`Bvh::scene_index`] maps it back).
+    pub fn build_with(prims: Vec<Primitive>, options: &BuildOptions) -> Bvh {
         let mut items: Vec<BuildPrim> = Vec::with_capacity(prims.len());
         let mut dead: Vec<u32> = Vec::new();
         for (i, p) in prims.iter().enumerate() {
@@ -141,13 +156,16 @@ impl Bvh {
                 items.push(BuildPrim { bounds: b, centroid: b.centroid(), index: i as u32 });
             }
         }
-        let (nodes, depth) = build_nodes(&mut items);
+        let (nodes, depth) = build_nodes(&mut items, options);
         debug_assert!(depth <= STACK_SIZE);
-        let order = items.iter().map(|b| b.index).chain(dead);
-        let prims: Vec<Primitive> = order.map(|i| prims[i as usize]).collect();
+        let scene: Vec<u32> = items.iter().map(|b| b.index).chain(dead).collect();
+        let prims: Vec<Primitive> = scene.iter().map(|&i| prims[i as usize]).collect();
         let wide = collapse(&nodes, &prims, true);
-        let wide8 = collapse8(&nodes, &wide.blocks, true);
-        Bvh { nodes, wide, wide8, path: WidePath::detect(), prims: PageBuf::new(&prims, true), in_tree: items.len(), depth }
+        let wide8 = match &options.collapse8 {
+            None => collapse8(&nodes, &wide.blocks, true),
+            Some(costs) => collapse_sah::collapse8_sah(&nodes, &wide.blocks, costs, true),
+        };
+        Bvh { nodes, wide, wide8, path: WidePath::detect(), prims: PageBuf::new(&prims, true), in_tree: items.len(), scene, depth }
     }
 
     /// A copy of this BVH whose arrays are on ordinary (4 KiB) pages, to measure what huge
@@ -156,7 +174,7 @@ impl Bvh {
     pub fn on_small_pages(&self) -> Bvh {
         let wide = Bvh4 { nodes: PageBuf::new(&self.wide.nodes, false), blocks: PageBuf::new(&self.wide.blocks, false), root: self.wide.root };
         let wide8 = Bvh8::new(&self.wide8.nodes, self.wide8.root, false);
-        Bvh { nodes: self.nodes.clone(), wide, wide8, path: self.path, prims: PageBuf::new(&self.prims, false), in_tree: self.in_tree, depth: self.depth }
+        Bvh { nodes: self.nodes.clone(), wide, wide8, path: self.path, prims: PageBuf::new(&self.prims, false), in_tree: self.in_tree, scene: self.scene.clone(), depth: self.depth }
     }
 
     /// This BVH with its queries on `path`, or on [`WidePath::Sse4`] when this CPU does not
@@ -179,6 +197,20 @@ impl Bvh {
     /// The primitives in BVH order; [`Hit::prim`] indexes this.
     pub fn prims(&self) -> &[Primitive] {
         &self.prims
+    }
+
+    /// The index in the list given to [`Bvh::build`] of primitive `i` of [`Bvh::prims`]
+    /// (BVH order), or `u32::MAX` past the end. Exact-`t` ties go to the lower one.
+    pub fn scene_index(&self, i: u32) -> u32 {
+        self.scene.get(i as usize).copied().unwrap_or(u32::MAX)
+    }
+
+    /// Whether primitive `a` wins an exact-`t` tie against primitive `b` (both BVH
+    /// indices; `b` may be `u32::MAX`, no hit yet): the lower scene index wins, so the
+    /// result does not depend on the tree's leaf order.
+    #[inline(always)]
+    pub(super) fn tie_wins(&self, a: u32, b: u32) -> bool {
+        self.scene_index(a) < self.scene_index(b)
     }
 
     /// The binary SAH tree the wide tree was collapsed from.
@@ -204,7 +236,7 @@ impl Bvh {
     /// The binary traversal of the tree (the layout before the 4-wide one), for benchmarks
     /// and cross-checks. Builds its own compact triangle copy (allocates).
     pub fn binary_reference(&self) -> BinaryBvh<'_> {
-        BinaryBvh::new(&self.nodes, &self.prims[..self.in_tree])
+        BinaryBvh::new(&self.nodes, &self.prims[..self.in_tree], &self.scene[..self.in_tree])
     }
 
     /// Depth of the tree (1 for a single leaf, 0 when empty).
@@ -261,7 +293,8 @@ impl Bvh {
     }
 
     /// The closest hit with `t ∈ (0, t_max)`. Among hits at the same distance, the one with
-    /// the lowest primitive index wins (as in a brute-force loop in BVH order).
+    /// the lowest scene index wins ([`Bvh::scene_index`]: as in a brute-force loop over the
+    /// primitives in the order given to [`Bvh::build`]), whatever the tree.
     pub fn closest_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
         #[cfg(target_arch = "x86_64")]
         if self.path == WidePath::Avx2x8 {
@@ -354,7 +387,7 @@ impl Bvh {
         found
     }
 
-    /// Every hit along the ray with `t ∈ (0, t_max)`, sorted by `t` (ties by primitive), for
+    /// Every hit along the ray with `t ∈ (0, t_max)`, sorted by `t` (ties by scene index), for
     /// shadow photons and antiphotons. `out` is cleared first; reuse it across calls to
     /// avoid allocation. A sphere or cylinder crossed by the ray contributes both its
     /// entry and its exit.
@@ -364,7 +397,7 @@ impl Bvh {
         if self.path == WidePath::Avx2x8 {
             // SAFETY: as in `closest_hit`.
             unsafe { self.all_hits8(ray, t_max, stats, out) };
-            sort_hits(out);
+            self.sort_hits(out);
             return;
         }
         let wt = WatertightRay::new(ray.o, ray.d);
@@ -379,7 +412,14 @@ impl Bvh {
             false
         });
         stats.prim_tests += tests;
-        sort_hits(out);
+        self.sort_hits(out);
+    }
+
+    /// Sorts hits of this BVH by distance, ties by scene index (then by entry before exit
+    /// of the same primitive: a stable sort keeps `intersect_all`'s order), so the order
+    /// does not depend on the tree.
+    pub fn sort_hits(&self, hits: &mut [Hit]) {
+        hits.sort_by(|a, b| a.t.total_cmp(&b.t).then(self.scene_index(a.prim).cmp(&self.scene_index(b.prim))));
     }
 }
 
@@ -413,10 +453,11 @@ impl Closest {
     }
 
     /// A hit of primitive `i` at `t ≤ t_best` (and its lane's test result, for a triangle):
-    /// kept when nearer, or as near with a lower index (the tie rule).
+    /// kept when nearer, or as near with a lower scene index (the tie rule; `tie_wins` reads
+    /// the scene index only on an exact tie).
     #[inline(always)]
     pub(super) fn offer<const TUNE: u32>(&mut self, bvh: &Bvh, i: u32, t: f32, lane: Option<TriangleHit>) {
-        if t < self.t_best || (t == self.t_best && i < self.best) {
+        if t < self.t_best || (t == self.t_best && bvh.tie_wins(i, self.best)) {
             self.t_best = t;
             self.best = i;
             if TUNE & tuning::LANE_HIT != 0 {
@@ -465,10 +506,14 @@ impl Closest {
     }
 }
 
-/// Sort by distance, ties by primitive index, so results are deterministic.
+/// Sort by distance, ties by primitive index, so results are deterministic (for hits of
+/// one primitive list; [`Bvh::sort_hits`] orders a BVH's hits independently of its tree).
 pub fn sort_hits(hits: &mut [Hit]) {
     hits.sort_unstable_by(|a, b| a.t.total_cmp(&b.t).then(a.prim.cmp(&b.prim)));
 }
+
+#[path = "bvh8_collapse_sah.rs"]
+mod collapse_sah;
 
 #[path = "bvh_stream.rs"]
 mod stream;
@@ -489,3 +534,7 @@ mod s5_tests;
 #[cfg(test)]
 #[path = "bvh_tests.rs"]
 mod tests;
+
+#[cfg(test)]
+#[path = "bvh_s6_tests.rs"]
+mod s6_tests;

@@ -41,7 +41,7 @@ fn child_ref(bin: &[LinearBvhNode], i: usize, blocks: &[Tri4], nodes: &mut Vec<B
 
 /// The index of the block whose lane 0 is primitive `first_prim` (blocks are sorted by
 /// first primitive, and every leaf starts a block).
-fn first_block(blocks: &[Tri4], first_prim: u32) -> u32 {
+pub(super) fn first_block(blocks: &[Tri4], first_prim: u32) -> u32 {
     let k = blocks.partition_point(|b| b.first < first_prim);
     // An internal invariant of `bvh4_build::leaf_blocks`, not an input property.
     assert!(blocks.get(k).is_some_and(|b| b.first == first_prim), "no leaf block starts at primitive {first_prim}");
@@ -52,7 +52,7 @@ fn first_block(blocks: &[Tri4], first_prim: u32) -> u32 {
 /// ([`MAX_LEAF_BLOCKS`]), else a node whose slots split the blocks (every slot with the
 /// leaf's box). The builder's leaves hold at most `MAX_LEAF` = 8 primitives (2 blocks), so
 /// this only guards the encoding.
-fn leaf_chunks(leaf: &LinearBvhNode, first: u32, count: u32, nodes: &mut Vec<Bvh8Node>) -> ChildRef {
+pub(super) fn leaf_chunks(leaf: &LinearBvhNode, first: u32, count: u32, nodes: &mut Vec<Bvh8Node>) -> ChildRef {
     if count <= MAX_LEAF_BLOCKS {
         return leaf_ref(first, count);
     }

@@ -203,7 +203,8 @@ impl Closest {
             self.tests += (lo.lanes + if hi_used { hi.lanes } else { 0 }) as u64;
             // SAFETY: only reached on `WidePath::Avx2x8` (the callers are this file's AVX2
             // traversals), where AVX2, BMI1 and POPCNT were detected.
-            if let Some((l, h)) = unsafe { closest_in_pair(lo, hi, hi_used, &self.r4, t_max, self.t_best) } {
+            let key = |l: u32| bvh.scene_index(if l < 4 { lo.first + l } else { hi.first + l - 4 });
+            if let Some((l, h)) = unsafe { closest_in_pair(lo, hi, hi_used, &self.r4, t_max, self.t_best, key) } {
                 let i = if l < 4 { lo.first + l } else { hi.first + l - 4 };
                 self.offer::<TUNE>(bvh, i, h.t, Some(h));
             }

@@ -29,11 +29,16 @@ const OTHER_SHAPE: u32 = 2;
 pub struct BinaryBvh<'a> {
     nodes: &'a [LinearBvhNode],
     prims: &'a [Primitive],
+    /// Scene index of each primitive: exact-`t` ties go to the lower one, as in
+    /// [`super::Bvh::closest_hit`].
+    scene: &'a [u32],
     packed: Vec<PackedPrim>,
 }
 
 impl<'a> BinaryBvh<'a> {
-    pub fn new(nodes: &'a [LinearBvhNode], prims: &'a [Primitive]) -> BinaryBvh<'a> {
+    /// `scene[i]` is primitive `i`'s index in the scene (the tie-break key).
+    pub fn new(nodes: &'a [LinearBvhNode], prims: &'a [Primitive], scene: &'a [u32]) -> BinaryBvh<'a> {
+        assert_eq!(prims.len(), scene.len(), "one scene index per primitive");
         let packed = prims
             .iter()
             .map(|p| match p.shape {
@@ -41,7 +46,7 @@ impl<'a> BinaryBvh<'a> {
                 _ => PackedPrim { p: [Vec3::ZERO; 3], kind: OTHER_SHAPE },
             })
             .collect();
-        BinaryBvh { nodes, prims, packed }
+        BinaryBvh { nodes, prims, scene, packed }
     }
 
     /// Distance to primitive `i` if it is hit in (0, t_max).
@@ -55,7 +60,8 @@ impl<'a> BinaryBvh<'a> {
         }
     }
 
-    /// Distance and index of the closest hit with `t ∈ (0, t_max)` (ties: the first found).
+    /// Distance and index of the closest hit with `t ∈ (0, t_max)`; among hits at the same
+    /// distance, the lowest scene index (so the same winner as the wide trees, on any tree).
     pub fn closest_hit(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<(f32, u32)> {
         if self.nodes.is_empty() || !(t_max > 0.0) {
             return None;
@@ -74,7 +80,11 @@ impl<'a> BinaryBvh<'a> {
                     let first = node.offset as usize;
                     tests += node.n_prims as u64;
                     for i in first..first + node.n_prims as usize {
-                        if let Some(t) = self.prim_t(i, ray, &wt, t_cur) {
+                        // `t ≤ t_cur` (an exact tie is a candidate), and below `t_max`.
+                        let bound = if best == u32::MAX { t_cur } else { t_cur.next_up() };
+                        if let Some(t) = self.prim_t(i, ray, &wt, bound)
+                            && (t < t_cur || self.scene[i] < self.scene[best as usize])
+                        {
                             t_cur = t;
                             best = i as u32;
                         }

@@ -9,12 +9,42 @@ use super::Aabb;
 use super::bvh::LinearBvhNode;
 use glam::Vec3;
 
-/// Bins per axis. 16 is where Wald 2007 found binned SAH as good as the full sweep.
-const N_BINS: usize = 16;
-/// Leaves hold at most this many primitives (the SAH decides below it).
+/// Most bins per axis [`BuildOptions::bins`] may ask for.
+pub const MAX_BINS: usize = 64;
+/// Leaves hold at most this many primitives (the SAH decides below it;
+/// [`BuildOptions::max_leaf`] may lower it).
 pub const MAX_LEAF: usize = 8;
-/// Cost of a traversal step relative to one leaf-block test (SAH constant `C_trav`).
-const TRAVERSAL_COST: f64 = 1.0;
+
+/// Choices of the build, for the benchmark and tests to compare trees (docs/bvh.md,
+/// session 6); [`BuildOptions::default`] is what `Bvh::build` uses. Every choice gives
+/// the same query results, bit for bit (ties go by scene index, not leaf order).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BuildOptions {
+    /// Bins per axis of the binned SAH, 2..=[`MAX_BINS`]. 16 is where Wald 2007 found
+    /// binned SAH as good as the full sweep.
+    pub bins: usize,
+    /// Cost of a binary traversal step relative to one leaf-block test (SAH `C_trav`).
+    pub traversal_cost: f64,
+    /// Most primitives in a binary leaf, 1..=[`MAX_LEAF`].
+    pub max_leaf: usize,
+    /// The 8-wide tree: `None` for the greedy collapse (`bvh8_build`), else the SAH-optimal
+    /// one with these costs (`bvh8_collapse_sah`).
+    pub collapse8: Option<super::bvh::CollapseCosts>,
+}
+
+impl Default for BuildOptions {
+    fn default() -> BuildOptions {
+        BuildOptions { bins: 16, traversal_cost: 1.0, max_leaf: MAX_LEAF, collapse8: None }
+    }
+}
+
+/// [`BuildOptions`] clamped to what the builder supports.
+#[derive(Clone, Copy)]
+struct Opts {
+    bins: usize,
+    traversal_cost: f64,
+    max_leaf: usize,
+}
 /// Leaves are tested four primitives at a time ([`super::tri4::Tri4`]): the SAH counts a
 /// leaf's cost in blocks, `⌈n/4⌉` (Embree's block-size SAH), so leaves fill their blocks
 /// instead of splitting down to one or two primitives.
@@ -41,12 +71,18 @@ pub struct BuildPrim {
 
 /// Builds the node array over `items`, reordering them into leaf order; leaves index into
 /// the reordered `items`. Returns the nodes (absolute second-child offsets) and the depth.
-pub fn build_nodes(items: &mut [BuildPrim]) -> (Vec<LinearBvhNode>, usize) {
+pub fn build_nodes(items: &mut [BuildPrim], options: &BuildOptions) -> (Vec<LinearBvhNode>, usize) {
     let mut nodes = Vec::with_capacity(2 * items.len());
     if items.is_empty() {
         return (nodes, 0);
     }
-    let depth = build_rec(items, 0, 0, &mut nodes);
+    let tc = options.traversal_cost;
+    let o = Opts {
+        bins: options.bins.clamp(2, MAX_BINS),
+        traversal_cost: if tc.is_finite() && tc >= 0.0 { tc } else { 1.0 },
+        max_leaf: options.max_leaf.clamp(1, MAX_LEAF),
+    };
+    let depth = build_rec(items, 0, 0, &mut nodes, o);
     for (i, n) in nodes.iter_mut().enumerate() {
         if n.n_prims == 0 {
             n.offset += i as u32;
@@ -61,7 +97,7 @@ fn leaf(bounds: &Aabb, first: u32, n: usize) -> LinearBvhNode {
 
 /// Builds the subtree of `items` (whose first element has global index `first`) onto
 /// `out`; returns its depth.
-fn build_rec(items: &mut [BuildPrim], first: u32, depth: usize, out: &mut Vec<LinearBvhNode>) -> usize {
+fn build_rec(items: &mut [BuildPrim], first: u32, depth: usize, out: &mut Vec<LinearBvhNode>, o: Opts) -> usize {
     let bounds = items.iter().fold(Aabb::empty(), |b, p| b.union(&p.bounds));
     let n = items.len();
     if n == 1 {
@@ -69,20 +105,20 @@ fn build_rec(items: &mut [BuildPrim], first: u32, depth: usize, out: &mut Vec<Li
         return 1;
     }
     let cbounds = items.iter().fold(Aabb::empty(), |b, p| b.grow(p.centroid));
-    let split = if depth >= FORCE_MEDIAN_DEPTH { None } else { sah_split(items, &bounds, &cbounds) };
+    let split = if depth >= FORCE_MEDIAN_DEPTH { None } else { sah_split(items, &bounds, &cbounds, o) };
     let (mid, axis) = match split {
-        Some(SahChoice::Leaf) if n <= MAX_LEAF => {
+        Some(SahChoice::Leaf) if n <= o.max_leaf => {
             out.push(leaf(&bounds, first, n));
             return 1;
         }
         Some(SahChoice::Split { axis, bin, scale, lo }) => {
-            let mid = partition(items, |p| bin_of(p.centroid[axis], lo, scale) < bin);
+            let mid = partition(items, |p| bin_of(p.centroid[axis], lo, scale, o.bins) < bin);
             (mid, axis)
         }
         // No useful SAH split (all centroids coincide, or too deep) or a forced split of a
         // big leaf: object median on the widest centroid axis. Always makes progress.
         _ => {
-            if n <= MAX_LEAF && cbounds.diagonal().max_element() == 0.0 {
+            if n <= o.max_leaf && cbounds.diagonal().max_element() == 0.0 {
                 out.push(leaf(&bounds, first, n));
                 return 1;
             }
@@ -100,12 +136,12 @@ fn build_rec(items: &mut [BuildPrim], first: u32, depth: usize, out: &mut Vec<Li
         let (l, r) = rayon::join(
             || {
                 let mut v = Vec::with_capacity(left.len());
-                let d = build_rec(left, first, depth + 1, &mut v);
+                let d = build_rec(left, first, depth + 1, &mut v, o);
                 (v, d)
             },
             || {
                 let mut v = Vec::with_capacity(right.len());
-                let d = build_rec(right, first_right, depth + 1, &mut v);
+                let d = build_rec(right, first_right, depth + 1, &mut v, o);
                 (v, d)
             },
         );
@@ -114,9 +150,9 @@ fn build_rec(items: &mut [BuildPrim], first: u32, depth: usize, out: &mut Vec<Li
         out.extend_from_slice(&r.0);
         (l.1, r.1)
     } else {
-        let dl = build_rec(left, first, depth + 1, out);
+        let dl = build_rec(left, first, depth + 1, out, o);
         out[me].offset = (out.len() - me) as u32;
-        let dr = build_rec(right, first_right, depth + 1, out);
+        let dr = build_rec(right, first_right, depth + 1, out, o);
         (dl, dr)
     };
     1 + dl.max(dr)
@@ -128,15 +164,16 @@ enum SahChoice {
 }
 
 #[inline]
-fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
-    (((c - lo) * scale) as usize).min(N_BINS - 1)
+fn bin_of(c: f32, lo: f32, scale: f32, bins: usize) -> usize {
+    (((c - lo) * scale) as usize).min(bins - 1)
 }
 
 /// The cheapest binned SAH split over the three axes, compared with making a leaf, or
 /// `None` when no axis has a usable centroid extent. Costs are in f64 so that boxes with
 /// coordinates near `f32::MAX` (whose areas overflow f32) still compare correctly.
-fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<SahChoice> {
+fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb, o: Opts) -> Option<SahChoice> {
     let n = items.len();
+    let n_bins = o.bins;
     let mut best: Option<(f64, usize, usize, f32, f32)> = None;
     for axis in 0..3 {
         let lo = cbounds.min[axis];
@@ -144,26 +181,26 @@ fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<SahCh
         if !(extent > 0.0 && extent.is_finite()) {
             continue;
         }
-        // Slightly under N_BINS / extent so the maximum centroid lands in the last bin.
-        let scale = N_BINS as f32 * (1.0 - 1e-6) / extent;
-        let mut counts = [0usize; N_BINS];
-        let mut boxes = [Aabb::empty(); N_BINS];
+        // Slightly under n_bins / extent so the maximum centroid lands in the last bin.
+        let scale = n_bins as f32 * (1.0 - 1e-6) / extent;
+        let mut counts = [0usize; MAX_BINS];
+        let mut boxes = [Aabb::empty(); MAX_BINS];
         for p in items {
-            let b = bin_of(p.centroid[axis], lo, scale);
+            let b = bin_of(p.centroid[axis], lo, scale, n_bins);
             counts[b] += 1;
             boxes[b] = boxes[b].union(&p.bounds);
         }
         // Sweep from the right to get the area·count of every right part, then from the
-        // left, evaluating the N_BINS − 1 split planes (Wald 2007 §3).
-        let mut right_cost = [0f64; N_BINS];
+        // left, evaluating the n_bins − 1 split planes (Wald 2007 §3).
+        let mut right_cost = [0f64; MAX_BINS];
         let (mut rb, mut rc) = (Aabb::empty(), 0usize);
-        for b in (1..N_BINS).rev() {
+        for b in (1..n_bins).rev() {
             rb = rb.union(&boxes[b]);
             rc += counts[b];
             right_cost[b] = rb.surface_area_f64() * blocks(rc);
         }
         let (mut lb, mut lc) = (Aabb::empty(), 0usize);
-        for b in 1..N_BINS {
+        for b in 1..n_bins {
             lb = lb.union(&boxes[b - 1]);
             lc += counts[b - 1];
             if lc == 0 || lc == n {
@@ -177,8 +214,8 @@ fn sah_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<SahCh
     }
     let (cost, axis, bin, scale, lo) = best?;
     let area = bounds.surface_area_f64();
-    let split_cost = if area > 0.0 { TRAVERSAL_COST + cost / area } else { f64::INFINITY };
-    if n <= MAX_LEAF && !(split_cost < blocks(n)) { Some(SahChoice::Leaf) } else { Some(SahChoice::Split { axis, bin, scale, lo }) }
+    let split_cost = if area > 0.0 { o.traversal_cost + cost / area } else { f64::INFINITY };
+    if n <= o.max_leaf && !(split_cost < blocks(n)) { Some(SahChoice::Leaf) } else { Some(SahChoice::Split { axis, bin, scale, lo }) }
 }
 
 /// In-place partition: elements satisfying `pred` first; returns their count.

@@ -16,9 +16,25 @@ pub(super) fn bits(h: &Option<Hit>) -> Option<HitBits> {
     })
 }
 
-pub(super) fn brute_closest(prims: &[Primitive], ray: &Ray, t_max: f32) -> Option<Hit> {
+/// The closest hit over all of `bvh`'s primitives by brute force, ties in `t` to the lower
+/// scene index (the BVH's tie rule), `prim` in BVH order as the queries return it.
+pub(super) fn brute_closest(bvh: &Bvh, ray: &Ray, t_max: f32) -> Option<Hit> {
     let mut best: Option<Hit> = None;
-    for (i, p) in prims.iter().enumerate() {
+    for (i, p) in bvh.prims().iter().enumerate() {
+        if let Some(h) = intersect(p, i as u32, ray, t_max)
+            && best.is_none_or(|b| h.t < b.t || (h.t == b.t && bvh.scene_index(h.prim) < bvh.scene_index(b.prim)))
+        {
+            best = Some(h);
+        }
+    }
+    best
+}
+
+/// The closest hit over `scene` (the list given to `Bvh::build`) in scene order, ties in
+/// `t` to the lower index: `prim` is the scene index. Needs nothing of a BVH.
+pub(super) fn brute_closest_scene(scene: &[Primitive], ray: &Ray, t_max: f32) -> Option<Hit> {
+    let mut best: Option<Hit> = None;
+    for (i, p) in scene.iter().enumerate() {
         if let Some(h) = intersect(p, i as u32, ray, t_max)
             && best.is_none_or(|b| h.t < b.t)
         {
@@ -26,6 +42,11 @@ pub(super) fn brute_closest(prims: &[Primitive], ray: &Ray, t_max: f32) -> Optio
         }
     }
     best
+}
+
+/// `h` with its `prim` turned from BVH order into the scene index.
+pub(super) fn in_scene(bvh: &Bvh, h: Option<Hit>) -> Option<Hit> {
+    h.map(|h| Hit { prim: bvh.scene_index(h.prim), ..h })
 }
 
 /// Scenes with every shape kind, a closed tessellated sphere and a triangle grid hit
@@ -109,7 +130,7 @@ fn lane_hit_and_quantised_nodes_match_previous_paths() {
                 assert!(st[0].nodes_visited >= st[2].nodes_visited && st[3].nodes_visited >= st[1].nodes_visited);
                 assert!(st[0].nodes_visited <= st[2].nodes_visited * 5 / 4 + 8, "{} vs {}", st[0].nodes_visited, st[2].nodes_visited);
                 for (k, r) in rays.iter().enumerate() {
-                    let want = bits(&brute_closest(bvh.prims(), r, f32::INFINITY));
+                    let want = bits(&brute_closest(&bvh, r, f32::INFINITY));
                     for (v, o) in out.iter().enumerate() {
                         assert_eq!(bits(&o[k]), want, "ray {k} stream {stream} variant {v}");
                     }

@@ -32,7 +32,7 @@ fn session5_paths_match_session4_and_brute_force() {
             {
                 let start = rng.u() as usize % (rays.len() - batch.min(rays.len()) + 1);
                 let rays = &rays[start..start + batch.min(rays.len())];
-                let want: Vec<_> = rays.iter().map(|r| bits(&brute_closest(bvh.prims(), r, t_max))).collect();
+                let want: Vec<_> = rays.iter().map(|r| bits(&brute_closest(&bvh, r, t_max))).collect();
                 let mut first: Option<(u64, u64)> = None;
                 for stream in [false, true] {
                     for v in 0..V.len() {

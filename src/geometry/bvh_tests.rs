@@ -2,34 +2,25 @@
 //! degenerate inputs (empty scene, one primitive, everything at one point, huge
 //! coordinates).
 use super::*;
-use crate::geometry::shapes::intersect;
 use crate::geometry::test_util::{Rng, random_prim};
 use crate::geometry::{Shape, triangle::WatertightRay};
 use glam::{Vec2, Vec3};
 
-fn brute_closest(prims: &[Primitive], ray: &Ray, t_max: f32) -> Option<Hit> {
-    let mut best: Option<Hit> = None;
-    for (i, p) in prims.iter().enumerate() {
-        if let Some(h) = intersect(p, i as u32, ray, best.map_or(t_max, |b| b.t)) {
-            best = Some(h);
-        }
-    }
-    best
-}
+use super::final_tests::brute_closest;
 
-fn brute_all(prims: &[Primitive], ray: &Ray, t_max: f32) -> Vec<Hit> {
+fn brute_all(bvh: &Bvh, ray: &Ray, t_max: f32) -> Vec<Hit> {
     let wt = WatertightRay::new(ray.o, ray.d);
     let mut out = Vec::new();
-    for (i, p) in prims.iter().enumerate() {
+    for (i, p) in bvh.prims().iter().enumerate() {
         shapes::intersect_all(p, i as u32, ray, &wt, t_max, &mut out);
     }
-    sort_hits(&mut out);
+    bvh.sort_hits(&mut out);
     out
 }
 
 /// Checks every node: children inside parents, leaves cover their primitives, each
 /// primitive in exactly one leaf.
-fn check_tree(bvh: &Bvh) {
+pub(super) fn check_tree(bvh: &Bvh) {
     let nodes = bvh.nodes();
     let mut seen = vec![0u32; bvh.prims().len()];
     let mut stack = vec![(0usize, 1usize)];
@@ -93,17 +84,16 @@ fn queries_match_brute_force_on_random_scenes() {
         check_tree(&built);
         check_wide8(&built);
         let paths = on_both_paths(built);
-        let prims = paths[0].prims();
         for k in 0..3000 {
             let bvh = &paths[k % 2];
             let o = rng.cube() * 12.0;
             let ray = Ray::new(o, rng.unit());
             let t_max = if rng.f() < 0.3 { rng.range(0.0, 20.0) } else { f32::INFINITY };
             let got = bvh.closest_hit(&ray, t_max, &mut stats);
-            assert_eq!(got, brute_closest(prims, &ray, t_max), "closest, scene {scene}");
+            assert_eq!(got, brute_closest(&paths[0], &ray, t_max), "closest, scene {scene}");
             assert_eq!(bvh.any_hit(&ray, t_max, &mut stats), got.is_some(), "any");
             bvh.all_hits(&ray, t_max, &mut stats, &mut out);
-            assert_eq!(out, brute_all(prims, &ray, t_max), "all hits");
+            assert_eq!(out, brute_all(&paths[0], &ray, t_max), "all hits");
             if let Some(h) = got {
                 assert_eq!(out.first().map(|f| f.t), Some(h.t));
                 hits += 1;
@@ -186,7 +176,8 @@ fn coincident_primitives_and_huge_coordinates() {
     check_wide8(&built);
     for bvh in on_both_paths(built) {
         let ray = Ray::new(Vec3::new(1.0, 2.0, -10.0), Vec3::Z);
-        assert_eq!(bvh.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| (h.t, h.prim)), Some((12.5, 0)));
+        // All tie: the first in scene order wins (whatever its place in the leaf order).
+        assert_eq!(bvh.closest_hit(&ray, f32::INFINITY, &mut st).map(|h| (h.t, bvh.scene_index(h.prim))), Some((12.5, 0)));
         let mut out = vec![];
         bvh.all_hits(&ray, f32::INFINITY, &mut st, &mut out);
         assert_eq!(out.len(), 2000);
@@ -216,7 +207,7 @@ fn coincident_primitives_and_huge_coordinates() {
         let bvh = &paths[k % 2];
         let ray = Ray::new(rng.cube() * big, rng.unit());
         let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-        assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY));
+        assert_eq!(got, brute_closest(&bvh, &ray, f32::INFINITY));
         if let Some(h) = got {
             assert!(h.p.is_finite() && h.ng.is_finite());
         }
@@ -245,7 +236,7 @@ fn axis_aligned_rays_in_box_planes() {
             for o in [Vec3::new(x, 1.0, 0.5), Vec3::new(x, 1.0, 0.0), Vec3::new(x, 1.0, 1.0)] {
                 let ray = Ray::new(o, Vec3::NEG_Y);
                 let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-                assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY), "o={o}");
+                assert_eq!(got, brute_closest(&bvh, &ray, f32::INFINITY), "o={o}");
                 assert!(got.is_some(), "missed the floor at {o}");
             }
         }
@@ -333,7 +324,7 @@ fn wide_tree_covers_every_primitive_once() {
 /// The 8-wide tree: every in-tree primitive in exactly one lane of the blocks its leaves
 /// reference, parents before children, every child box inside the parent's box, empty
 /// slots empty, depth within the stack bound.
-fn check_wide8(bvh: &Bvh) {
+pub(super) fn check_wide8(bvh: &Bvh) {
     use crate::geometry::bvh8::{REF_EMPTY, REF_INTERIOR, decode};
     let (w, blocks) = (bvh.wide8(), &bvh.wide().blocks);
     let mut seen = vec![0u32; bvh.in_tree()];
@@ -410,7 +401,7 @@ fn wide_and_binary_traversals_agree() {
             assert_eq!(wide.map(|h| h.t.to_bits()), binary.map(|b| b.0.to_bits()), "ray {k}");
             // A closed two-sided mesh: every ray from inside, or aimed inside, hits it.
             assert!(wide.is_some(), "ray {k} leaked through the mesh");
-            assert_eq!(wide, brute_closest(bvh.prims(), &ray, f32::INFINITY));
+            assert_eq!(wide, brute_closest(&bvh, &ray, f32::INFINITY));
         }
         // The wide tree visits fewer nodes (each of them a 4- or 8-box test).
         assert!(st.nodes_visited < st_bin.nodes_visited, "{} vs {}", st.nodes_visited, st_bin.nodes_visited);
@@ -448,7 +439,7 @@ fn ties_go_to_the_lowest_primitive_like_brute_force() {
                 let ray = Ray::new(o, Vec3::NEG_Y);
                 let got = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
                 assert!(got.is_some(), "fell through at {o}");
-                assert_eq!(got, brute_closest(bvh.prims(), &ray, f32::INFINITY), "o={o}");
+                assert_eq!(got, brute_closest(&bvh, &ray, f32::INFINITY), "o={o}");
                 let mut all = vec![];
                 bvh.all_hits(&ray, f32::INFINITY, &mut st, &mut all);
                 ties += (all.len() > 1) as usize;
@@ -484,7 +475,7 @@ fn stream_matches_single_rays_and_brute_force() {
                     assert_eq!(st3.nodes_visited, st1.nodes_visited);
                 }
                 for (r, h) in rays.iter().zip(&out) {
-                    assert_eq!(*h, brute_closest(bvh.prims(), r, t_max));
+                    assert_eq!(*h, brute_closest(&bvh, r, t_max));
                     hits += h.is_some() as usize;
                 }
             }

@@ -12,9 +12,9 @@
 //! of the scalar [`intersect_triangle`]) in the same order, on 256-bit registers; Rust never
 //! contracts into FMA, so `t`, barycentrics and side are the same bits. Lanes whose edge
 //! function is exactly zero are re-run through the scalar test (its f64 tie-break), as in
-//! `Tri4`. The reduction returns the smallest `(t, lane)`, which is what taking the lanes
-//! one by one under the BVH's tie rule (`t < best`, or equal `t` and lower primitive)
-//! keeps, since lane order is primitive order.
+//! `Tri4`. The reduction returns the smallest `(t, key(lane))`, which is what taking the
+//! lanes one by one under the BVH's tie rule (`t < best`, or equal `t` and lower scene
+//! index, the caller's `key`) keeps.
 #[cfg(target_arch = "x86_64")]
 pub use avx2::closest_in_pair;
 
@@ -26,11 +26,20 @@ mod avx2 {
 
     /// The closest triangle hit with `t ∈ (0, t_max)`, `t ≤ t_best` among the lanes of `lo`
     /// (lanes 0–3) and, when `hi_used`, `hi` (lanes 4–7; pass `hi = lo` otherwise): the
-    /// lane and the scalar test's result for it, ties in `t` to the lower lane. Non-triangle
-    /// lanes never hit (NaN vertices); the caller tests those shapes.
+    /// lane and the scalar test's result for it, ties in `t` to the lane of lowest `key`
+    /// (the BVH's scene index: leaf order need not be scene order), read only on a tie.
+    /// Non-triangle lanes never hit (NaN vertices); the caller tests those shapes.
     #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
-    pub fn closest_in_pair(lo: &Tri4, hi: &Tri4, hi_used: bool, r: &Tri4Ray, t_max: f32, t_best: f32) -> Option<(u32, TriangleHit)> {
+    pub fn closest_in_pair(
+        lo: &Tri4,
+        hi: &Tri4,
+        hi_used: bool,
+        r: &Tri4Ray,
+        t_max: f32,
+        t_best: f32,
+        key: impl Fn(u32) -> u32,
+    ) -> Option<(u32, TriangleHit)> {
         // SAFETY: each row is 4 f32 inside its block; unaligned 128-bit loads.
         let row = |k: usize| unsafe { _mm256_loadu2_m128(hi.v[k].as_ref().as_ptr(), lo.v[k].as_ref().as_ptr()) };
         let (kx, ky, kz) = (r.wt.kx, r.wt.ky, r.wt.kz);
@@ -110,7 +119,19 @@ mod avx2 {
         let m1 = _mm256_min_ps(tm, _mm256_permute2f128_ps::<1>(tm, tm));
         let m2 = _mm256_min_ps(m1, _mm256_permute_ps::<0b0100_1110>(m1));
         let m3 = _mm256_min_ps(m2, _mm256_permute_ps::<0b1011_0001>(m2));
-        let l = (bits(_mm256_cmp_ps::<_CMP_EQ_OQ>(tm, m3)) & mask).trailing_zeros();
+        let nearest = bits(_mm256_cmp_ps::<_CMP_EQ_OQ>(tm, m3)) & mask;
+        let mut l = nearest.trailing_zeros();
+        if nearest & (nearest - 1) != 0 {
+            // An exact tie between lanes (rare): the lowest key wins.
+            let mut m = nearest & (nearest - 1);
+            while m != 0 {
+                let k = m.trailing_zeros();
+                m &= m - 1;
+                if key(k) < key(l) {
+                    l = k;
+                }
+            }
+        }
         let pick = |v: __m256| _mm256_cvtss_f32(_mm256_permutevar8x32_ps(v, _mm256_set1_epi32(l as i32)));
         Some((l, TriangleHit { t: pick(t), b: b.map(pick), front: side >> l & 1 == 1 }))
     }
@@ -143,7 +164,7 @@ mod tests {
                 *t = [base + rng.cube(), base + rng.cube(), base + rng.cube()];
             }
             // Shared vertices and edges, across the two blocks too; every 8th case two
-            // lanes hold the same triangle (equal `t`: the lower lane must win).
+            // lanes hold the same triangle (equal `t`: the lower tie key must win).
             tris[1][0] = tris[0][0];
             tris[2][0] = tris[0][1];
             tris[2][1] = tris[0][0];
@@ -183,12 +204,19 @@ mod tests {
             let wt = WatertightRay::new(o, d);
             let t_max = if i % 5 == 0 { rng.range(0.0, 6.0) } else { f32::INFINITY };
             let t_best = if i % 7 == 0 { rng.range(0.0, 6.0) } else { f32::INFINITY };
-            // The reference: lanes one by one, strict `<` keeps the lower lane on equal t.
+            // Tie keys (scene indices) of the lanes: in lane order, or reversed (a leaf whose
+            // order is not scene order), or scrambled.
+            let rank: [u32; 8] = match i % 3 {
+                0 => [0, 1, 2, 3, 4, 5, 6, 7],
+                1 => [7, 6, 5, 4, 3, 2, 1, 0],
+                _ => [5, 2, 7, 0, 3, 6, 1, 4],
+            };
+            // The reference: lanes one by one, equal t to the lower rank.
             let mut want: Option<(u32, TriangleHit)> = None;
             let lanes = (0..n_lo).map(|l| (l, &tris[l])).chain((0..n_hi).map(|l| (4 + l, &tris[4 + l])));
             for (l, tri) in lanes {
                 if let Some(h) = intersect_triangle(tri, two_sided(l), &wt, t_max).filter(|h| h.t <= t_best)
-                    && want.is_none_or(|(_, b)| h.t < b.t)
+                    && want.is_none_or(|(bl, b)| h.t < b.t || (h.t == b.t && rank[l] < rank[bl as usize]))
                 {
                     equal_t += want.is_some_and(|(_, b)| h.t == b.t) as usize;
                     want = Some((l as u32, h));
@@ -196,17 +224,17 @@ mod tests {
             }
             let got = if n_hi > 0 {
                 // SAFETY: AVX2, BMI1 and POPCNT were detected above.
-                unsafe { closest_in_pair(&lo, &hi, true, &Tri4Ray::new(wt), t_max, t_best) }
+                unsafe { closest_in_pair(&lo, &hi, true, &Tri4Ray::new(wt), t_max, t_best, |l| rank[l as usize]) }
             } else {
                 // SAFETY: as above.
-                unsafe { closest_in_pair(&lo, &lo, false, &Tri4Ray::new(wt), t_max, t_best) }
+                unsafe { closest_in_pair(&lo, &lo, false, &Tri4Ray::new(wt), t_max, t_best, |l| rank[l as usize]) }
             };
             let key = |h: Option<(u32, TriangleHit)>| h.map(|(l, h)| (l, h.t.to_bits(), h.b.map(f32::to_bits), h.front));
             assert_eq!(key(got), key(want), "case {i}");
             hits += got.is_some() as usize;
             ties += tris.iter().any(|t| zero_edge(t, &wt)) as usize;
         }
-        assert!(hits > 8000 && ties > 100, "hits {hits} ties {ties} equal {equal_t}");
+        assert!(hits > 8000 && ties > 100 && equal_t > 100, "hits {hits} ties {ties} equal {equal_t}");
     }
 
     fn rng_bit(i: usize, l: usize) -> bool {

@@ -1,0 +1,177 @@
+//! SAH-optimal collapse of the binary SAH tree into the 8-wide tree of [`crate::geometry::bvh8`], by
+//! dynamic programming over the binary tree (Ylitie, Karras & Laine 2017, "Efficient
+//! Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", §3.1).
+//!
+//! Why (docs/bvh.md, session 6): the greedy collapse (`bvh8_build`: open the interior child
+//! of largest area until eight children) stops opening when only leaves are left, which
+//! left 38% of the torus tree's slots empty, and never weighs "one more node step" against
+//! "a bigger leaf". The DP picks, for every binary subtree, the cheapest way to spend up to
+//! eight slots on it under the SAH with our traversal's two costs: one 8-wide node step
+//! (`node`) and one [`Tri4`] block test (`block`).
+//!
+//! For binary node `n` of surface area `A(n)` and `i` = 1..=8 slots (Ylitie et al. eq. 2–4,
+//! with their `C_prim` counted in blocks):
+//! - `C(n, 1) = min(C_leaf(n), C_node(n))`: `n` takes one slot, as a leaf of all its
+//!   subtree's blocks (`C_leaf = A(n)·block·blocks(n)`, only when they fit one leaf
+//!   reference) or as a wide node (`C_node = A(n)·node + D(n, 8)`);
+//! - `C(n, i) = min(C(n, i − 1), D(n, i))` for `i ≥ 2`;
+//! - `D(n, i) = min_{1 ≤ j < i} C(left, j) + C(right, i − j)`: the slots split between
+//!   the two children.
+//!
+//! A binary leaf is always a leaf: `C(n, i) = A(n)·block·blocks(n)`.
+//!
+//! Leaves are not repacked: a subtree's binary leaves are consecutive in leaf order, and
+//! `bvh4_build` packs each binary leaf into consecutive blocks in that order, so a whole
+//! subtree's blocks are one run of the shared block array — a leaf reference of `blocks(n)`
+//! blocks from the subtree's first (no change to the primitive order, so none to
+//! `Bvh::prims` or to anything built from it).
+//!
+//! (Included from `bvh.rs` as `bvh::collapse_sah`.)
+use crate::geometry::bvh::LinearBvhNode;
+use crate::geometry::bvh8::{Bvh8, Bvh8Node, ChildRef, MAX_LEAF_BLOCKS, REF_EMPTY, interior_ref};
+use crate::geometry::bvh8_build::{first_block, leaf_chunks};
+use crate::geometry::tri4::Tri4;
+
+/// Children per wide node.
+const WIDTH: usize = 8;
+
+/// The SAH costs of the 8-wide traversal, in any common unit (only their ratio matters).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CollapseCosts {
+    /// One 8-wide node step (stack pop, slab test of eight boxes, sort and push).
+    pub node: f64,
+    /// One 4-lane [`Tri4`] block test.
+    pub block: f64,
+    /// Most blocks a leaf made of a whole binary subtree may have (1..=[`MAX_LEAF_BLOCKS`];
+    /// binary leaves keep theirs).
+    pub max_leaf_blocks: u32,
+}
+
+impl Default for CollapseCosts {
+    fn default() -> CollapseCosts {
+        CollapseCosts { node: 1.0, block: 0.5, max_leaf_blocks: 2 }
+    }
+}
+
+/// How binary node `n` spends `i` slots (index `i − 1` of [`Plan::how`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum How {
+    /// One slot: a leaf of the subtree's blocks.
+    Leaf,
+    /// One slot: a wide node whose eight slots are split as `Split` at `D(n, 8)`.
+    Node,
+    /// As with one slot fewer.
+    Fewer,
+    /// `j` slots to the left child, `i − j` to the right one.
+    Split(u8),
+}
+
+/// The DP table of one binary node.
+#[derive(Clone, Copy, Debug)]
+struct Plan {
+    cost: [f64; WIDTH],
+    how: [How; WIDTH],
+    /// The split of `D(n, 8)` (the slots of `n`'s own wide node when `how[0] == Node`).
+    node_split: u8,
+}
+
+/// Collapses `bin` (depth-first binary nodes with absolute second-child offsets, leaves
+/// indexing the primitives) into an 8-wide tree over `blocks` (every binary leaf packed
+/// four to a block, as `bvh4_build::collapse` packs them), choosing the wide nodes by the
+/// DP of the module doc.
+pub fn collapse8_sah(bin: &[LinearBvhNode], blocks: &[Tri4], costs: &CollapseCosts, huge: bool) -> Bvh8 {
+    if bin.is_empty() {
+        return Bvh8::new(&[], REF_EMPTY, huge);
+    }
+    let max_blocks = costs.max_leaf_blocks.clamp(1, MAX_LEAF_BLOCKS);
+    // Per binary node: blocks of its subtree, its first primitive, its DP table. Children
+    // come after their parent in the depth-first array, so one backward pass has them.
+    let mut n_blocks = vec![0u32; bin.len()];
+    let mut first_prim = vec![0u32; bin.len()];
+    let mut plans = vec![Plan { cost: [0.0; WIDTH], how: [How::Leaf; WIDTH], node_split: 0 }; bin.len()];
+    for i in (0..bin.len()).rev() {
+        let n = &bin[i];
+        let area = n.bounds().surface_area_f64();
+        if n.n_prims > 0 {
+            n_blocks[i] = (n.n_prims as u32).div_ceil(4);
+            first_prim[i] = n.offset;
+            plans[i].cost = [area * costs.block * n_blocks[i] as f64; WIDTH];
+            continue;
+        }
+        let (l, r) = (i + 1, n.offset as usize);
+        n_blocks[i] = n_blocks[l] + n_blocks[r];
+        first_prim[i] = first_prim[l];
+        let (pl, pr) = (&plans[l].cost, &plans[r].cost);
+        // D(n, k) for k = 2..=8 and its best split.
+        let mut dist = [(f64::INFINITY, 0u8); WIDTH + 1];
+        for (k, d) in dist.iter_mut().enumerate().skip(2) {
+            for j in 1..k {
+                let c = pl[j - 1] + pr[k - j - 1];
+                if c < d.0 {
+                    *d = (c, j as u8);
+                }
+            }
+        }
+        let c_node = area * costs.node + dist[WIDTH].0;
+        let c_leaf = if n_blocks[i] <= max_blocks { area * costs.block * n_blocks[i] as f64 } else { f64::INFINITY };
+        let p = &mut plans[i];
+        p.node_split = dist[WIDTH].1;
+        (p.cost[0], p.how[0]) = if c_leaf <= c_node { (c_leaf, How::Leaf) } else { (c_node, How::Node) };
+        for k in 2..=WIDTH {
+            let fewer = p.cost[k - 2];
+            (p.cost[k - 1], p.how[k - 1]) = if fewer <= dist[k].0 { (fewer, How::Fewer) } else { (dist[k].0, How::Split(dist[k].1)) };
+        }
+    }
+    let mut nodes = Vec::with_capacity(bin.len() / 7 + 1);
+    let ctx = Ctx { bin, blocks, plans: &plans, n_blocks: &n_blocks, first_prim: &first_prim };
+    let root = ctx.emit(0, &mut nodes);
+    Bvh8::new(&nodes, root, huge)
+}
+
+struct Ctx<'a> {
+    bin: &'a [LinearBvhNode],
+    blocks: &'a [Tri4],
+    plans: &'a [Plan],
+    n_blocks: &'a [u32],
+    first_prim: &'a [u32],
+}
+
+impl Ctx<'_> {
+    /// The reference for binary node `i` in one slot: a leaf of its subtree's blocks, or a
+    /// new wide node (depth first, parents before children, as the greedy collapse).
+    fn emit(&self, i: usize, nodes: &mut Vec<Bvh8Node>) -> ChildRef {
+        let n = &self.bin[i];
+        if n.n_prims > 0 || self.plans[i].how[0] == How::Leaf {
+            let first = first_block(self.blocks, self.first_prim[i]);
+            return leaf_chunks(n, first, self.n_blocks[i], nodes);
+        }
+        let mut kids = Vec::with_capacity(WIDTH);
+        let j = self.plans[i].node_split as usize;
+        self.gather(i + 1, j, &mut kids);
+        self.gather(n.offset as usize, WIDTH - j, &mut kids);
+        debug_assert!((2..=WIDTH).contains(&kids.len()));
+        let me = nodes.len();
+        nodes.push(Bvh8Node::empty());
+        for (slot, &k) in kids.iter().enumerate() {
+            let r = self.emit(k, nodes);
+            nodes[me].set_child(slot, &self.bin[k].bounds(), r);
+        }
+        interior_ref(me as u32)
+    }
+
+    /// The binary nodes that take the `slots` slots given to subtree `i` (left to right).
+    fn gather(&self, i: usize, slots: usize, out: &mut Vec<usize>) {
+        let n = &self.bin[i];
+        if slots <= 1 || n.n_prims > 0 {
+            out.push(i);
+            return;
+        }
+        match self.plans[i].how[slots - 1] {
+            How::Split(j) => {
+                self.gather(i + 1, j as usize, out);
+                self.gather(n.offset as usize, slots - j as usize, out);
+            }
+            _ => self.gather(i, slots - 1, out),
+        }
+    }
+}
