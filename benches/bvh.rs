@@ -150,12 +150,14 @@ enum Layout {
     /// `BVH_V4` (see `variant_options`; compared with `stream8` / `wide8`).
     Stream8V(usize),
     Wide8V(usize),
+    /// `stream8v*` with `tuning::PAIR8` (a leaf's blocks tested in pairs).
+    Stream8PV(usize),
 }
 
 /// Session 6 variant trees (`BVH_V1` .. `BVH_V4`).
 const N_VARIANTS: usize = 4;
 
-const LAYOUTS: [Layout; 34] = [
+const LAYOUTS: [Layout; 38] = [
     Layout::Binary,
     Layout::Wide4,
     Layout::PrefetchChildren,
@@ -190,6 +192,10 @@ const LAYOUTS: [Layout; 34] = [
     Layout::Wide8V(1),
     Layout::Wide8V(2),
     Layout::Wide8V(3),
+    Layout::Stream8PV(0),
+    Layout::Stream8PV(1),
+    Layout::Stream8PV(2),
+    Layout::Stream8PV(3),
 ];
 /// The table's default rows.
 const STEPS: usize = 8;
@@ -225,6 +231,7 @@ impl Layout {
             Layout::Stream8W12 => "stream8w12",
             Layout::Stream8V(k) => ["stream8v1", "stream8v2", "stream8v3", "stream8v4"][k],
             Layout::Wide8V(k) => ["wide8v1", "wide8v2", "wide8v3", "wide8v4"][k],
+            Layout::Stream8PV(k) => ["stream8pv1", "stream8pv2", "stream8pv3", "stream8pv4"][k],
         }
     }
 
@@ -300,6 +307,7 @@ fn trace_all(trees: &Trees, layout: Layout, rays: &[Ray]) -> (usize, TraversalSt
                     variants[k].closest_hits(chunk, f32::INFINITY, st_ref, &mut out);
                     out.iter().filter(|h| h.is_some()).count()
                 }
+                Layout::Stream8PV(k) => tuned::<{ BEST | PAIR8 }>(&variants[k], chunk, st_ref, true),
                 Layout::Wide8V(k) => chunk.iter().filter(|r| variants[k].closest_hit(r, f32::INFINITY, st_ref).is_some()).count(),
                 Layout::Stream8S4 => tuned::<S4>(wide8, chunk, st_ref, true),
                 Layout::Stream8D => tuned::<{ S4 | DEFER_HIT }>(wide8, chunk, st_ref, true),
@@ -338,9 +346,12 @@ fn tuned<const TUNE: u32>(bvh: &Bvh, chunk: &[Ray], st: &mut TraversalStats, str
 /// Build options of variant tree `k` from `BVH_V{k+1}`, comma-separated `key=value`:
 /// `bins=32`, `tc=1.0` (binary SAH traversal cost), `leaf=8` (most primitives per binary
 /// leaf), `sah=NODE:BLOCK:MAXBLOCKS` (the SAH-optimal 8-wide collapse with these costs) or
-/// `greedy`. Unset: v1 `sah=1:0.5:2`, v2 `sah=1:0.25:2`, v3 `sah=1:1:2`, v4 `bins=32`.
+/// `greedy`, `pairs` (the collapse counts leaf blocks in pairs, as `tuning::PAIR8` tests
+/// them; after `sah`). Unset: v1 `leaf=8,greedy` (the session 5 tree), v2 `greedy` (this
+/// binary tree, greedy collapse), v3 `leaf=8,sah=1:0.5:2`, v4 `bins=32`; anything unset
+/// in a spec is as in `Bvh::build` (`BuildOptions::default`).
 fn variant_options(k: usize) -> (String, BuildOptions) {
-    let spec = std::env::var(format!("BVH_V{}", k + 1)).unwrap_or_else(|_| ["sah=1:0.5:2", "sah=1:0.25:2", "sah=1:1:2", "bins=32"][k].to_string());
+    let spec = std::env::var(format!("BVH_V{}", k + 1)).unwrap_or_else(|_| ["leaf=8,greedy", "greedy", "leaf=8,sah=1:0.5:2", "bins=32"][k].to_string());
     let mut o = BuildOptions::default();
     for kv in spec.split(',').filter(|s| !s.is_empty()) {
         let (key, val) = kv.split_once('=').unwrap_or((kv, ""));
@@ -350,6 +361,11 @@ fn variant_options(k: usize) -> (String, BuildOptions) {
             "tc" => o.traversal_cost = num(val),
             "leaf" => o.max_leaf = num(val) as usize,
             "greedy" => o.collapse8 = None,
+            "pairs" => {
+                if let Some(c) = o.collapse8.as_mut() {
+                    c.pairs = true;
+                }
+            }
             "sah" => {
                 let p: Vec<f64> = val.split(':').map(num).collect();
                 let d = CollapseCosts::default();
@@ -357,6 +373,7 @@ fn variant_options(k: usize) -> (String, BuildOptions) {
                     node: p.first().copied().unwrap_or(d.node),
                     block: p.get(1).copied().unwrap_or(d.block),
                     max_leaf_blocks: p.get(2).map_or(d.max_leaf_blocks, |&b| b as u32),
+                    pairs: false,
                 });
             }
             _ => panic!("BVH_V{}: unknown key {key} (bins, tc, leaf, sah, greedy)", k + 1),
@@ -421,8 +438,8 @@ fn bench(c: &mut Criterion) {
     let pick = std::env::var("BVH_LAYOUTS").unwrap_or_default();
     let variants: Vec<Bvh> = (0..N_VARIANTS)
         .map(|k| {
-            let (v8, w8) = (Layout::Stream8V(k).name(), Layout::Wide8V(k).name());
-            if !pick.split(',').any(|n| n == v8 || n == w8) {
+            let names = [Layout::Stream8V(k).name(), Layout::Wide8V(k).name(), Layout::Stream8PV(k).name()];
+            if !pick.split(',').any(|n| names.contains(&n)) {
                 return Bvh::default();
             }
             let (spec, o) = variant_options(k);

@@ -45,11 +45,23 @@ pub struct CollapseCosts {
     /// Most blocks a leaf made of a whole binary subtree may have (1..=[`MAX_LEAF_BLOCKS`];
     /// binary leaves keep theirs).
     pub max_leaf_blocks: u32,
+    /// Count a leaf's cost in block *pairs* (`⌈blocks/2⌉`), as the traversal with
+    /// `tuning::PAIR8` tests them (one 8-lane test per pair).
+    pub pairs: bool,
+}
+
+impl CollapseCosts {
+    /// `C_leaf / A(n)` for a leaf of `blocks` blocks.
+    fn leaf(&self, blocks: u32) -> f64 {
+        self.block * if self.pairs { blocks.div_ceil(2) } else { blocks } as f64
+    }
 }
 
 impl Default for CollapseCosts {
     fn default() -> CollapseCosts {
-        CollapseCosts { node: 1.0, block: 0.5, max_leaf_blocks: 2 }
+        // Measured (docs/bvh.md, session 6): a block test costs about as much as a node
+        // step or more, and merging leaves did not pay on the torus bench.
+        CollapseCosts { node: 1.0, block: 2.0, max_leaf_blocks: 1, pairs: false }
     }
 }
 
@@ -95,7 +107,7 @@ pub fn collapse8_sah(bin: &[LinearBvhNode], blocks: &[Tri4], costs: &CollapseCos
         if n.n_prims > 0 {
             n_blocks[i] = (n.n_prims as u32).div_ceil(4);
             first_prim[i] = n.offset;
-            plans[i].cost = [area * costs.block * n_blocks[i] as f64; WIDTH];
+            plans[i].cost = [area * costs.leaf(n_blocks[i]); WIDTH];
             continue;
         }
         let (l, r) = (i + 1, n.offset as usize);
@@ -113,7 +125,7 @@ pub fn collapse8_sah(bin: &[LinearBvhNode], blocks: &[Tri4], costs: &CollapseCos
             }
         }
         let c_node = area * costs.node + dist[WIDTH].0;
-        let c_leaf = if n_blocks[i] <= max_blocks { area * costs.block * n_blocks[i] as f64 } else { f64::INFINITY };
+        let c_leaf = if n_blocks[i] <= max_blocks { area * costs.leaf(n_blocks[i]) } else { f64::INFINITY };
         let p = &mut plans[i];
         p.node_split = dist[WIDTH].1;
         (p.cost[0], p.how[0]) = if c_leaf <= c_node { (c_leaf, How::Leaf) } else { (c_node, How::Node) };

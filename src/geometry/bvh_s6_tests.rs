@@ -6,15 +6,16 @@ use super::tests::{check_tree, check_wide8};
 use super::*;
 use crate::geometry::bvh8::{REF_EMPTY, REF_INTERIOR, decode};
 
-/// The build choices compared: the default, SAH collapses with a cheap, an even and a
+/// The build choices compared: the default, the session 5 tree, SAH collapses with a cheap, an even and a
 /// dear block test and with big leaves, more and fewer bins, small leaves, a dear binary
 /// traversal step. Each gives another tree (another leaf order for the binary ones).
 fn variants() -> Vec<BuildOptions> {
     let d = BuildOptions::default();
-    let sah = |node: f64, block: f64, max_leaf_blocks: u32| Some(CollapseCosts { node, block, max_leaf_blocks });
+    let sah = |node: f64, block: f64, max_leaf_blocks: u32| Some(CollapseCosts { node, block, max_leaf_blocks, pairs: max_leaf_blocks == 6 });
     vec![
         d,
-        BuildOptions { collapse8: sah(1.0, 0.5, 2), ..d },
+        BuildOptions { max_leaf: 8, collapse8: None, ..d },
+        BuildOptions { max_leaf: 8, collapse8: sah(1.0, 0.5, 2), ..d },
         BuildOptions { collapse8: sah(1.0, 0.2, 6), ..d },
         BuildOptions { collapse8: sah(1.0, 2.0, 1), ..d },
         BuildOptions { bins: 32, collapse8: sah(1.0, 0.5, 3), ..d },
@@ -121,9 +122,10 @@ fn sah_collapse_fills_slots_and_matches_brute_force() {
         }
     }
     let empty_slots = |b: &Bvh| b.wide8().nodes.iter().flat_map(|n| n.refs).filter(|&r| r == REF_EMPTY).count();
-    let greedy = Bvh::build(torus.clone());
-    for costs in [CollapseCosts::default(), CollapseCosts { node: 1.0, block: 0.2, max_leaf_blocks: 6 }] {
-        let sah = Bvh::build_with(torus.clone(), &BuildOptions { collapse8: Some(costs), ..BuildOptions::default() });
+    let base = BuildOptions { max_leaf: 8, ..BuildOptions::default() };
+    let greedy = Bvh::build_with(torus.clone(), &BuildOptions { collapse8: None, ..base });
+    for costs in [CollapseCosts { node: 1.0, block: 0.5, max_leaf_blocks: 2, pairs: false }, CollapseCosts { node: 1.0, block: 0.2, max_leaf_blocks: 6, pairs: true }] {
+        let sah = Bvh::build_with(torus.clone(), &BuildOptions { collapse8: Some(costs), ..base });
         check_wide8(&sah);
         // Same binary tree, same primitive order: only the 8-wide nodes differ.
         assert_eq!(sah.scene, greedy.scene);
