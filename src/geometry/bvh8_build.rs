@@ -6,6 +6,10 @@
 //! splits). Leaves are not repacked: a binary leaf's primitives are already in the 4-wide
 //! tree's [`Tri4`] blocks (in leaf order, sorted by first primitive), and the 8-wide leaf
 //! references those same blocks, so both trees share one block array.
+//!
+//! Since session 6 `Bvh::build` collapses by SAH-optimal dynamic programming instead
+//! (`bvh8_collapse_sah.rs`); this greedy collapse stays for `BuildOptions::collapse8 =
+//! None` (the bench compares both).
 use super::bvh::LinearBvhNode;
 use super::bvh8::{Bvh8, Bvh8Node, ChildRef, MAX_LEAF_BLOCKS, REF_EMPTY, interior_ref, leaf_ref};
 use super::tri4::Tri4;
