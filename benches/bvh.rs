@@ -15,8 +15,8 @@ mod common;
 use common::cpu_seconds;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
-use photonlab::geometry::bvh_binary::BinaryBvh;
 use photonlab::geometry::bvh::{BuildOptions, CollapseCosts};
+use photonlab::geometry::bvh_binary::BinaryBvh;
 use photonlab::geometry::{Bvh, Primitive, Ray, Shape, TraversalStats, WidePath};
 use rayon::prelude::*;
 use std::f32::consts::TAU;
@@ -445,7 +445,14 @@ fn bench(c: &mut Criterion) {
             let (spec, o) = variant_options(k);
             let t0 = Instant::now();
             let v = Bvh::build_with(prims.clone(), &o);
-            println!("v{} ({spec}): build {:.1} ms, {} binary nodes, depth {}; {}", k + 1, t0.elapsed().as_secs_f64() * 1e3, v.node_count(), v.depth(), wide8_stats(&v));
+            println!(
+                "v{} ({spec}): build {:.1} ms, {} binary nodes, depth {}; {}",
+                k + 1,
+                t0.elapsed().as_secs_f64() * 1e3,
+                v.node_count(),
+                v.depth(),
+                wide8_stats(&v)
+            );
             v.with_path(WidePath::Avx2x8)
         })
         .collect();

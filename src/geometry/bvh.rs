@@ -21,9 +21,8 @@
 //! session 6). The full [`Hit`] is built once, for the winner, by the same code a
 //! brute-force loop over [`shapes::intersect`] runs, so both agree to the bit.
 use super::bvh_binary::BinaryBvh;
-use super::bvh_build::{BuildPrim, build_nodes};
 pub use super::bvh_build::BuildOptions;
-pub use collapse_sah::CollapseCosts;
+use super::bvh_build::{BuildPrim, build_nodes};
 use super::bvh4::Bvh4;
 use super::bvh4_build::collapse;
 use super::bvh8::Bvh8;
@@ -33,6 +32,7 @@ use super::shapes::{self, is_degenerate_shape};
 use super::tri4::{Tri4, Tri4Ray};
 use super::triangle::{TriangleHit, WatertightRay};
 use super::{Aabb, Hit, Primitive, Ray};
+pub use collapse_sah::CollapseCosts;
 use glam::Vec3;
 
 /// Traversal stack depth. The builder bounds the tree depth below this (see `bvh_build`).
@@ -174,7 +174,16 @@ impl Bvh {
     pub fn on_small_pages(&self) -> Bvh {
         let wide = Bvh4 { nodes: PageBuf::new(&self.wide.nodes, false), blocks: PageBuf::new(&self.wide.blocks, false), root: self.wide.root };
         let wide8 = Bvh8::new(&self.wide8.nodes, self.wide8.root, false);
-        Bvh { nodes: self.nodes.clone(), wide, wide8, path: self.path, prims: PageBuf::new(&self.prims, false), in_tree: self.in_tree, scene: self.scene.clone(), depth: self.depth }
+        Bvh {
+            nodes: self.nodes.clone(),
+            wide,
+            wide8,
+            path: self.path,
+            prims: PageBuf::new(&self.prims, false),
+            in_tree: self.in_tree,
+            scene: self.scene.clone(),
+            depth: self.depth,
+        }
     }
 
     /// This BVH with its queries on `path`, or on [`WidePath::Sse4`] when this CPU does not

@@ -129,9 +129,9 @@ pub fn collapse8_sah(bin: &[LinearBvhNode], blocks: &[Tri4], costs: &CollapseCos
         let p = &mut plans[i];
         p.node_split = dist[WIDTH].1;
         (p.cost[0], p.how[0]) = if c_leaf <= c_node { (c_leaf, How::Leaf) } else { (c_node, How::Node) };
-        for k in 2..=WIDTH {
+        for (k, &(d, j)) in dist.iter().enumerate().skip(2) {
             let fewer = p.cost[k - 2];
-            (p.cost[k - 1], p.how[k - 1]) = if fewer <= dist[k].0 { (fewer, How::Fewer) } else { (dist[k].0, How::Split(dist[k].1)) };
+            (p.cost[k - 1], p.how[k - 1]) = if fewer <= d { (fewer, How::Fewer) } else { (d, How::Split(j)) };
         }
     }
     let mut nodes = Vec::with_capacity(bin.len() / 7 + 1);

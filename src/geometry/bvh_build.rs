@@ -36,12 +36,7 @@ pub struct BuildOptions {
 
 impl Default for BuildOptions {
     fn default() -> BuildOptions {
-        BuildOptions {
-            bins: 16,
-            traversal_cost: 1.0,
-            max_leaf: 4,
-            collapse8: Some(super::bvh::CollapseCosts::default()),
-        }
+        BuildOptions { bins: 16, traversal_cost: 1.0, max_leaf: 4, collapse8: Some(super::bvh::CollapseCosts::default()) }
     }
 }
 

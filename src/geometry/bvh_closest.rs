@@ -1,13 +1,13 @@
 //! The closest-hit search state of one ray and its tie rule (included from `bvh.rs` as
 //! `bvh::closest`; moved out of it in session 6 to keep files under ~500 lines).
-use super::tuning;
 use super::Bvh;
+use super::TraversalStats;
+use super::tuning;
 use crate::geometry::bvh4::prefetch_bytes;
 use crate::geometry::shapes;
 use crate::geometry::tri4::{Tri4, Tri4Ray};
 use crate::geometry::triangle::{TriangleHit, WatertightRay};
 use crate::geometry::{Hit, Primitive, Ray};
-use super::TraversalStats;
 
 /// The closest-hit search state of one ray: `(t, primitive)` of the best hit so far and,
 /// for a triangle, its leaf test's barycentrics and side; the full [`Hit`] is built once,
@@ -91,4 +91,3 @@ impl Closest {
         shapes::intersect_with(prim, self.best, ray, &self.r4.wt, self.t_best.next_up())
     }
 }
-

@@ -21,7 +21,7 @@ fn variants() -> Vec<BuildOptions> {
         BuildOptions { bins: 32, collapse8: sah(1.0, 0.5, 3), ..d },
         BuildOptions { bins: 4, ..d },
         BuildOptions { max_leaf: 2, traversal_cost: 3.0, ..d },
-        BuildOptions { bins: 64, max_leaf: 5, traversal_cost: 0.3, collapse8: sah(3.0, 1.0, 6), ..d },
+        BuildOptions { bins: 64, max_leaf: 5, traversal_cost: 0.3, collapse8: sah(3.0, 1.0, 6) },
     ]
 }
 
@@ -31,7 +31,8 @@ fn variants() -> Vec<BuildOptions> {
 fn scenes_and_scrambled() -> Vec<(Vec<Primitive>, Vec<Ray>)> {
     let mut out = Vec::new();
     for (prims, rays) in scenes() {
-        let mut keyed: Vec<(u64, Primitive)> = prims.iter().enumerate().map(|(i, p)| ((i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(17), *p)).collect();
+        let mut keyed: Vec<(u64, Primitive)> =
+            prims.iter().enumerate().map(|(i, p)| ((i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(17), *p)).collect();
         keyed.sort_by_key(|k| k.0);
         out.push((keyed.into_iter().map(|k| k.1).collect(), rays.clone()));
         out.push((prims, rays));
@@ -124,7 +125,9 @@ fn sah_collapse_fills_slots_and_matches_brute_force() {
     let empty_slots = |b: &Bvh| b.wide8().nodes.iter().flat_map(|n| n.refs).filter(|&r| r == REF_EMPTY).count();
     let base = BuildOptions { max_leaf: 8, ..BuildOptions::default() };
     let greedy = Bvh::build_with(torus.clone(), &BuildOptions { collapse8: None, ..base });
-    for costs in [CollapseCosts { node: 1.0, block: 0.5, max_leaf_blocks: 2, pairs: false }, CollapseCosts { node: 1.0, block: 0.2, max_leaf_blocks: 6, pairs: true }] {
+    for costs in
+        [CollapseCosts { node: 1.0, block: 0.5, max_leaf_blocks: 2, pairs: false }, CollapseCosts { node: 1.0, block: 0.2, max_leaf_blocks: 6, pairs: true }]
+    {
         let sah = Bvh::build_with(torus.clone(), &BuildOptions { collapse8: Some(costs), ..base });
         check_wide8(&sah);
         // Same binary tree, same primitive order: only the 8-wide nodes differ.
@@ -165,7 +168,10 @@ fn sah_collapse_fills_slots_and_matches_brute_force() {
 fn sah_collapse_degenerate_scenes() {
     use crate::geometry::Shape;
     let opts = BuildOptions { collapse8: Some(CollapseCosts::default()), ..BuildOptions::default() };
-    let tri = |o: glam::Vec3| Primitive { shape: Shape::Triangle { p: [o, o + glam::Vec3::X, o + glam::Vec3::Y], uv: [glam::Vec2::ZERO; 3], two_sided: true }, material: 0 };
+    let tri = |o: glam::Vec3| Primitive {
+        shape: Shape::Triangle { p: [o, o + glam::Vec3::X, o + glam::Vec3::Y], uv: [glam::Vec2::ZERO; 3], two_sided: true },
+        material: 0,
+    };
     let empty = Bvh::build_with(Vec::new(), &opts);
     assert_eq!(empty.wide8().root, REF_EMPTY);
     let ray = Ray::new(glam::Vec3::new(0.25, 0.25, 1.0), glam::Vec3::NEG_Z);

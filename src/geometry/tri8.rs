@@ -31,15 +31,7 @@ mod avx2 {
     /// Non-triangle lanes never hit (NaN vertices); the caller tests those shapes.
     #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
-    pub fn closest_in_pair(
-        lo: &Tri4,
-        hi: &Tri4,
-        hi_used: bool,
-        r: &Tri4Ray,
-        t_max: f32,
-        t_best: f32,
-        key: impl Fn(u32) -> u32,
-    ) -> Option<(u32, TriangleHit)> {
+    pub fn closest_in_pair(lo: &Tri4, hi: &Tri4, hi_used: bool, r: &Tri4Ray, t_max: f32, t_best: f32, key: impl Fn(u32) -> u32) -> Option<(u32, TriangleHit)> {
         // SAFETY: each row is 4 f32 inside its block; unaligned 128-bit loads.
         let row = |k: usize| unsafe { _mm256_loadu2_m128(hi.v[k].as_ref().as_ptr(), lo.v[k].as_ref().as_ptr()) };
         let (kx, ky, kz) = (r.wt.kx, r.wt.ky, r.wt.kz);
