@@ -6,6 +6,10 @@
 //! splits). Leaves are not repacked: a binary leaf's primitives are already in the 4-wide
 //! tree's [`Tri4`] blocks (in leaf order, sorted by first primitive), and the 8-wide leaf
 //! references those same blocks, so both trees share one block array.
+//!
+//! Since session 6 `Bvh::build` collapses by SAH-optimal dynamic programming instead
+//! (`bvh8_collapse_sah.rs`); this greedy collapse stays for `BuildOptions::collapse8 =
+//! None` (the bench compares both).
 use super::bvh::LinearBvhNode;
 use super::bvh8::{Bvh8, Bvh8Node, ChildRef, MAX_LEAF_BLOCKS, REF_EMPTY, interior_ref, leaf_ref};
 use super::tri4::Tri4;
@@ -41,7 +45,7 @@ fn child_ref(bin: &[LinearBvhNode], i: usize, blocks: &[Tri4], nodes: &mut Vec<B
 
 /// The index of the block whose lane 0 is primitive `first_prim` (blocks are sorted by
 /// first primitive, and every leaf starts a block).
-fn first_block(blocks: &[Tri4], first_prim: u32) -> u32 {
+pub(super) fn first_block(blocks: &[Tri4], first_prim: u32) -> u32 {
     let k = blocks.partition_point(|b| b.first < first_prim);
     // An internal invariant of `bvh4_build::leaf_blocks`, not an input property.
     assert!(blocks.get(k).is_some_and(|b| b.first == first_prim), "no leaf block starts at primitive {first_prim}");
@@ -52,7 +56,7 @@ fn first_block(blocks: &[Tri4], first_prim: u32) -> u32 {
 /// ([`MAX_LEAF_BLOCKS`]), else a node whose slots split the blocks (every slot with the
 /// leaf's box). The builder's leaves hold at most `MAX_LEAF` = 8 primitives (2 blocks), so
 /// this only guards the encoding.
-fn leaf_chunks(leaf: &LinearBvhNode, first: u32, count: u32, nodes: &mut Vec<Bvh8Node>) -> ChildRef {
+pub(super) fn leaf_chunks(leaf: &LinearBvhNode, first: u32, count: u32, nodes: &mut Vec<Bvh8Node>) -> ChildRef {
     if count <= MAX_LEAF_BLOCKS {
         return leaf_ref(first, count);
     }
