@@ -9,6 +9,7 @@ pub mod error;
 pub mod experiment;
 pub mod film;
 pub mod geometry;
+pub mod huge_alloc;
 pub mod material;
 pub mod metrics;
 pub mod photon_map;
