@@ -1,6 +1,8 @@
 //! Helpers the benches share (each bench is its own crate and includes this module).
 #![allow(dead_code)]
 
+pub mod bvh_input;
+
 /// User + system CPU time of this process (Linux `/proc/self/stat`, 100 Hz ticks): on a
 /// shared machine, work per CPU-second is the per-core figure that other processes do
 /// not distort.
