@@ -151,6 +151,18 @@ pub fn build_radiance_cache(world: &mut World) {
     let density = world.get_resource::<PhotonMaps>().map_or(0.0, |m| m.global_density);
     let gather = GatherRes(gather.0.resolved(density));
     let kernel = req.kernel;
+    // The indirect-only estimates search a tree of the indirect photons alone. Why: on
+    // the filtered full map the kNN had to test and skip every direct photon near the
+    // entry to find k indirect ones (most of a closed scene's stored photons are direct:
+    // the Cornell box at the seed's settings tested ~200 photons per indirect estimate).
+    // The same photons pass the same filter, so each estimate has the same k nearest
+    // photons and radius; only the order of the sum over them may differ (last bits).
+    let indirect_tree: Option<Arc<dyn PhotonTree>> = indirect_too.then(|| {
+        let _span = tracing::info_span!("indirect_photon_tree").entered();
+        let subset: Vec<MapPhoton> = global.photons().iter().filter(|p| !p.has(flags::DIRECT) && !p.has(flags::CAUSTIC)).collect();
+        Arc::from((builder.0)(subset))
+    });
+    let indirect_source: &dyn PhotonTree = indirect_tree.as_deref().unwrap_or(global.as_ref());
     let counts = {
         let _span = tracing::info_span!("radiance_photons", entries = entries.len()).entered();
         entries
@@ -162,11 +174,12 @@ pub fn build_radiance_cache(world: &mut World) {
                     e.irradiance = irradiance(global.as_ref(), &gather, e.position, e.normal, PhotonFilter::ALL, kernel, &mut c);
                 }
                 e.irradiance_indirect =
-                    if indirect_too { irradiance(global.as_ref(), &gather, e.position, e.normal, indirect_only, kernel, &mut c) } else { e.irradiance };
+                    if indirect_too { irradiance(indirect_source, &gather, e.position, e.normal, indirect_only, kernel, &mut c) } else { e.irradiance };
                 c
             })
             .reduce(RayCounters::default, |a, b| a + b)
     };
+    drop(indirect_tree);
     let to_photons = |f: fn(&CacheEntry) -> Vec3| -> Vec<MapPhoton> {
         entries.iter().filter(|e| f(e).is_finite()).map(|e| MapPhoton::new(e.position, -e.normal, e.normal, f(e), 0, 0, 0)).collect()
     };
@@ -261,5 +274,40 @@ mod tests {
             }
         }
         assert_eq!(c.gather_queries, 3);
+    }
+
+    /// The indirect-only estimate on a tree of the indirect photons alone equals the
+    /// filtered estimate on the whole map (same neighbours, same radius) and tests fewer
+    /// photons: what `build_radiance_cache` relies on.
+    #[test]
+    fn indirect_subset_tree_gives_the_filtered_estimate() {
+        let mut photons = uniform_square(30_000, 1e-3);
+        for (i, p) in photons.iter_mut().enumerate() {
+            // Three in four direct, one in 16 on a caustic path: like a closed scene.
+            let f = if i % 4 != 0 {
+                flags::DIRECT
+            } else if i % 16 == 4 {
+                flags::CAUSTIC
+            } else {
+                0
+            };
+            p.set_flags(f);
+            p.power = [1e-3 * (1 + i % 7) as f32; 3];
+        }
+        let subset: Vec<MapPhoton> = photons.iter().copied().filter(|p| !p.has(flags::DIRECT) && !p.has(flags::CAUSTIC)).collect();
+        let full = median::build(photons, &Default::default());
+        let part = median::build(subset, &Default::default());
+        let res = GatherRes(Arc::new(knn::Params { k: 50, max_radius: 0.1 }));
+        let only = PhotonFilter::ALL.with_flags(flags::DIRECT | flags::CAUSTIC, 0);
+        let (mut a, mut b) = (RayCounters::default(), RayCounters::default());
+        let mut rng = crate::sampling::Rng::new(9, crate::sampling::StreamKey::Other { purpose: 78, index: 0 });
+        for _ in 0..200 {
+            let p = Vec3::new(rng.f32(), rng.f32(), 0.0);
+            let x = irradiance(&full, &res, p, Vec3::Z, only, Kernel::Box, &mut a);
+            let y = irradiance(&part, &res, p, Vec3::Z, only, Kernel::Box, &mut b);
+            assert!(x.max_element() > 0.0);
+            assert!((x - y).abs().max_element() <= 1e-5 * x.max_element(), "{p}: {x} vs {y}");
+        }
+        assert!(2 * b.photons_tested < a.photons_tested, "subset tree tested {} photons, full map {}", b.photons_tested, a.photons_tested);
     }
 }
