@@ -141,10 +141,9 @@ fn shade(
     let Outcome { stats, passes: pass, rays, landings, contributions, grid_bytes, snapshots, images } = out;
     let npix = stats.len();
     debug.0.extend(images);
-    let snaps = snapshots;
     let radii = stats.iter().map(|s| if s.seen { s.radius } else { f32::NAN }).collect();
     commands.insert_resource(RadiusMap { width: settings.width, height: settings.height, radius: radii, what: "sppm final per-pixel radius".into() });
-    commands.insert_resource(Snapshots(snaps));
+    commands.insert_resource(Snapshots(snapshots));
     rays.record(&mut counters);
     counters.add("sppm_passes", pass as u64);
     counters.add("photons_emitted_sppm", pass as u64 * params.photons_per_pass);
