@@ -20,8 +20,9 @@
 //! Mappings are rounded up to whole 2 MiB pages, which Linux (≥ 6.7) starts on a 2 MiB
 //! boundary, so whole blocks are covered (on older kernels the unaligned head and tail
 //! stay on small pages). The cost: resident memory can grow by up to 2 MiB per live big
-//! block (the Cornell box at the seed's settings peaks at ~170 MB instead of ~110 MB). Only the binary installs this allocator (`src/main.rs`); the library and its
-//! tests use whatever allocator the embedding program has.
+//! block (the Cornell box at the seed's settings peaks at ~142 MB instead of ~118 MB).
+//! Only the binary installs this allocator (`src/main.rs`); the library and its tests use
+//! whatever allocator the embedding program has.
 use std::alloc::{GlobalAlloc, Layout, System};
 
 /// Blocks at least this big get their own huge-page mapping.
