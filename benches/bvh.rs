@@ -291,7 +291,17 @@ fn bench(c: &mut Criterion) {
     // `BVH_TORUS=N`: an N × N torus (2·N² triangles) instead of 224 × 224 (100 352), e.g. to
     // see layouts whose nodes no longer fit the L2 cache.
     let side = std::env::var("BVH_TORUS").ok().and_then(|v| v.parse().ok()).unwrap_or(224usize);
-    let prims = torus(side, side);
+    let mut prims = torus(side, side);
+    // `BVH_TWO_SIDED=1`: two-sided triangles (a back-face hit counts), the semantics of
+    // Embree's default build, for scripts/embree/run.py's comparison.
+    if std::env::var("BVH_TWO_SIDED").is_ok_and(|v| v == "1") {
+        for p in &mut prims {
+            if let photonlab::geometry::Shape::Triangle { two_sided, .. } = &mut p.shape {
+                *two_sided = true;
+            }
+        }
+        println!("two-sided triangles");
+    }
     let n_tris = prims.len();
     let t0 = Instant::now();
     let bvh = Bvh::build(prims.clone());
@@ -337,6 +347,13 @@ fn bench(c: &mut Criterion) {
     let trees = Trees { huge: &sse, wide8: &wide8, small: &small, bin: &bin, variants: &variants };
     println!("{} kB of this process on transparent huge pages (AnonHugePages)", anon_huge_kb().map_or("?".to_string(), |k| k.to_string()));
     let cases = [("coherent", camera_rays(512, 512)), ("incoherent", random_rays(1 << 18, b.min, b.max))];
+    // `BVH_DUMP=DIR`: write the torus and both ray sets as raw little-endian f32 for
+    // scripts/embree/run.py (the same inputs traced by Embree), then stop.
+    if let Ok(dir) = std::env::var("BVH_DUMP") {
+        common::bvh_input::dump(std::path::Path::new(&dir), &prims, &cases).unwrap_or_else(|e| panic!("BVH_DUMP={dir}: {e}"));
+        println!("wrote {dir}/torus.f32 and {dir}/{{coherent,incoherent}}.f32");
+        return;
+    }
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let pools: Vec<(usize, rayon::ThreadPool)> = [1, all]
         .into_iter()

@@ -132,3 +132,30 @@ pub fn wide8_stats(bvh: &Bvh) -> String {
         lanes as f64 / blocks.len().max(1) as f64
     )
 }
+
+/// Write the triangles (`torus.f32`: 9 floats each) and each ray set (`NAME.f32`: origin
+/// and direction, 6 floats each) as raw little-endian f32, for `scripts/embree/run.py`.
+pub fn dump(dir: &std::path::Path, prims: &[Primitive], cases: &[(&str, Vec<Ray>)]) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut tris = Vec::with_capacity(prims.len() * 36);
+    for p in prims {
+        if let Shape::Triangle { p, .. } = &p.shape {
+            for v in p {
+                for c in v.to_array() {
+                    tris.extend_from_slice(&c.to_le_bytes());
+                }
+            }
+        }
+    }
+    std::fs::write(dir.join("torus.f32"), tris)?;
+    for (name, rays) in cases {
+        let mut b = Vec::with_capacity(rays.len() * 24);
+        for r in rays {
+            for c in r.o.to_array().into_iter().chain(r.d.to_array()) {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        std::fs::write(dir.join(format!("{name}.f32")), b)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# photonlab's BVH against Embree on this machine (see run.py and docs/bvh.md "Session 7").
+#   scripts/embree/run.sh [--rounds 3]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+exec python3 scripts/embree/run.py "$@"
