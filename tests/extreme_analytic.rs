@@ -52,10 +52,55 @@ fn white_furnace_every_variant() {
     }
 }
 
+/// Fraction of the wall's area (material 0) whose triangles' centroids the camera sees
+/// (inside its square perspective frustum), area-weighted.
+fn visible_wall_fraction(desc: &photonlab::scene::SceneDesc) -> f64 {
+    let c = &desc.camera;
+    let photonlab::scene::Projection::Perspective { fov_deg } = c.projection else { panic!("the integrating sphere's camera is perspective") };
+    let half = (fov_deg.to_radians() * 0.5).tan() as f64;
+    let fwd = (c.look_at - c.position).normalize();
+    let right = fwd.cross(c.up).normalize();
+    let up = right.cross(fwd);
+    let (mut seen, mut all) = (0.0, 0.0);
+    for t in desc.triangles.iter().filter(|t| t.material == 0) {
+        let a = 0.5 * (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).length() as f64;
+        let v = (t.p[0] + t.p[1] + t.p[2]) / 3.0 - c.position;
+        let z = v.dot(fwd) as f64;
+        all += a;
+        if z > 0.0 && (v.dot(right) as f64 / z).abs() < half && (v.dot(up) as f64 / z).abs() < half {
+            seen += a;
+        }
+    }
+    seen / all
+}
+
+/// The integrating sphere (Goebel 1967; `common::extreme::integrating_sphere_radiance`):
+/// every variant's image mean against the analytic wall radiance.
+///
+/// The photon variants' bound is noise-aware: 4σ of the image mean (over ~40 assertions a
+/// 4σ bound fails by chance with probability ~10⁻³) plus 0.04 for the faceting of the
+/// 320-face sphere and the estimators' bias (normal filter, kernel support, SPPM's
+/// shrinking radius, final gathering's 16 rays). σ has two parts:
+/// - **direct light**, 1 − ρ' of the answer (ρ' = ρ(1−f), the power re-reflected per
+///   bounce), estimated by shadow rays to the light sphere sampled by area: a sample's
+///   weight is ∝ max(0, cos θ_l) with cos θ_l uniform on [−1, 1], whose coefficient of
+///   variation is √(5/12)/(1/2) ≈ 1.29; so σ_d = (1 − ρ')·1.29/√(pixels · spp · shadow rays);
+/// - **photons**, the indirect ρ' of the answer: with n emitted photons each lands on the
+///   visible part of the wall ρ'/(1−ρ') · `view` times on average (`view` = the visible
+///   area fraction), so σ_p = ρ' / √(n · view · ρ'/(1−ρ')) (Poisson counts; a pixel's k
+///   nearest photons reach beyond the view, so this overstates σ_p).
+///
+/// Before this bound the test used 0.04 + 2/√n on a 12 × 12 image at 1 sample per pixel,
+/// which left out σ_d (~0.04 there: the image mean moved ±4% with the shadow rays' noise
+/// realisation, the same at every photon count) and `view` (2% of the wall at the old 60°
+/// view): it passed or failed on the noise realisation, e.g. when the light list's order
+/// changed.
 #[test]
 fn integrating_sphere_every_variant() {
     let (rho, le) = (0.5f32, 200.0f32);
-    let desc = integrating_sphere(rho, le, 0.05);
+    let mut desc = integrating_sphere(rho, le, 0.05);
+    // A wide view sees 10% of the wall instead of 2% at 60°, so 5x more photons count.
+    desc.camera.projection = photonlab::scene::Projection::Perspective { fov_deg: 120.0 };
     let f = 0.05f64 * 0.05; // the light's form factor from the wall, (r/R)²
     let want = integrating_sphere_radiance(&desc, rho, le, f);
     // The direct-only answer: the first bounce, ρE₀/π (facets make the first-hit
@@ -68,16 +113,27 @@ fn integrating_sphere_every_variant() {
         eprintln!("integrating sphere {:32}: {:.4} want {want:.4}", v.name, mean(&out));
         assert!(rel_err(&out, want) < 0.04, "integrating sphere {}: mean {} want {want}", v.name, mean(&out));
     }
-    let (n_small, n_large) = (2_000u64, 32_000u64);
-    for (small, large) in photon_variants(n_small, 1, 1.0).into_iter().zip(photon_variants(n_large, 1, 1.0)) {
-        let a = render_scene(&experiment("unused.obj", 12, 12, &small.stages, ""), Scene::build(desc.clone()));
-        let b = render_scene(&experiment("unused.obj", 12, 12, &large.stages, ""), Scene::build(desc.clone()));
+    let view = visible_wall_fraction(&desc);
+    assert!((0.05..0.2).contains(&view), "visible wall fraction {view}");
+    // `photon_variants` traces 2 shadow rays per camera sample.
+    let (side, spp, shadow_rays) = (24u32, 8u32, 2u32);
+    let r = rho as f64 * (1.0 - f);
+    let sigma_d = (1.0 - r) * (5.0f64 / 12.0).sqrt() / 0.5 / ((side * side * spp * shadow_rays) as f64).sqrt();
+    let bound = |n: u64| {
+        let sigma_p = r / (n as f64 * view * r / (1.0 - r)).sqrt();
+        0.04 + 4.0 * sigma_d.hypot(sigma_p)
+    };
+    let (n_small, n_large) = (4_000u64, 64_000u64);
+    eprintln!("visible wall {view:.3}, σ_d {sigma_d:.4}: bound {:.4} at {n_small} photons, {:.4} at {n_large}", bound(n_small), bound(n_large));
+    for (small, large) in photon_variants(n_small, spp, 1.0).into_iter().zip(photon_variants(n_large, spp, 1.0)) {
+        let a = render_scene(&experiment("unused.obj", side, side, &small.stages, ""), Scene::build(desc.clone()));
+        let b = render_scene(&experiment("unused.obj", side, side, &large.stages, ""), Scene::build(desc.clone()));
         assert_sane(&a, &small.name);
         assert_sane(&b, &large.name);
-        let (ea, eb) = (rel_err(&a, want), rel_err(&b, want));
-        eprintln!("integrating sphere {:32} n={n_small}: {:.4}  n={n_large}: {:.4}", small.name, ea, eb);
-        assert!(ea < photon_tolerance(n_small) + 0.02, "integrating sphere {} at {n_small}: mean {} want {want} (err {ea:.4})", small.name, mean(&a));
-        assert!(eb < photon_tolerance(n_large) + 0.02, "integrating sphere {} at {n_large}: mean {} want {want} (err {eb:.4})", large.name, mean(&b));
+        let (ea, eb) = (mean(&a) / want - 1.0, mean(&b) / want - 1.0);
+        eprintln!("integrating sphere {:32} n={n_small}: {ea:+.4}  n={n_large}: {eb:+.4}", small.name);
+        assert!(ea.abs() < bound(n_small), "integrating sphere {} at {n_small}: mean {} want {want} (err {ea:+.4})", small.name, mean(&a));
+        assert!(eb.abs() < bound(n_large), "integrating sphere {} at {n_large}: mean {} want {want} (err {eb:+.4})", large.name, mean(&b));
     }
 }
 
