@@ -49,12 +49,15 @@ pub struct Lights {
 }
 
 impl Lights {
-    /// Collects the emissive triangles. `emitted(material)` gives each material's
-    /// radiance; `light_id(prim)` groups triangles into light sources.
-    pub fn build(prims: &[Primitive], emitted: impl Fn(u32) -> Vec3, light_id: impl Fn(usize) -> u16) -> Lights {
+    /// Collects the emissive triangles of `prims`, visited in `order` (indices into
+    /// `prims`; the scene's own order, so that the light list and its CDF — and with
+    /// them which triangle a light sample picks — do not depend on how a BVH ordered its
+    /// primitives). `emitted(material)` gives each material's radiance; `light_id(prim)`
+    /// groups triangles into light sources.
+    pub fn build(prims: &[Primitive], order: &[usize], emitted: impl Fn(u32) -> Vec3, light_id: impl Fn(usize) -> u16) -> Lights {
         let mut tris = Vec::new();
         let mut prim_to_tri = vec![u32::MAX; prims.len()];
-        for (i, prim) in prims.iter().enumerate() {
+        for (i, prim) in order.iter().filter_map(|&i| Some((i, prims.get(i)?))) {
             let le = emitted(prim.material);
             if le.max_element() <= 0.0 {
                 continue;
@@ -133,6 +136,37 @@ impl Lights {
         match self.prim_to_tri.get(prim as usize) {
             Some(&i) if i != u32::MAX => self.tris.get(i as usize),
             _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec2;
+
+    fn tri(x: f32, material: u32) -> Primitive {
+        let p = [Vec3::new(x, 0.0, 0.0), Vec3::new(x + 1.0, 0.0, 0.0), Vec3::new(x, 0.0, 1.0 + x)];
+        Primitive { shape: Shape::Triangle { p, uv: [Vec2::ZERO; 3], two_sided: false }, material }
+    }
+
+    /// The same primitives stored in another (BVH) order, visited in scene order, give the
+    /// same light list and CDF: only each triangle's BVH index differs.
+    #[test]
+    fn light_list_follows_the_given_order_not_the_storage_order() {
+        let scene: Vec<Primitive> = (0..6).map(|i| tri(i as f32, if i % 3 == 0 { 0 } else { 1 })).collect();
+        let emitted = |m: u32| if m == 1 { Vec3::new(1.0 + m as f32, 2.0, 3.0) } else { Vec3::ZERO };
+        let storage = [4usize, 1, 5, 0, 2, 3]; // storage[j] = scene index of stored primitive j
+        let stored: Vec<Primitive> = storage.iter().map(|&s| scene[s]).collect();
+        let mut order: Vec<usize> = (0..6).collect();
+        order.sort_by_key(|&j| storage[j]);
+        let a = Lights::build(&scene, &(0..6).collect::<Vec<_>>(), emitted, |i| i as u16);
+        let b = Lights::build(&stored, &order, emitted, |j| storage[j] as u16);
+        assert_eq!(a.tris.len(), 4);
+        assert_eq!(a.cdf, b.cdf);
+        for (x, y) in a.tris.iter().zip(&b.tris) {
+            assert_eq!((x.p0, x.e1, x.e2, x.le, x.light_id), (y.p0, y.e1, y.e2, y.le, y.light_id));
+            assert_eq!(storage[y.prim as usize], x.prim as usize);
         }
     }
 }

@@ -86,8 +86,12 @@ impl Scene {
         }
         let bvh = Bvh::build(prims);
         let materials = desc.materials.clone();
-        let light_groups = group_lights(bvh.prims(), &materials);
-        let lights = Lights::build(bvh.prims(), |m| materials.get(m as usize).map_or(Vec3::ZERO, |m| m.emitted), |i| light_groups[i]);
+        // The primitives in scene order (the BVH stores them in its leaf order): lights are
+        // grouped and listed in this order, so a different tree gives the same lights.
+        let mut scene_order: Vec<usize> = (0..bvh.prims().len()).collect();
+        scene_order.sort_unstable_by_key(|&i| bvh.scene_index(i as u32));
+        let light_groups = group_lights(bvh.prims(), &scene_order, &materials);
+        let lights = Lights::build(bvh.prims(), &scene_order, |m| materials.get(m as usize).map_or(Vec3::ZERO, |m| m.emitted), |i| light_groups[i]);
         let used = |pred: &dyn Fn(&MaterialDesc) -> bool| bvh.prims().iter().any(|p| materials.get(p.material as usize).is_some_and(pred));
         let features = SceneFeatures {
             primitives: bvh.prims().len(),
@@ -156,12 +160,13 @@ fn albedo_nonzero(a: &Albedo, textures: &[Texture]) -> bool {
 
 /// Groups emissive triangles into light sources: triangles of one material that share a
 /// vertex belong to one source (a seed quad is two triangles, one light).
-fn group_lights(prims: &[Primitive], materials: &[MaterialDesc]) -> Vec<u16> {
-    let emissive: Vec<usize> = prims
+fn group_lights(prims: &[Primitive], order: &[usize], materials: &[MaterialDesc]) -> Vec<u16> {
+    let emissive: Vec<usize> = order
         .iter()
-        .enumerate()
-        .filter(|(_, p)| matches!(p.shape, Shape::Triangle { .. }) && materials.get(p.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0))
-        .map(|(i, _)| i)
+        .copied()
+        .filter(|&i| {
+            matches!(prims[i].shape, Shape::Triangle { .. }) && materials.get(prims[i].material as usize).is_some_and(|m| m.emitted.max_element() > 0.0)
+        })
         .collect();
     let mut parent: Vec<usize> = (0..emissive.len()).collect();
     fn find(parent: &mut [usize], mut i: usize) -> usize {
