@@ -2,9 +2,12 @@
 """Per-stage scaling from 1 to 2 threads (issue #10, target 4: each parallel stage >= 1.8x).
 
 Runs one experiment alternately with --threads 1 and --threads 2, N rounds, each run its
-own process, and prints each stage's median seconds per thread count and the ratio of the
-medians. Alternating rounds keep a slow spell of a shared machine from landing on one
-side only; the spread (min-max) is printed so that noise can be read off.
+own process, and prints each stage's median seconds per thread count, the ratio of the
+medians, and the median (min-max) of the per-round ratios: each round's 1-thread run and
+2-thread run follow each other, so a round's ratio compares runs made seconds apart, which
+a shared machine's slow spells (the same binary's 1-thread time moved 1.5-2.1 s within a
+minute) disturb less than they disturb the medians. The spread is printed so that noise
+can be read off.
 
     scripts/scaling/run.sh [--rounds 5] [EXPERIMENT] [--set PATH=VALUE ...]
 Default: the ring with 2M global + 1M caustic photons, photon_direct_vis at 1 spp with 4
@@ -51,14 +54,16 @@ def main():
             walls[t].append(rep["total_seconds"])
     print(f"{a.experiment} {' '.join('--set ' + s for s in sets)}")
     print(f"load average now: {os.getloadavg()[0]:.2f}; {a.rounds} alternating rounds")
-    print(f"{'stage':14s} {'1 thread s (min-max)':>24s} {'2 threads s (min-max)':>24s} {'speed-up':>9s}")
+    print(f"{'stage':14s} {'1 thread s (min-max)':>24s} {'2 threads s (min-max)':>24s} {'speed-up':>9s} {'per round (min-max)':>22s}")
     rows = [(st, times[1][st], times[2].get(st, [])) for st in times[1]] + [("all stages", walls[1], walls[2])]
     for st, one, two in rows:
         if not two:
             continue
         m1, m2 = statistics.median(one), statistics.median(two)
         ratio = m1 / m2 if m2 > 0 else float("nan")
-        print(f"{st:14s} {m1:9.3f} ({min(one):.3f}-{max(one):.3f}) {m2:9.3f} ({min(two):.3f}-{max(two):.3f}) {ratio:8.2f}x")
+        rounds = [x / y for x, y in zip(one, two) if y > 0]
+        per = f"{statistics.median(rounds):.2f}x ({min(rounds):.2f}-{max(rounds):.2f})" if rounds else "-"
+        print(f"{st:14s} {m1:9.3f} ({min(one):.3f}-{max(one):.3f}) {m2:9.3f} ({min(two):.3f}-{max(two):.3f}) {ratio:8.2f}x {per:>22s}")
 
 
 if __name__ == "__main__":

@@ -267,15 +267,19 @@ pub fn cast_pass(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max
 pub const WAVEFRONT_MIN_BVH_BYTES: usize = 2 << 20;
 
 /// Photons per parallel chunk (one random stream each, so chunking never changes results).
-const CHUNK: u64 = 8192;
+/// Small enough that a batch splits into several chunks: the thread that ran the previous
+/// batch's `sink` then joins the tracing for the rest of the batch instead of waiting at
+/// the batch's join for one long chunk (8192-photon chunks, two per batch, left the
+/// second thread ~17 % idle in the ring's 3M-photon casting; 2048 × 8: ~10 %).
+const CHUNK: u64 = 2048;
 /// Chunks traced in parallel before their landings go to the sink: bounds the landings
 /// (two batches: one traced, one being stored) and photon entities (one batch) alive at
-/// once, whatever `n` is: 2 chunks × 8192 photons × up to ~4 stores per photon (closed
+/// once, whatever `n` is: 8 chunks × 2048 photons × up to ~4 stores per photon (closed
 /// Cornell box) ≈ 65k landings of 56 B, and as many pooled entities
 /// (`render::photon_pool`), which the next batch reuses. Small batches keep the pool, and
 /// with it the bevy tables first touched, small; the sink of one batch runs on one thread
 /// while the other traces the next batch's first chunk.
-const CHUNKS_PER_BATCH: u64 = 2;
+const CHUNKS_PER_BATCH: u64 = 8;
 
 /// [`cast_pass`] that hands the landings to `sink` batch by batch, in photon order, instead
 /// of returning them all: the caller can move each batch into its own storage (the ECS
