@@ -1,11 +1,21 @@
 //! Area lights: the emissive triangles of the scene, chosen in proportion to their power
 //! and sampled uniformly by area (pbrt-v4 §12.2, `DiffuseAreaLight`, one-sided).
 use crate::geometry::{Primitive, Shape};
+use crate::sampling::spherical_triangle::{self, SphericalTriangle};
 use crate::sampling::uniform_triangle;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 use super::luminance;
+
+/// Light triangles subtending less than this solid angle (sr) from the shading point are
+/// sampled by area, not by solid angle ([`Lights::sample_from`]). Why: a triangle within
+/// a cone of half-angle θ seen head-on has 1/r² varying by cos²θ across it; at 0.1 sr
+/// (θ ≈ 10°) that is 3 %, so area sampling is as quiet and skips the spherical
+/// triangle's trigonometry (the ring's light, ~0.02 sr from the scene, stays on area
+/// sampling). At least the f32 precision bound `spherical_triangle::MIN_SOLID_ANGLE`.
+pub const SOLID_ANGLE_SAMPLING_MIN: f32 = 0.1;
+const _: () = assert!(SOLID_ANGLE_SAMPLING_MIN >= spherical_triangle::MIN_SOLID_ANGLE);
 
 #[derive(Clone, Copy, Debug)]
 pub struct LightTriangle {
@@ -15,6 +25,10 @@ pub struct LightTriangle {
     /// Unit normal: the side that emits.
     pub n: Vec3,
     pub area: f32,
+    /// Centre and radius of a sphere holding the triangle (its centroid and farthest
+    /// vertex), for [`Lights::sample_from`]'s cheap far-away test.
+    pub centroid: Vec3,
+    pub radius: f32,
     /// Emitted radiance.
     pub le: Vec3,
     /// Index of the primitive in BVH order.
@@ -71,7 +85,9 @@ impl Lights {
                     continue;
                 }
                 prim_to_tri[i] = tris.len() as u32;
-                tris.push(LightTriangle { p0: p[0], e1, e2, n: c / (2.0 * area), area, le, prim: i as u32, light_id: light_id(i) });
+                let centroid = (p[0] + p[1] + p[2]) / 3.0;
+                let radius = p.iter().map(|v| (*v - centroid).length()).fold(0.0, f32::max);
+                tris.push(LightTriangle { p0: p[0], e1, e2, n: c / (2.0 * area), area, centroid, radius, le, prim: i as u32, light_id: light_id(i) });
             }
         }
         let weights: Vec<f32> = tris.iter().map(|t| PI * t.area * luminance(t.le).max(1e-20)).collect();
@@ -124,6 +140,70 @@ impl Lights {
         Some(LightSample { p, n: t.n, le: t.le, pdf_area: self.select_pdf(i) / t.area, tri: i as u32, light_id: t.light_id })
     }
 
+    /// A point on the lights to shade `p` with: the triangle chosen by power with `u_sel`,
+    /// then a point uniform in the solid angle the triangle subtends from `p` (Arvo 1995,
+    /// `sampling::spherical_triangle`) when `p` is on its emitting side and that angle is
+    /// between [`SOLID_ANGLE_SAMPLING_MIN`] and `MAX_SOLID_ANGLE`, else uniform by area as
+    /// [`Lights::sample`]. `pdf_area` is the point's area density either way (for the
+    /// solid-angle case P·cos θl / (r²·Ω)), so every estimator written against area
+    /// sampling stays correct; [`Lights::pdf_solid_angle_from`] gives the matching density
+    /// for directions found by BSDF sampling (MIS).
+    ///
+    /// Why: next to a large light (the Cornell box's emitting front wall meets the side
+    /// walls) area sampling's 1/r² weight dominates the noise of direct light.
+    pub fn sample_from(&self, p: Vec3, u_sel: f32, u: Vec2) -> Option<LightSample> {
+        let (i, _) = self.choose(u_sel)?;
+        let t = &self.tris[i];
+        let Some(st) = self.spherical(t, p) else { return self.sample(u_sel, u) };
+        let omega = st.solid_angle;
+        let w = st.sample(u)?;
+        // Where the direction meets the triangle's plane.
+        let denom = w.dot(t.n);
+        let dist = (t.p0 - p).dot(t.n) / denom;
+        if !(dist > 0.0) || !dist.is_finite() {
+            return None;
+        }
+        let x = p + w * dist;
+        let pdf_area = self.select_pdf(i) * denom.abs() / (dist * dist * omega);
+        (pdf_area > 0.0 && pdf_area.is_finite()).then_some(LightSample { p: x, n: t.n, le: t.le, pdf_area, tri: i as u32, light_id: t.light_id })
+    }
+
+    /// Solid-angle density with which [`Lights::sample_from`]`(p, ..)` produces the
+    /// direction from `p` to the point `x` of primitive `prim` (0 if not emissive).
+    pub fn pdf_solid_angle_from(&self, prim: u32, p: Vec3, x: Vec3) -> f32 {
+        let Some(&i) = self.prim_to_tri.get(prim as usize).filter(|&&i| i != u32::MAX) else { return 0.0 };
+        let t = &self.tris[i as usize];
+        let sel = self.select_pdf(i as usize);
+        if let Some(st) = self.spherical(t, p) {
+            return sel / st.solid_angle;
+        }
+        let d = x - p;
+        let dist2 = d.length_squared();
+        let cos_l = t.n.dot(d).abs() / dist2.sqrt();
+        if !(cos_l > 0.0) {
+            return 0.0;
+        }
+        sel / t.area * dist2 / cos_l
+    }
+
+    /// `t` as seen from `p` when [`Lights::sample_from`] samples it by solid angle: `p`
+    /// in front of its emitting side and the angle within the sampler's range. A bound
+    /// first: the triangle lies in the sphere of radius `t.radius` around its centroid,
+    /// which subtends at most π·r²/(d² − r²) sr (≥ the cap 2π(1 − √(1 − r²/d²))), so
+    /// most far triangles are sent to area sampling without the spherical formulas.
+    fn spherical(&self, t: &LightTriangle, p: Vec3) -> Option<SphericalTriangle> {
+        if !((p - t.p0).dot(t.n) > 0.0) {
+            return None;
+        }
+        let d2 = (p - t.centroid).length_squared();
+        let r2 = t.radius * t.radius;
+        if d2 > r2 && PI * r2 < SOLID_ANGLE_SAMPLING_MIN * (d2 - r2) {
+            return None;
+        }
+        let st = SphericalTriangle::new(p, [t.p0, t.p0 + t.e1, t.p0 + t.e2])?;
+        (SOLID_ANGLE_SAMPLING_MIN..=spherical_triangle::MAX_SOLID_ANGLE).contains(&st.solid_angle).then_some(st)
+    }
+
     /// Area density of the lights at a point of primitive `prim` (0 if not emissive).
     pub fn pdf_area_of_prim(&self, prim: u32) -> f32 {
         match self.prim_to_tri.get(prim as usize) {
@@ -167,6 +247,85 @@ mod tests {
         for (x, y) in a.tris.iter().zip(&b.tris) {
             assert_eq!((x.p0, x.e1, x.e2, x.le, x.light_id), (y.p0, y.e1, y.e2, y.le, y.light_id));
             assert_eq!(storage[y.prim as usize], x.prim as usize);
+        }
+    }
+
+    /// A 2 × 2 quad light at y = 1 facing down (two triangles), radiance 1.
+    fn quad_light() -> Lights {
+        let (a, b, c, d) = (Vec3::new(-1.0, 1.0, -1.0), Vec3::new(1.0, 1.0, -1.0), Vec3::new(1.0, 1.0, 1.0), Vec3::new(-1.0, 1.0, 1.0));
+        let mk = |p: [Vec3; 3]| Primitive { shape: Shape::Triangle { p, uv: [Vec2::ZERO; 3], two_sided: false }, material: 1 };
+        let prims = vec![mk([a, b, c]), mk([a, c, d])];
+        let mut l = Lights::build(&prims, &[0, 1], |m| Vec3::splat(m as f32), |_| 0);
+        if l.tris[0].n.y > 0.0 {
+            let flipped: Vec<Primitive> = prims
+                .iter()
+                .map(|q| match q.shape {
+                    Shape::Triangle { p, uv, two_sided } => Primitive { shape: Shape::Triangle { p: [p[0], p[2], p[1]], uv, two_sided }, material: 1 },
+                    _ => *q,
+                })
+                .collect();
+            l = Lights::build(&flipped, &[0, 1], |m| Vec3::splat(m as f32), |_| 0);
+        }
+        assert!(l.tris.iter().all(|t| t.n.y < -0.99));
+        l
+    }
+
+    /// Irradiance at `p` (normal +y) from a uniform Lambertian polygon of radiance 1
+    /// (Lambert 1760; the edge-sum form of Arvo 1995, "Applications of irradiance tensors"):
+    /// E = ½ |Σ θ_i · (n · ĝ_i)|, θ_i the angle each edge subtends, ĝ_i its plane's normal.
+    fn lambert_irradiance(p: Vec3, poly: &[Vec3]) -> f64 {
+        let mut sum = 0.0f64;
+        for i in 0..poly.len() {
+            let a = (poly[i] - p).as_dvec3().normalize();
+            let b = (poly[(i + 1) % poly.len()] - p).as_dvec3().normalize();
+            let g = a.cross(b).normalize();
+            sum += a.dot(b).clamp(-1.0, 1.0).acos() * g.y;
+        }
+        0.5 * sum.abs()
+    }
+
+    /// Direct irradiance from the quad by `sample_from` (solid angle up close, area far
+    /// away) agrees with Lambert's formula within 4σ, and next to the light its variance
+    /// is several times below area sampling's; `pdf_area` and `pdf_solid_angle_from` agree
+    /// on every sample (the MIS weights of a light sample and a BSDF sample of the same
+    /// direction then sum to one).
+    #[test]
+    fn solid_angle_sampling_is_unbiased_and_quieter_near_the_light() {
+        let l = quad_light();
+        let poly = [Vec3::new(-1.0, 1.0, -1.0), Vec3::new(1.0, 1.0, -1.0), Vec3::new(1.0, 1.0, 1.0), Vec3::new(-1.0, 1.0, 1.0)];
+        for (p, quieter) in [(Vec3::new(0.7, 0.95, 0.2), true), (Vec3::new(0.1, 0.2, -0.3), false), (Vec3::new(30.0, -40.0, 10.0), false)] {
+            let want = lambert_irradiance(p, &poly);
+            let n = 40_000;
+            let mut rng = crate::sampling::Rng::new(3, crate::sampling::StreamKey::Other { purpose: 9, index: 0 });
+            let mut stats = |area: bool| {
+                let (mut s1, mut s2) = (0.0f64, 0.0f64);
+                for k in 0..n {
+                    let u_sel = (k as f32 + rng.f32()) / n as f32;
+                    let u = rng.vec2();
+                    let Some(ls) = (if area { l.sample(u_sel, u) } else { l.sample_from(p, u_sel, u) }) else { continue };
+                    let d = ls.p - p;
+                    let (r2, wi) = (d.length_squared(), d.normalize());
+                    let (cos_s, cos_l) = (wi.y.max(0.0), (-ls.n.dot(wi)).max(0.0));
+                    let x = (cos_s * cos_l / (r2 * ls.pdf_area)) as f64;
+                    if !area && cos_l > 0.0 {
+                        let pdf_w = l.pdf_solid_angle_from(ls.tri, p, ls.p) as f64;
+                        let want_w = (ls.pdf_area * r2 / cos_l) as f64;
+                        assert!((pdf_w - want_w).abs() <= 1e-3 * want_w, "{p}: pdf {pdf_w} vs {want_w}");
+                    }
+                    s1 += x;
+                    s2 += x * x;
+                }
+                let mean = s1 / n as f64;
+                (mean, (s2 / n as f64 - mean * mean).max(0.0))
+            };
+            let (m_sa, v_sa) = stats(false);
+            let (m_a, v_a) = stats(true);
+            for (m, v, name) in [(m_sa, v_sa, "solid angle"), (m_a, v_a, "area")] {
+                assert!((m - want).abs() < 4.0 * (v / n as f64).sqrt() + 1e-4 * want, "{p} {name}: E {m} want {want}");
+            }
+            if quieter {
+                assert!(v_sa * 4.0 < v_a, "{p}: variance {v_sa} (solid angle) vs {v_a} (area)");
+            }
         }
     }
 }

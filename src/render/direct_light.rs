@@ -103,7 +103,7 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
     for i in 0..samples {
         // Light sampling, the light choice and the point sharing one stratified number.
         let u_sel = ((i as f32 + rng.f32()) / samples as f32).min(0.999_999_94);
-        if let Some(ls) = scene.lights.sample(u_sel, rng.vec2()) {
+        if let Some(ls) = scene.lights.sample_from(p, u_sel, rng.vec2()) {
             if let Some(lp) = light_path(p, n, &ls) {
                 let unblocked = match class_of(ls.light_id) {
                     LightClass::Lit => true,
@@ -136,8 +136,7 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
             match nearest_emitter(scene, o, wi) {
                 Some((tri, t)) => match class_of(tri.light_id) {
                     LightClass::Lit => {
-                        let cos_l = tri.n.dot(-wi).max(1e-12);
-                        let pdf_light = scene.lights.pdf_area_of_prim(tri.prim) * t * t / cos_l;
+                        let pdf_light = scene.lights.pdf_solid_angle_from(tri.prim, p, o + wi * t);
                         sum += bsdf.kd * tri.le * power_heuristic(local.z * FRAC_1_PI, pdf_light);
                         continue;
                     }
@@ -157,8 +156,7 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
         if let Some(h) = hit {
             let le = scene.emitted(&h);
             if le.max_element() > 0.0 {
-                let cos_l = h.ng.dot(-wi).max(1e-12);
-                let pdf_light = scene.lights.pdf_area_of_prim(h.prim) * h.t * h.t / cos_l;
+                let pdf_light = scene.lights.pdf_solid_angle_from(h.prim, p, h.p);
                 let pdf_cos = local.z * FRAC_1_PI;
                 // f·Le·cos/pdf = (kd/π)·Le·cos/(cos/π) = kd·Le
                 sum += bsdf.kd * le * power_heuristic(pdf_cos, pdf_light);
@@ -213,7 +211,7 @@ pub fn direct_light_mis(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, rng: &mut 
     }
     let u_sel = rng.f32();
     let u = rng.vec2();
-    let Some(ls) = scene.lights.sample(u_sel, u) else { return Vec3::ZERO };
+    let Some(ls) = scene.lights.sample_from(p, u_sel, u) else { return Vec3::ZERO };
     let Some(lp) = light_path(p, n, &ls) else { return Vec3::ZERO };
     if !visible(scene, p, n, &ls, c) {
         return Vec3::ZERO;

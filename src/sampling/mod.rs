@@ -4,6 +4,7 @@
 //! sample index, photon index, ...), never from a shared generator, so results do not depend
 //! on the thread count or on scheduling.
 pub mod rng;
+pub mod spherical_triangle;
 pub mod warp;
 
 pub use rng::{Rng, StreamKey};

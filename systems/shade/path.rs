@@ -125,6 +125,8 @@ pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<cr
     // Solid-angle pdf of the diffuse BSDF sample that produced `ray`, or None when the
     // last bounce was the camera, a mirror or a glossy lobe (no NEE competes with those).
     let mut prev_diffuse_pdf: Option<f32> = None;
+    // The vertex `ray` left from (its shading point, before the origin offset).
+    let mut prev_p = ray.o;
     let mut seen_diffuse = false;
     for depth in 0..params.max_depth {
         let Some(h) = hit else {
@@ -138,10 +140,9 @@ pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<cr
             let w = match prev_diffuse_pdf {
                 None => 1.0,
                 Some(pdf_bsdf) => {
-                    // The light-sampling pdf of this point, as a solid angle from the
-                    // previous vertex: pdf_A · t² / cos θl.
-                    let cos_l = h.ng.dot(-ray.d).max(1e-12);
-                    let pdf_light = scene.lights.pdf_area_of_prim(h.prim) * h.t * h.t / cos_l;
+                    // The density with which light sampling at the previous vertex
+                    // (`direct_light_mis`) would have chosen this direction.
+                    let pdf_light = scene.lights.pdf_solid_angle_from(h.prim, prev_p, h.p);
                     power_heuristic(pdf_bsdf, pdf_light)
                 }
             };
@@ -169,6 +170,7 @@ pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<cr
             break;
         }
         ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+        prev_p = h.p;
         c.secondary_rays += 1;
         let mut st = TraversalStats::default();
         hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
