@@ -45,6 +45,6 @@ fn every_shipped_experiment_and_sweep_run_loads() {
             }
         }
     }
-    // vs_seed.ron and vs_mitsuba.ron alone hold 23 runs.
-    assert!(runs >= 23, "{runs} sweep runs");
+    // vs_seed.ron and vs_mitsuba.ron alone hold 24 runs.
+    assert!(runs >= 24, "{runs} sweep runs");
 }
