@@ -101,6 +101,10 @@ where
     par_row_iter(items.par_chunks_mut(width.max(1)), stage, progress, f)
 }
 
+/// Rows per rayon task in [`par_row_iter`]: a few hundred µs of work, so the split costs
+/// nothing measurable and the last task of a stage is short.
+const ROWS_PER_TASK: usize = 4;
+
 /// [`par_rows`] over any indexed parallel iterator of rows (e.g. several component
 /// columns' row chunks zipped together): `f(y, row, counters)`.
 pub fn par_row_iter<I, F>(rows: I, stage: &'static str, progress: Option<&ProgressBar>, f: F) -> RayCounters
@@ -108,7 +112,12 @@ where
     I: IndexedParallelIterator,
     F: Fn(usize, I::Item, &mut RayCounters) + Sync,
 {
+    // At most ROWS_PER_TASK rows per task. Why: rayon's adaptive split cuts 500 rows
+    // into ~4 pieces on 2 threads and splits further only when a piece is stolen, so a
+    // thread that finished early found nothing left to steal while the other ran its
+    // last quarter (camera_hits on the ring: 41 ms and 50 ms busy, 12 ms idle).
     rows.enumerate()
+        .with_max_len(ROWS_PER_TASK)
         .map(|(y, row)| {
             let _span = tracing::info_span!("row", stage, y).entered();
             let mut c = RayCounters::default();
