@@ -133,11 +133,16 @@ impl Lights {
     /// A point on the lights, uniform by area within the chosen triangle.
     pub fn sample(&self, u_sel: f32, u: Vec2) -> Option<LightSample> {
         let (i, _) = self.choose(u_sel)?;
+        Some(self.sample_area(i, u))
+    }
+
+    /// A point uniform by area on triangle `i`.
+    fn sample_area(&self, i: usize, u: Vec2) -> LightSample {
         let t = &self.tris[i];
         let (b0, b1) = uniform_triangle(u);
         // p = p0 + b1·e1 + b2·e2 with b2 = 1 − b0 − b1 (any barycentric labelling is uniform).
         let p = t.p0 + t.e1 * b1 + t.e2 * (1.0 - b0 - b1);
-        Some(LightSample { p, n: t.n, le: t.le, pdf_area: self.select_pdf(i) / t.area, tri: i as u32, light_id: t.light_id })
+        LightSample { p, n: t.n, le: t.le, pdf_area: self.select_pdf(i) / t.area, tri: i as u32, light_id: t.light_id }
     }
 
     /// A point on the lights to shade `p` with: the triangle chosen by power with `u_sel`,
@@ -154,7 +159,7 @@ impl Lights {
     pub fn sample_from(&self, p: Vec3, u_sel: f32, u: Vec2) -> Option<LightSample> {
         let (i, _) = self.choose(u_sel)?;
         let t = &self.tris[i];
-        let Some(st) = self.spherical(t, p) else { return self.sample(u_sel, u) };
+        let Some(st) = self.spherical(t, p) else { return Some(self.sample_area(i, u)) };
         let omega = st.solid_angle;
         let w = st.sample(u)?;
         // Where the direction meets the triangle's plane.
