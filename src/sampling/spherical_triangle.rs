@@ -52,23 +52,20 @@ impl SphericalTriangle {
     /// for a degenerate spherical triangle. The density is 1 / `solid_angle`.
     pub fn sample(&self, u: Vec2) -> Option<Vec3> {
         let (a, b, c) = (self.a, self.b, self.c);
-        // Normals of the great circles through each pair of vertices; the interior angles
-        // at the vertices are the angles between them.
+        // The interior angle α at A is the angle between the great circles AB and AC,
+        // i.e. between their normals; only its sine and cosine are needed. The area
+        // α + β + γ − π is the solid angle already known (no arccosines).
         let n_ab = a.cross(b).try_normalize()?;
-        let n_bc = b.cross(c).try_normalize()?;
         let n_ca = c.cross(a).try_normalize()?;
-        let angle = |x: Vec3, y: Vec3| x.dot(-y).clamp(-1.0, 1.0).acos();
-        let alpha = angle(n_ab, n_ca);
-        let beta = angle(n_bc, n_ab);
-        let gamma = angle(n_ca, n_bc);
-        let area_pi = alpha + beta + gamma; // = area + π
-        if !(area_pi > std::f32::consts::PI) {
+        let cos_a = (-n_ab.dot(n_ca)).clamp(-1.0, 1.0);
+        let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
+        if !(self.solid_angle > 0.0) || sin_a == 0.0 {
             return None;
         }
-        // The sub-triangle A B Ĉ of area u0·area: find Ĉ on the arc AC.
-        let ap_pi = std::f32::consts::PI + u.x * (area_pi - std::f32::consts::PI);
-        let (sin_a, cos_a) = alpha.sin_cos();
-        let (sin_ap, cos_ap) = ap_pi.sin_cos();
+        // The sub-triangle A B Ĉ of area u0·Ω: with A' = π + u0·Ω (its angle sum), Ĉ on
+        // the arc AC follows from sin/cos of A' − α (Arvo 1995, §2).
+        let (sin_x, cos_x) = (u.x * self.solid_angle).sin_cos();
+        let (sin_ap, cos_ap) = (-sin_x, -cos_x); // sin(π + x), cos(π + x)
         let sin_phi = sin_ap * cos_a - cos_ap * sin_a;
         let cos_phi = cos_ap * cos_a + sin_ap * sin_a;
         let k1 = cos_phi + cos_a;
