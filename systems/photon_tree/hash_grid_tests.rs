@@ -1,5 +1,5 @@
-//! Tests of the hash grid (`hash_grid.rs`): memory per photon, conformance with the
-//! other trees, and the automatic cell size.
+//! Tests of the hash grid (`hash_grid.rs`): memory per photon, agreement with brute force
+//! and with the kd-tree, the automatic cell size, and determinism across thread counts.
 use super::*;
 use crate::photon_map::{conformance, synthetic};
 use crate::systems::photon_tree::median;
