@@ -122,6 +122,7 @@ pub fn render_experiment(scene: &Path) -> Result<Experiment> {
         reference: None,
         memory_budget_mib: None,
         stages,
+        light_sampling: Default::default(),
         output: Default::default(),
         sweep: None,
     })

@@ -87,11 +87,26 @@ pub struct Experiment {
     pub memory_budget_mib: Option<u64>,
     #[serde(default)]
     pub stages: Stages,
+    /// How shading points sample the area lights: `solid_angle` (default: triangles that
+    /// subtend ≥ 0.1 sr are sampled uniformly in solid angle, Arvo 1995; smaller ones by
+    /// area) or `area` (every triangle by area, as pbrt-v3 and the seed did), to measure
+    /// what the spherical sampler buys on a scene.
+    #[serde(default)]
+    pub light_sampling: LightSampling,
     #[serde(default)]
     pub output: OutputOptions,
     /// Optional sweep: several runs of this experiment with overrides (see [`Sweep`]).
     #[serde(default)]
     pub sweep: Option<Sweep>,
+}
+
+/// Light sampling at shading points (see [`Experiment::light_sampling`]).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum LightSampling {
+    #[default]
+    SolidAngle,
+    Area,
 }
 
 /// A sweep: the base experiment run several times, each run with its own `--set`
@@ -173,6 +188,13 @@ impl Experiment {
             "seed" => self.seed = num(val()?)?,
             "threads" => self.threads = num(val()?)? as usize,
             "memory_budget_mib" => self.memory_budget_mib = Some(num(val()?)?),
+            "light_sampling" => {
+                self.light_sampling = match value {
+                    "solid_angle" => LightSampling::SolidAngle,
+                    "area" => LightSampling::Area,
+                    _ => bail!("--set light_sampling: unknown value `{value}`; valid: solid_angle, area"),
+                }
+            }
             "resolution" => self.resolution = val()?.into_rust::<(u32, u32)>().with_context(|| format!("--set resolution: expected (W, H), got `{value}`"))?,
             "output.exposure" => {
                 self.output.exposure = val()?.into_rust::<f32>().with_context(|| format!("--set output.exposure: expected a number, got `{value}`"))?
@@ -188,7 +210,7 @@ impl Experiment {
                 };
                 if Stages::variants_of(slot).is_none() {
                     bail!(
-                        "unknown --set path `{path}`; valid: name, scene, reference, seed, threads, resolution, memory_budget_mib, output.exposure, output.trace, output.debug, or a stage ({}) / STAGE.PARAM",
+                        "unknown --set path `{path}`; valid: name, scene, reference, seed, threads, resolution, memory_budget_mib, light_sampling, output.exposure, output.trace, output.debug, or a stage ({}) / STAGE.PARAM",
                         Stages::SLOTS.join(", ")
                     );
                 }

@@ -60,6 +60,8 @@ pub struct Lights {
     pub total_power: Vec3,
     /// Number of distinct light ids.
     pub num_lights: usize,
+    /// Sample every triangle by area, never by solid angle (`light_sampling: area`).
+    pub area_only: bool,
 }
 
 impl Lights {
@@ -103,7 +105,7 @@ impl Lights {
         }
         let total_power = tris.iter().map(|t| PI * t.area * t.le).fold(Vec3::ZERO, |a, b| a + b);
         let num_lights = tris.iter().map(|t| t.light_id as usize + 1).max().unwrap_or(0);
-        Lights { tris, cdf, prim_to_tri, total_power, num_lights }
+        Lights { tris, cdf, prim_to_tri, total_power, num_lights, area_only: false }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -197,7 +199,7 @@ impl Lights {
     /// which subtends at most π·r²/(d² − r²) sr (≥ the cap 2π(1 − √(1 − r²/d²))), so
     /// most far triangles are sent to area sampling without the spherical formulas.
     fn spherical(&self, t: &LightTriangle, p: Vec3) -> Option<SphericalTriangle> {
-        if !((p - t.p0).dot(t.n) > 0.0) {
+        if self.area_only || !((p - t.p0).dot(t.n) > 0.0) {
             return None;
         }
         let d2 = (p - t.centroid).length_squared();
