@@ -122,7 +122,8 @@ unsafe impl GlobalAlloc for HugePageAlloc {
     #[inline]
     unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
         if is_big(l.size(), l.align()) {
-            return os::map(map_len(l.size()));
+            // SAFETY: the caller's layout; a fresh mapping is already zero-filled.
+            return unsafe { self.alloc(l) };
         }
         // SAFETY: the caller's layout, passed through.
         unsafe { System.alloc_zeroed(l) }

@@ -178,9 +178,9 @@ impl Lights {
     /// Solid-angle density with which [`Lights::sample_from`]`(p, ..)` produces the
     /// direction from `p` to the point `x` of primitive `prim` (0 if not emissive).
     pub fn pdf_solid_angle_from(&self, prim: u32, p: Vec3, x: Vec3) -> f32 {
-        let Some(&i) = self.prim_to_tri.get(prim as usize).filter(|&&i| i != u32::MAX) else { return 0.0 };
-        let t = &self.tris[i as usize];
-        let sel = self.select_pdf(i as usize);
+        let Some(i) = self.tri_index(prim) else { return 0.0 };
+        let t = &self.tris[i];
+        let sel = self.select_pdf(i);
         if let Some(st) = self.spherical(t, p) {
             return sel / st.solid_angle;
         }
@@ -211,17 +211,15 @@ impl Lights {
         (SOLID_ANGLE_SAMPLING_MIN..=spherical_triangle::MAX_SOLID_ANGLE).contains(&st.solid_angle).then_some(st)
     }
 
-    /// Area density of the lights at a point of primitive `prim` (0 if not emissive).
-    pub fn pdf_area_of_prim(&self, prim: u32) -> f32 {
-        match self.prim_to_tri.get(prim as usize) {
-            Some(&i) if i != u32::MAX => self.select_pdf(i as usize) / self.tris[i as usize].area,
-            _ => 0.0,
-        }
+    /// The light triangle of primitive `prim`, if it emits.
+    pub fn tri_of_prim(&self, prim: u32) -> Option<&LightTriangle> {
+        self.tri_index(prim).map(|i| &self.tris[i])
     }
 
-    pub fn tri_of_prim(&self, prim: u32) -> Option<&LightTriangle> {
+    /// Index into `tris` of primitive `prim`, if it emits.
+    fn tri_index(&self, prim: u32) -> Option<usize> {
         match self.prim_to_tri.get(prim as usize) {
-            Some(&i) if i != u32::MAX => self.tris.get(i as usize),
+            Some(&i) if (i as usize) < self.tris.len() => Some(i as usize),
             _ => None,
         }
     }
