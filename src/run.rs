@@ -2,7 +2,7 @@
 //! requested size, measure the image against the reference, write the run directory.
 use crate::ecs::builtin::{assemble_film, spawn_pixels};
 use crate::ecs::{Counters, DebugImages, DebugRequests, FilmRes, MemoryUsage, Notes, Pipeline, PlanContext, RunSettings, SceneRes, Stage};
-use crate::experiment::{Experiment, LightSampling};
+use crate::experiment::{DirectLight, Experiment, LightSampling};
 use crate::film::{self, Film};
 use crate::metrics::compare;
 use crate::metrics::report::{ErrorReport, ImageStats, PlannedSlot, Report};
@@ -44,6 +44,7 @@ pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
     };
     let mut scene = Scene::build(desc);
     scene.lights.area_only = exp.light_sampling == LightSampling::Area;
+    scene.lights.ratio = exp.direct_light == DirectLight::Ratio;
     Ok((Arc::new(scene), t0.elapsed().as_secs_f64()))
 }
 
@@ -148,15 +149,18 @@ pub fn check_reference_size(exp: &Experiment) -> Result<()> {
 
 /// Runs an experiment in memory (no files): what tests and sweeps call.
 pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &RunOptions) -> Result<RunOutcome> {
-    // A scene built elsewhere (tests, embedders) gets the experiment's light sampling.
+    // A scene built elsewhere (tests, embedders) gets the experiment's light sampling
+    // and direct-light estimator.
     let area_only = exp.light_sampling == LightSampling::Area;
+    let ratio = exp.direct_light == DirectLight::Ratio;
     let scene = match Arc::try_unwrap(scene) {
         Ok(mut s) => {
             s.lights.area_only = area_only;
+            s.lights.ratio = ratio;
             Arc::new(s)
         }
-        Err(shared) if shared.lights.area_only == area_only => shared,
-        Err(_) => bail!("the shared scene was built for the other light_sampling; load it with this experiment (run::load_scene)"),
+        Err(shared) if shared.lights.area_only == area_only && shared.lights.ratio == ratio => shared,
+        Err(_) => bail!("the shared scene was built for another light_sampling or direct_light; load it with this experiment (run::load_scene)"),
     };
     let threads = resolve_threads(exp.threads);
     let settings = RunSettings {

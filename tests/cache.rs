@@ -124,3 +124,44 @@ fn radiance_photons_precompute_only_what_the_shader_reads() {
         assert!(mem.0["radiance_cache"] > 0, "{shade}");
     }
 }
+
+/// Without a caustic map, the indirect-only radiance photons also hold the global map's
+/// caustic-path photons, so `photon_direct_vis` reads both first-hit terms with one
+/// nearest-entry lookup: the image keeps the error of the per-pixel estimates (caustic
+/// from the global map's specular-path photons + indirect) against the converged
+/// reference, and the mirror sphere's caustic is in it (the image is brighter than with
+/// the indirect photons alone) while the shading tests a fraction of the photons.
+#[test]
+fn radiance_photons_carry_the_caustic_paths_when_there_is_no_caustic_map() {
+    let reference = reference("cornell_box_reflective_sphere");
+    let photons = "photons: standard(count: 40000, caustic_count: 0)";
+    let run = |cache: &str, terms: &str| {
+        let shade = format!("shade: photon_direct_vis(spp: 4, shadow_samples: 4, terms: {terms})");
+        render(&experiment(&seed_scene("cornell_box_reflective_sphere.obj"), 32, 32, &format!("{photons}, {cache}, {shade}"), "direct_light: ratio"))
+    };
+    let full = run("cache: off()", "all");
+    let folded = run("cache: radiance_photons(indirect_entries: true)", "all");
+    assert!(folded.report.notes.iter().any(|n| n.contains("caustic-path photons")), "{:?}", folded.report.notes);
+    let (e_full, e_folded) = (compare(&full.film, &reference).unwrap().relmse, compare(&folded.film, &reference).unwrap().relmse);
+    eprintln!("relMSE: per-pixel estimates {e_full}, folded radiance photons {e_folded}");
+    assert!(e_folded <= e_full * 1.1, "relMSE with folded entries {e_folded} vs per-pixel estimates {e_full}");
+    let (m_full, m_folded) = (full.film.mean(), folded.film.mean());
+    for k in 0..3 {
+        assert!((m_folded[k] - m_full[k]).abs() < 0.02 * m_full[k], "means: folded {m_folded} vs per-pixel {m_full}");
+    }
+    // The caustic term is really in the folded lookups: the per-pixel caustic estimate
+    // alone has a share of the image (3-9 % of the photon terms), and the folded photon
+    // terms equal caustic + indirect.
+    let caustic = run("cache: off()", "caustic").film.mean();
+    let global = run("cache: off()", "global").film.mean();
+    assert!(caustic[0] > 0.005 * m_full[0], "caustic share {caustic} of {m_full}");
+    let rp = |terms: &str| run("cache: radiance_photons(indirect_entries: true)", terms).film.mean();
+    let photon_terms = m_folded - rp("direct") - rp("emitted");
+    for k in 0..3 {
+        let want = caustic[k] + global[k];
+        // Within half the caustic term: leaving it out would miss by all of it.
+        assert!((photon_terms[k] - want).abs() < 0.5 * caustic[k], "photon terms {photon_terms} vs caustic {caustic} + global {global}");
+    }
+    let (a, b) = (full.report.counters["photons_tested"], folded.report.counters["photons_tested"]);
+    assert!(b * 3 < a, "photons tested: folded {b} vs per-pixel {a}");
+}

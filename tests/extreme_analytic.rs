@@ -33,15 +33,15 @@ fn white_furnace_every_variant() {
     let want = (le / (1.0 - rho)) as f64;
     let scene = || Scene::build(furnace(rho, le));
     for v in camera_only(4) {
-        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), scene());
+        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), scene());
         assert_sane(&out, &v.name);
         let want = if v.name == "direct" { (le * (1.0 + rho)) as f64 } else { want };
         assert!(rel_err(&out, want) < 0.02, "furnace {}: mean {} want {want}", v.name, mean(&out));
     }
     for (n_small, n_large) in [(1_000u64, 16_000u64)] {
         for (small, large) in photon_variants(n_small, 1, 1.0).into_iter().zip(photon_variants(n_large, 1, 1.0)) {
-            let a = render_scene(&experiment("unused.obj", 12, 12, &small.stages, ""), scene());
-            let b = render_scene(&experiment("unused.obj", 12, 12, &large.stages, ""), scene());
+            let a = render_scene(&experiment("unused.obj", 12, 12, &small.stages, &small.extra), scene());
+            let b = render_scene(&experiment("unused.obj", 12, 12, &large.stages, &large.extra), scene());
             assert_sane(&a, &small.name);
             assert_sane(&b, &large.name);
             let (ea, eb) = (rel_err(&a, want), rel_err(&b, want));
@@ -107,7 +107,7 @@ fn integrating_sphere_every_variant() {
     // irradiance vary by a few per cent across the wall).
     let want_direct = want * (1.0 - rho as f64 * (1.0 - f));
     for v in camera_only(16) {
-        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), Scene::build(desc.clone()));
+        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(desc.clone()));
         assert_sane(&out, &v.name);
         let want = if v.name == "direct" { want_direct } else { want };
         eprintln!("integrating sphere {:32}: {:.4} want {want:.4}", v.name, mean(&out));
@@ -126,8 +126,8 @@ fn integrating_sphere_every_variant() {
     let (n_small, n_large) = (4_000u64, 64_000u64);
     eprintln!("visible wall {view:.3}, σ_d {sigma_d:.4}: bound {:.4} at {n_small} photons, {:.4} at {n_large}", bound(n_small), bound(n_large));
     for (small, large) in photon_variants(n_small, spp, 1.0).into_iter().zip(photon_variants(n_large, spp, 1.0)) {
-        let a = render_scene(&experiment("unused.obj", side, side, &small.stages, ""), Scene::build(desc.clone()));
-        let b = render_scene(&experiment("unused.obj", side, side, &large.stages, ""), Scene::build(desc.clone()));
+        let a = render_scene(&experiment("unused.obj", side, side, &small.stages, &small.extra), Scene::build(desc.clone()));
+        let b = render_scene(&experiment("unused.obj", side, side, &large.stages, &large.extra), Scene::build(desc.clone()));
         assert_sane(&a, &small.name);
         assert_sane(&b, &large.name);
         let (ea, eb) = (mean(&a) / want - 1.0, mean(&b) / want - 1.0);

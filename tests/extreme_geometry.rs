@@ -51,7 +51,7 @@ fn grazing_rays_and_grazing_light() {
     ] {
         let mut reference = None;
         for v in all_variants(3000, 2, 1.0) {
-            let out = render_scene(&experiment("unused.obj", 16, 16, &v.stages, ""), Scene::build(grazing_scene(camera.clone())));
+            let out = render_scene(&experiment("unused.obj", 16, 16, &v.stages, &v.extra), Scene::build(grazing_scene(camera.clone())));
             assert_sane(&out, &format!("{what}, {}", v.name));
             let m = mean(&out);
             // Every variant renders the same scene: its image mean agrees with the path
@@ -72,7 +72,7 @@ fn grazing_rays_and_grazing_light() {
 #[test]
 fn camera_inside_closed_box_without_light_is_black() {
     for v in all_variants(2000, 1, 1.0) {
-        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), Scene::build(closed_box(0.7, 0.0)));
+        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(closed_box(0.7, 0.0)));
         assert_sane(&out, &v.name);
         assert_eq!(max_pixel(&out), 0.0, "{}: a closed unlit box is not black", v.name);
         // The photon variants do not differ here for a reason the report must give: with
@@ -94,13 +94,13 @@ fn camera_inside_closed_box_without_light_is_black() {
 /// mean radiance, 0.45).
 fn assert_black_inside(desc: &SceneDesc, what: &str) {
     for v in camera_only(1) {
-        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), Scene::build(desc.clone()));
+        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(desc.clone()));
         assert_sane(&out, &v.name);
         assert_eq!(max_pixel(&out), 0.0, "{what}, {}: light leaked in (mean {})", v.name, mean(&out));
     }
     for (small, large) in photon_variants(4000, 1, 1.0).into_iter().zip(photon_variants(32_000, 1, 1.0)) {
-        let a = render_scene(&experiment("unused.obj", 12, 12, &small.stages, ""), Scene::build(desc.clone()));
-        let b = render_scene(&experiment("unused.obj", 12, 12, &large.stages, ""), Scene::build(desc.clone()));
+        let a = render_scene(&experiment("unused.obj", 12, 12, &small.stages, &small.extra), Scene::build(desc.clone()));
+        let b = render_scene(&experiment("unused.obj", 12, 12, &large.stages, &large.extra), Scene::build(desc.clone()));
         assert_sane(&a, &small.name);
         assert_sane(&b, &large.name);
         let (la, lb) = (mean(&a), mean(&b));
@@ -186,12 +186,12 @@ fn degenerate_triangles_are_skipped_with_a_warning() {
         // Exactly the degenerate faces are gone: every good face is kept.
         assert_eq!(desc.triangles.len(), kept[path], "{}: {skipped} degenerate faces skipped, the rest kept", path.display());
         for v in all_variants(2000, 1, 1.0) {
-            let exp = experiment(&path.display().to_string(), 12, 12, &v.stages, "");
+            let exp = experiment(&path.display().to_string(), 12, 12, &v.stages, &v.extra);
             let out = render(&exp);
             assert_sane(&out, &format!("{} {}", path.display(), v.name));
             assert!(out.report.warnings.iter().any(|w| w.contains("degenerate")), "{}: the report lost the warning", v.name);
             if path == &seed {
-                let want = render(&experiment(&clean.display().to_string(), 12, 12, &v.stages, ""));
+                let want = render(&experiment(&clean.display().to_string(), 12, 12, &v.stages, &v.extra));
                 assert_eq!(out.film.pixels, want.film.pixels, "{}: skipped faces changed the image", v.name);
             }
         }
@@ -223,9 +223,9 @@ fn degenerate_triangles_built_programmatically_are_dropped() {
     assert_eq!(scene.features.primitives, clean.features.primitives, "every degenerate primitive dropped");
     assert_eq!(scene.lights.total_power, clean.lights.total_power, "degenerate emitters add no power");
     for v in all_variants(2000, 1, 1.0) {
-        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), Scene::build(desc.clone()));
+        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(desc.clone()));
         assert_sane(&out, &v.name);
-        let want = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), Scene::build(closed_box(0.5, 2.0)));
+        let want = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(closed_box(0.5, 2.0)));
         assert_eq!(out.film.pixels, want.film.pixels, "{}: dropped primitives changed the image", v.name);
     }
 }

@@ -58,7 +58,7 @@ fn light_touching_the_surface_it_lights_is_bounded() {
     for (what, light) in cases {
         let desc = corner_with(light);
         for v in all_variants(4000, 4, 1.0) {
-            let out = render_scene(&experiment("unused.obj", 16, 16, &v.stages, ""), Scene::build(desc.clone()));
+            let out = render_scene(&experiment("unused.obj", 16, 16, &v.stages, &v.extra), Scene::build(desc.clone()));
             let name = format!("{what}, {}", v.name);
             assert_sane(&out, &name);
             let (m, top) = (mean(&out), max_pixel(&out));
@@ -89,7 +89,7 @@ fn tiny_bright_and_huge_dim_light_of_equal_power() {
         let f = (r as f64).powi(2);
         let want = integrating_sphere_radiance(desc, rho, if what == "tiny" { le_tiny } else { 1.0 }, f);
         for v in all_variants(16_000, 4, 1.0) {
-            let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), Scene::build(desc.clone()));
+            let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(desc.clone()));
             let name = format!("{what} light, {}", v.name);
             assert_sane(&out, &name);
             let want = if v.name == "direct" { want * (1.0 - rho as f64 * (1.0 - f)) } else { want };

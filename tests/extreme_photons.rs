@@ -90,7 +90,7 @@ fn all_photons_at_one_point_through_the_pipeline() {
         ..Default::default()
     };
     for v in all_variants(2000, 1, 0.001) {
-        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, ""), Scene::build(desc.clone()));
+        let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(desc.clone()));
         assert_sane(&out, &v.name);
     }
 }

@@ -30,14 +30,14 @@ fn scaled_cornell_box_matches_unit_scale() {
     let unit: Vec<_> = all_variants(photons, 2, 1.0)
         .into_iter()
         .map(|v| {
-            let out = render_scene(&experiment("unused.obj", 16, 16, &v.stages, ""), Scene::build(cornell()));
+            let out = render_scene(&experiment("unused.obj", 16, 16, &v.stages, &v.extra), Scene::build(cornell()));
             assert_sane(&out, &v.name);
             (v.name, out)
         })
         .collect();
     for s in [1e-4f32, 1e4] {
         for ((name, unit), scaled_v) in unit.iter().zip(all_variants(photons, 2, s)) {
-            let big = render_scene(&experiment("unused.obj", 16, 16, &scaled_v.stages, ""), Scene::build(scaled(cornell(), s)));
+            let big = render_scene(&experiment("unused.obj", 16, 16, &scaled_v.stages, &scaled_v.extra), Scene::build(scaled(cornell(), s)));
             let what = format!("{name} at scale {s:e}");
             assert_sane(&big, &what);
             let (a, b) = (mean(unit), mean(&big));

@@ -1,9 +1,10 @@
-//! `light_sampling`: solid-angle sampling of large light triangles (Arvo 1995, the
-//! default) against area sampling, end to end on the Cornell box with the mirror sphere,
-//! whose light is its whole front wall.
+//! Direct-light estimators end to end on the Cornell box with the mirror sphere, whose
+//! light is its whole front wall: `light_sampling` (solid-angle sampling of large light
+//! triangles, Arvo 1995, the default, against area sampling) and `direct_light` (the
+//! MIS estimator against the ratio estimator of Heitz, Hill & McGuire 2018).
 mod common;
 use common::*;
-use photonlab::experiment::{Experiment, LightSampling};
+use photonlab::experiment::{DirectLight, Experiment, LightSampling};
 
 fn cornell(extra: &str) -> Experiment {
     experiment("../scenes/cornell_box_reflective_sphere.obj", 50, 50, "shade: direct(shadow_samples: 4)", extra)
@@ -40,4 +41,59 @@ fn light_sampling_override_lists_the_choices() {
     assert_eq!(exp.light_sampling, LightSampling::Area);
     let err = format!("{:#}", exp.set("light_sampling=spherical").err().unwrap_or_else(|| panic!("accepted a bad value")));
     assert!(err.contains("solid_angle") && err.contains("area"), "{err}");
+}
+
+/// The ratio estimator (closed-form unshadowed light × the shadow rays' visible
+/// fraction) estimates the same direct light as MIS (image means within 1 %, its bias
+/// included) with far less noise: against a converged MIS render (256 samples) its
+/// RMSE at 4 shadow samples is under half of MIS's. The setting reaches the run.
+#[test]
+fn ratio_estimator_agrees_with_mis_and_is_quieter() {
+    let mis = render(&cornell(""));
+    let ratio = render(&cornell("direct_light: ratio"));
+    assert_eq!(cornell("").direct_light, DirectLight::Mis);
+    let converged = render(&experiment("../scenes/cornell_box_reflective_sphere.obj", 50, 50, "shade: direct(shadow_samples: 256)", ""));
+    let (m_mis, m_ratio, m_ref) = (mis.film.mean(), ratio.film.mean(), converged.film.mean());
+    for k in 0..3 {
+        assert!((m_ratio[k] - m_ref[k]).abs() < 0.01 * m_ref[k].max(1e-3), "ratio mean {m_ratio} vs converged {m_ref}");
+        assert!((m_mis[k] - m_ref[k]).abs() < 0.02 * m_ref[k].max(1e-3), "MIS mean {m_mis} vs converged {m_ref}");
+    }
+    let rmse = |f: &photonlab::film::Film| photonlab::metrics::compare(f, &converged.film).unwrap_or_else(|e| panic!("{e:#}")).rmse;
+    let (e_mis, e_ratio) = (rmse(&mis.film), rmse(&ratio.film));
+    eprintln!("RMSE against 256 MIS samples: MIS {e_mis:.4}, ratio {e_ratio:.4}");
+    assert!(e_ratio < 0.5 * e_mis, "ratio {e_ratio} vs MIS {e_mis}");
+    // No more rays: the estimator changes what the samples are used for, not how many.
+    let rays = |o: &photonlab::run::RunOutcome| o.report.counters.get("shadow_rays").copied().unwrap_or(0);
+    assert!(rays(&ratio) > 0 && rays(&ratio) <= rays(&mis), "shadow rays: ratio {} MIS {}", rays(&ratio), rays(&mis));
+}
+
+/// With nothing between the surfaces and the light (the empty Cornell box), every shadow
+/// ray reaches it, the ratio is 1 and each point gets the closed-form value: 1 shadow
+/// sample and 16 give the same image, and its mean is the converged MIS mean's.
+#[test]
+fn ratio_estimator_has_no_noise_where_nothing_occludes() {
+    let empty = |stages: &str, extra: &str| experiment("../scenes/cornell_box.obj", 32, 32, stages, extra);
+    let one = render(&empty("shade: direct(spp: 1, shadow_samples: 1)", "direct_light: ratio"));
+    let many = render(&empty("shade: direct(spp: 1, shadow_samples: 16)", "direct_light: ratio"));
+    let worst = one.film.pixels.iter().zip(&many.film.pixels).map(|(a, b)| (*a - *b).abs().max_element() / b.max_element().max(1e-3)).fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "1 and 16 shadow samples differ by {worst} (relative) somewhere");
+    let mis = render(&empty("shade: direct(spp: 1, shadow_samples: 1)", ""));
+    let mis_worst =
+        mis.film.pixels.iter().zip(&many.film.pixels).map(|(a, b)| (*a - *b).abs().max_element() / b.max_element().max(1e-3)).fold(0.0f32, f32::max);
+    assert!(mis_worst > 0.05, "MIS at 1 sample should be noisy (worst pixel {mis_worst})");
+    let converged = render(&empty("shade: direct(spp: 1, shadow_samples: 256)", ""));
+    let (a, b) = (many.film.mean(), converged.film.mean());
+    for k in 0..3 {
+        assert!((a[k] - b[k]).abs() < 0.005 * b[k].max(1e-3), "closed form {a} vs converged MIS {b}");
+    }
+}
+
+/// `--set direct_light=...` accepts the two names and lists them for anything else.
+#[test]
+fn direct_light_override_lists_the_choices() {
+    let mut exp = cornell("");
+    exp.set("direct_light=ratio").unwrap_or_else(|e| panic!("{e:#}"));
+    assert_eq!(exp.direct_light, DirectLight::Ratio);
+    let err = format!("{:#}", exp.set("direct_light=analytic").err().unwrap_or_else(|| panic!("accepted a bad value")));
+    assert!(err.contains("mis") && err.contains("ratio"), "{err}");
 }

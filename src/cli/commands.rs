@@ -136,6 +136,7 @@ pub fn render_experiment(scene: &Path) -> Result<Experiment> {
         memory_budget_mib: None,
         stages,
         light_sampling: Default::default(),
+        direct_light: Default::default(),
         output: Default::default(),
         sweep: None,
     })

@@ -93,6 +93,13 @@ pub struct Experiment {
     /// what the spherical sampler buys on a scene.
     #[serde(default)]
     pub light_sampling: LightSampling,
+    /// How shading points estimate direct light: `mis` (default: light and cosine
+    /// samples combined by the power heuristic, Veach 1997) or `ratio` (the closed-form
+    /// unshadowed light times the fraction of those samples' shadow rays that reach it,
+    /// Heitz, Hill & McGuire 2018: noise only in penumbrae; consistent, not unbiased).
+    /// The path tracer and the reference renderer always use MIS.
+    #[serde(default)]
+    pub direct_light: DirectLight,
     #[serde(default)]
     pub output: OutputOptions,
     /// Optional sweep: several runs of this experiment with overrides (see [`Sweep`]).
@@ -107,6 +114,15 @@ pub enum LightSampling {
     #[default]
     SolidAngle,
     Area,
+}
+
+/// Direct-light estimator at shading points (see [`Experiment::direct_light`]).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum DirectLight {
+    #[default]
+    Mis,
+    Ratio,
 }
 
 /// A sweep: the base experiment run several times, each run with its own `--set`
@@ -241,6 +257,13 @@ impl Experiment {
                     _ => bail!("--set light_sampling: unknown value `{value}`; valid: solid_angle, area"),
                 }
             }
+            "direct_light" => {
+                self.direct_light = match value {
+                    "mis" => DirectLight::Mis,
+                    "ratio" => DirectLight::Ratio,
+                    _ => bail!("--set direct_light: unknown value `{value}`; valid: mis, ratio"),
+                }
+            }
             "resolution" => self.resolution = val()?.into_rust::<(u32, u32)>().with_context(|| format!("--set resolution: expected (W, H), got `{value}`"))?,
             "output.exposure" => {
                 self.output.exposure = val()?.into_rust::<f32>().with_context(|| format!("--set output.exposure: expected a number, got `{value}`"))?
@@ -256,7 +279,7 @@ impl Experiment {
                 };
                 if Stages::variants_of(slot).is_none() {
                     bail!(
-                        "unknown --set path `{path}`; valid: name, scene, reference, seed, threads, resolution, memory_budget_mib, light_sampling, output.exposure, output.trace, output.debug, or a stage ({}) / STAGE.PARAM",
+                        "unknown --set path `{path}`; valid: name, scene, reference, seed, threads, resolution, memory_budget_mib, light_sampling, direct_light, output.exposure, output.trace, output.debug, or a stage ({}) / STAGE.PARAM",
                         Stages::SLOTS.join(", ")
                     );
                 }

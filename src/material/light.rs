@@ -62,6 +62,10 @@ pub struct Lights {
     pub num_lights: usize,
     /// Sample every triangle by area, never by solid angle (`light_sampling: area`).
     pub area_only: bool,
+    /// Shading points estimate direct light by the ratio estimator (closed-form
+    /// unshadowed light times the shadow rays' visible fraction; `direct_light: ratio`,
+    /// [`crate::render::direct_light_ratio`]).
+    pub ratio: bool,
 }
 
 impl Lights {
@@ -105,7 +109,7 @@ impl Lights {
         }
         let total_power = tris.iter().map(|t| PI * t.area * t.le).fold(Vec3::ZERO, |a, b| a + b);
         let num_lights = tris.iter().map(|t| t.light_id as usize + 1).max().unwrap_or(0);
-        Lights { tris, cdf, prim_to_tri, total_power, num_lights, area_only: false }
+        Lights { tris, cdf, prim_to_tri, total_power, num_lights, area_only: false, ratio: false }
     }
 
     pub fn is_empty(&self) -> bool {

@@ -91,6 +91,9 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
     if !bsdf.has_diffuse() || scene.lights.is_empty() || samples == 0 {
         return Vec3::ZERO;
     }
+    if super::direct_light_ratio::ratio_applies(scene) {
+        return super::direct_light_ratio::direct_light_ratio(scene, p, n, bsdf, samples, shadow, rng, c);
+    }
     let mut classes: LightClasses = [LightClass::Penumbra; MAX_CLASSIFIED_LIGHTS];
     shadow.classify(p, n, c, &mut classes);
     let class_of = |id: u16| classes.get(id as usize).copied().unwrap_or(LightClass::Penumbra);
@@ -187,7 +190,7 @@ fn emitter_on_line(scene: &Scene, o: Vec3, d: Vec3) -> bool {
 /// The nearest emitting triangle (front side) along `o + t·d`, ignoring every other
 /// surface: where a cosine sample would reach a light if nothing were in the way. Lights
 /// are few triangles, so this is a short loop and no BVH traversal.
-fn nearest_emitter(scene: &Scene, o: Vec3, d: Vec3) -> Option<(&LightTriangle, f32)> {
+pub(super) fn nearest_emitter(scene: &Scene, o: Vec3, d: Vec3) -> Option<(&LightTriangle, f32)> {
     let wt = WatertightRay::new(o, d);
     let mut best: Option<(&LightTriangle, f32)> = None;
     for tri in &scene.lights.tris {

@@ -2,12 +2,14 @@
 //! next-event estimation, the per-pixel sample loop.
 pub mod antiphoton_trace;
 pub mod direct_light;
+pub mod direct_light_ratio;
 pub mod photon_lookup;
 pub mod photon_maps;
 pub mod photon_pool;
 pub mod photon_store;
 pub mod photon_trace;
 pub mod pixel_loop;
+pub mod polygon_irradiance;
 pub mod projection_map;
 pub mod radiance_cache;
 pub mod shadow_classify;

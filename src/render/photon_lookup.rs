@@ -53,6 +53,22 @@ impl PhotonLookup {
         }
     }
 
+    /// What the photon maps add at a first diffuse hit whose direct light comes from
+    /// shadow rays: [`Self::caustic`] + [`Self::global`] with `first_hit`. When the
+    /// radiance photons' indirect entries hold the caustic-path photons too (no caustic
+    /// map; see [`super::radiance_cache::RadianceCache::indirect_has_caustics`]), one
+    /// nearest-entry lookup answers both; where no entry is near, both are estimated
+    /// from the maps as usual.
+    pub fn first_hit(&self, p: Vec3, n: Vec3, kd: Vec3, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
+        if let Some(rc) = self.radiance.as_deref()
+            && rc.indirect_has_caustics
+            && let Some(l) = rc.radiance(p, n, kd, false, &mut scratch.heap, c)
+        {
+            return l;
+        }
+        self.caustic(p, n, kd, scratch, c) + self.global_estimate(p, n, kd, true, scratch, c)
+    }
+
     /// Global-map radiance: all of it (what a gather ray sees), or with `first_hit` only
     /// the part that shadow rays and [`Self::caustic`] do not already give: photons that
     /// came straight from a light and specular-path (L S+ D) photons are left out.
@@ -60,10 +76,16 @@ impl PhotonLookup {
         // Precomputed radiance photons answer with one nearest-entry lookup (Christensen
         // 1999); where no entry is close enough, the full estimate below runs.
         if let Some(rc) = self.radiance.as_deref()
+            && !(first_hit && rc.indirect_has_caustics)
             && let Some(l) = rc.radiance(p, n, kd, !first_hit, &mut scratch.heap, c)
         {
             return l;
         }
+        self.global_estimate(p, n, kd, first_hit, scratch, c)
+    }
+
+    /// [`Self::global`] from the map itself, without the radiance photons.
+    fn global_estimate(&self, p: Vec3, n: Vec3, kd: Vec3, first_hit: bool, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
         let Some(g) = &self.global else { return Vec3::ZERO };
         let filter = if first_hit { PhotonFilter::ALL.with_flags(flags::DIRECT | flags::CAUSTIC, 0) } else { PhotonFilter::ALL };
         self.estimate(g, p, n, kd, filter, scratch, c)

@@ -66,6 +66,10 @@ pub struct RadianceCache {
     /// indirect-only lookup is not answered from `all` (it would count direct light
     /// twice) but left to the full estimate.
     pub has_direct: bool,
+    /// The indirect-only entries also count the global map's specular-path (caustic)
+    /// photons: made when no caustic map exists, so one lookup answers both first-hit
+    /// terms ([`super::photon_lookup::PhotonLookup::first_hit`]).
+    pub indirect_has_caustics: bool,
     pub max_r2: f32,
     pub min_cos: f32,
 }
@@ -143,7 +147,17 @@ pub fn build_radiance_cache(world: &mut World) {
     // skip them all to find k indirect ones: on the open ring scene it tested 30x more
     // photons than the full one), so it is made only when asked for.
     let indirect_too = has_direct && req.indirect_entries;
-    let indirect_only = PhotonFilter::ALL.with_flags(flags::DIRECT | flags::CAUSTIC, 0);
+    // Without a caustic map the caustic term comes from the global map's specular-path
+    // photons, by a k-nearest estimate at every shading point. Why fold them into the
+    // indirect entries instead: the same photons then cost one nearest-entry lookup
+    // (Christensen's argument, applied to the L S+ D photons the global map stores at its
+    // own density; the Cornell box's mirror-sphere caustic is as smooth as its indirect
+    // light). A scene with a sharp caustic keeps its caustic map (`caustic_count` > 0).
+    let caustic_map = world.get_resource::<PhotonMaps>().is_some_and(|m| m.caustic.is_some());
+    let has_caustic_paths = world.get_resource::<PhotonMaps>().is_some_and(|m| m.global_has_caustic_paths);
+    let indirect_has_caustics = indirect_too && !caustic_map && has_caustic_paths;
+    let left_out = if indirect_has_caustics { flags::DIRECT } else { flags::DIRECT | flags::CAUSTIC };
+    let indirect_only = PhotonFilter::ALL.with_flags(left_out, 0);
     // With indirect-only entries made, the full ones are needed only if the shading
     // variant reads full global-map values (final-gather hits); `photon_direct_vis`
     // reads first-hit values alone, so half the precompute would be thrown away.
@@ -159,7 +173,7 @@ pub fn build_radiance_cache(world: &mut World) {
     // photons and radius; only the order of the sum over them may differ (last bits).
     let indirect_tree: Option<Arc<dyn PhotonTree>> = indirect_too.then(|| {
         let _span = tracing::info_span!("indirect_photon_tree").entered();
-        let subset: Vec<MapPhoton> = global.photons().iter().filter(|p| !p.has(flags::DIRECT) && !p.has(flags::CAUSTIC)).collect();
+        let subset: Vec<MapPhoton> = global.photons().iter().filter(|p| p.flags() & left_out == 0).collect();
         Arc::from((builder.0)(subset))
     });
     let indirect_source: &dyn PhotonTree = indirect_tree.as_deref().unwrap_or(global.as_ref());
@@ -195,7 +209,7 @@ pub fn build_radiance_cache(world: &mut World) {
         let density = all.as_ref().or(indirect.as_ref()).map_or(0, |t| t.photons().len()) as f64 / area;
         if density > 0.0 { (4.0 * 0.5 / density.sqrt()) as f32 } else { 0.0 }
     };
-    let cache = RadianceCache { all, indirect, has_direct, max_r2: lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
+    let cache = RadianceCache { all, indirect, has_direct, indirect_has_caustics, max_r2: lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
     let (n, bytes) = (cache.len() as u64, cache.memory_bytes() as u64);
     if let Some(mut maps) = world.get_resource_mut::<PhotonMaps>() {
         maps.radiance = Some(Arc::new(cache));
@@ -208,8 +222,9 @@ pub fn build_radiance_cache(world: &mut World) {
     counters.add("cache_photons_tested", counts.photons_tested);
     counters.add("cache_precompute_us", t0.elapsed().as_micros() as u64);
     world.resource_mut::<Notes>().0.push(format!(
-        "radiance_photons: {n} entries precomputed in {:.3} s (timed inside the photon_tree stage, also as counter cache_precompute_us)",
-        t0.elapsed().as_secs_f64()
+        "radiance_photons: {n} entries precomputed in {:.3} s (timed inside the photon_tree stage, also as counter cache_precompute_us){}",
+        t0.elapsed().as_secs_f64(),
+        if indirect_has_caustics { "; no caustic map, so the indirect entries also hold the global map's caustic-path photons" } else { "" }
     ));
 }
 
@@ -235,7 +250,7 @@ mod tests {
             MapPhoton::new(Vec3::new(0.52, 0.5, 0.0), -Vec3::X, Vec3::X, Vec3::new(100.0, 100.0, 100.0), 0, 0, 0),
         ];
         let tree: Arc<dyn PhotonTree> = Arc::new(median::build(e.to_vec(), &Default::default()));
-        let mut cache = RadianceCache { all: Some(tree), indirect: None, has_direct: false, max_r2: 0.2 * 0.2, min_cos: 0.7 };
+        let mut cache = RadianceCache { all: Some(tree), indirect: None, has_direct: false, indirect_has_caustics: false, max_r2: 0.2 * 0.2, min_cos: 0.7 };
         let (mut heap, mut c) = (KnnHeap::new(), RayCounters::default());
         let kd = Vec3::new(0.5, 0.25, 1.0);
         let l = cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::Z, kd, true, &mut heap, &mut c).unwrap();

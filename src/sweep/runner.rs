@@ -8,7 +8,7 @@
 //! into a shared directory, which is how a batch system (Slurm job arrays) spreads a
 //! sweep over nodes; `photonlab report DIR` then merges what the tasks wrote.
 use super::plan::{PlannedRun, expand, run_experiment};
-use crate::experiment::{Experiment, LightSampling};
+use crate::experiment::{DirectLight, Experiment, LightSampling};
 use crate::run::{RunOptions, execute, load_scene, write_outputs};
 use crate::scene::Scene;
 use crate::trace::Tracer;
@@ -50,13 +50,13 @@ pub struct SweepOutcome {
 /// Loads each distinct scene once (keyed by its canonical path).
 #[derive(Default)]
 pub struct SceneCache {
-    scenes: HashMap<(PathBuf, LightSampling), Arc<Scene>>,
+    scenes: HashMap<(PathBuf, LightSampling, DirectLight), Arc<Scene>>,
 }
 
 impl SceneCache {
     /// The scene of `exp` and the seconds spent loading it now (0 when cached).
     pub fn get(&mut self, exp: &Experiment) -> Result<(Arc<Scene>, f64, bool)> {
-        let key = (exp.scene.canonicalize().unwrap_or_else(|_| exp.scene.clone()), exp.light_sampling);
+        let key = (exp.scene.canonicalize().unwrap_or_else(|_| exp.scene.clone()), exp.light_sampling, exp.direct_light);
         if let Some(s) = self.scenes.get(&key) {
             return Ok((s.clone(), 0.0, true));
         }

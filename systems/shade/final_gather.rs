@@ -155,10 +155,11 @@ pub fn radiance(
         let bsdf = scene.bsdf(&h);
         if bsdf.has_diffuse() {
             l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
-            l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
             if params.skip_indirect {
                 // No diffuse point sees another: the indirect diffuse term is zero.
+                l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
             } else if params.gather_rays > 0 {
+                l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
                 // Cosine-distributed gather rays: f·cos/pdf = kd for each, so the
                 // indirect estimate is kd · mean(L_gathered); strata over the square
                 // keep the gather rays spread out.
@@ -176,7 +177,7 @@ pub fn radiance(
                 }
                 l += beta * bsdf.kd * sum / n as f32;
             } else {
-                l += beta * lookup.global(h.p, h.ng, bsdf.kd, true, scratch, c);
+                l += beta * lookup.first_hit(h.p, h.ng, bsdf.kd, scratch, c);
             }
         }
         if !bsdf.has_specular() || depth == params.max_depth {

@@ -139,10 +139,15 @@ pub fn radiance(
             if t.has(Terms::Direct) {
                 l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
             }
-            if t.has(Terms::Caustic) {
+            if t == Terms::All {
+                // Both photon terms at once (one radiance-photon lookup when its entries
+                // hold the caustic paths too).
+                l += beta * lookup.first_hit(h.p, h.ng, bsdf.kd, scratch, c);
+            }
+            if t == Terms::Caustic {
                 l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);
             }
-            if t.has(Terms::Global) {
+            if t == Terms::Global {
                 l += beta * lookup.global(h.p, h.ng, bsdf.kd, true, scratch, c);
             }
         }

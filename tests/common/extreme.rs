@@ -6,15 +6,17 @@ use glam::{Vec2, Vec3};
 use photonlab::run::RunOutcome;
 use photonlab::scene::{Albedo, CameraDesc, MaterialDesc, Projection, SceneDesc, TriangleDesc};
 
-/// One pipeline configuration: a short name for failure messages and its `stages` RON.
+/// One pipeline configuration: a short name for failure messages, its `stages` RON and
+/// any other experiment fields (`extra`, e.g. `direct_light: ratio`).
 #[derive(Clone, Debug)]
 pub struct Variant {
     pub name: String,
     pub stages: String,
+    pub extra: String,
 }
 
 fn v(name: impl Into<String>, stages: impl Into<String>) -> Variant {
-    Variant { name: name.into(), stages: stages.into() }
+    Variant { name: name.into(), stages: stages.into(), extra: String::new() }
 }
 
 /// The shaders that read no photon map: `direct` (emission + direct light only, so it
@@ -56,6 +58,14 @@ pub fn photon_variants(photons: u64, spp: u32, radius: f32) -> Vec<Variant> {
         out.push(v(format!("shadow_test {test}"), format!("{}, shadow_photons: all_hits(), shadow_test: {test}(), {pdv}", cast("standard"))));
         out.push(v(format!("antiphoton shadow_test {test}"), format!("{}, shadow_test: {test}(), {pdv}", cast("antiphoton"))));
     }
+    // The ratio estimator's closed form (Lambert's formula, horizon clipping) alone and
+    // with a shadow test that skips the rays of lit points.
+    let ratio = |mut x: Variant| {
+        x.extra = "direct_light: ratio".into();
+        x
+    };
+    out.push(ratio(v("ratio/photon_direct_vis", format!("{}, {pdv}", cast("standard")))));
+    out.push(ratio(v("ratio shadow_test full", format!("{}, shadow_photons: all_hits(), shadow_test: full(), {pdv}", cast("standard")))));
     out
 }
 
