@@ -269,3 +269,36 @@ fn antiphotons_drive_the_shadow_test() {
         assert!(e_nd <= e_off * 1.01, "{scene}: no_direct {e_nd} vs off {e_off}");
     }
 }
+
+/// The shadow test under the ratio estimator (`direct_light: ratio`): a point the shadow
+/// photons call lit takes the closed-form unshadowed light with no ray, so the test
+/// saves rays as it does under MIS, and the error stays within the issue's +1 % of the
+/// ratio estimator without the test (on both Cornell boxes).
+#[test]
+fn the_shadow_test_under_the_ratio_estimator() {
+    for (scene, reference) in [
+        ("../scenes/cornell_box_reflective_sphere.obj", "refs/cornell_box_reflective_sphere_ref.exr"),
+        ("../scenes/cornell_box_diffuse_sphere.obj", "refs/cornell_box_diffuse_sphere_ref.exr"),
+    ] {
+        let reference = read_exr(&repo().join(reference)).unwrap();
+        let run = |test: &str| {
+            let s = format!(
+                "photons: standard(count: 40000, caustic_count: 0), shadow_photons: all_hits(), gather: knn(k: 50, max_radius: 1.0), \
+                 shade: photon_direct_vis(spp: 2, shadow_samples: 4), shadow_test: {test}"
+            );
+            let o = render(&experiment(scene, 32, 32, &s, "direct_light: ratio"));
+            let e = compare(&o.film, &reference).unwrap().relmse;
+            (o, e)
+        };
+        let (off, e_off) = run("off()");
+        let (full, e_full) = run("full()");
+        let (r_off, r_full) = (counter(&off, "shadow_rays"), counter(&full, "shadow_rays"));
+        eprintln!(
+            "{scene}, ratio estimator: relMSE off {e_off:.5} full {e_full:.5}; shadow rays {r_off} {r_full}; lit {}",
+            counter(&full, "points_lit_by_photons")
+        );
+        assert!(counter(&full, "points_lit_by_photons") > 0, "{scene}");
+        assert!(r_full * 2 < r_off, "{scene}: lit points need no ray: {r_full} vs {r_off}");
+        assert!(e_full <= e_off * 1.01, "{scene}: full {e_full} vs off {e_off}");
+    }
+}

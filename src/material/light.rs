@@ -164,8 +164,17 @@ impl Lights {
     /// walls) area sampling's 1/r² weight dominates the noise of direct light.
     pub fn sample_from(&self, p: Vec3, u_sel: f32, u: Vec2) -> Option<LightSample> {
         let (i, _) = self.choose(u_sel)?;
-        let t = &self.tris[i];
-        let Some(st) = self.spherical(t, p) else { return Some(self.sample_area(i, u)) };
+        self.sample_triangle_from(i, self.select_pdf(i), p, u)
+    }
+
+    /// [`Lights::sample_from`] with the triangle already chosen: triangle `i`, picked with
+    /// probability `sel` (which `pdf_area` includes).
+    pub fn sample_triangle_from(&self, i: usize, sel: f32, p: Vec3, u: Vec2) -> Option<LightSample> {
+        let t = self.tris.get(i)?;
+        let Some(st) = self.spherical(t, p) else {
+            let s = self.sample_area(i, u);
+            return Some(LightSample { pdf_area: sel / t.area, ..s });
+        };
         let omega = st.solid_angle;
         let w = st.sample(u)?;
         // Where the direction meets the triangle's plane.
@@ -175,7 +184,7 @@ impl Lights {
             return None;
         }
         let x = p + w * dist;
-        let pdf_area = self.select_pdf(i) * denom.abs() / (dist * dist * omega);
+        let pdf_area = sel * denom.abs() / (dist * dist * omega);
         (pdf_area > 0.0 && pdf_area.is_finite()).then_some(LightSample { p: x, n: t.n, le: t.le, pdf_area, tri: i as u32, light_id: t.light_id })
     }
 
