@@ -57,13 +57,38 @@ pub fn projected_solid_angle(tri: &LightTriangle, p: Vec3, n: Vec3) -> f32 {
             continue;
         }
         // atan2 keeps the angle accurate near 0 and π, where acos(a·b) loses digits.
-        let theta = s.atan2(a.dot(b));
+        let theta = edge_angle(s, a.dot(b));
         sum += theta * n.dot(c) / s;
     }
     // The vertices' winding as seen from p decides the sign; the clipped polygon lies
     // above the tangent plane, so the integral itself is non-negative.
     let e = 0.5 * sum.abs();
     if e.is_finite() { e.min(std::f32::consts::PI) } else { 0.0 }
+}
+
+/// The angle atan2(s, c) ∈ [0, π] between two unit vectors with |a × b| = s ≥ 0 and
+/// a · b = c, by a degree-11 odd minimax polynomial for atan on [0, 1] (absolute error
+/// < 2·10⁻⁶ rad, the unit test checks it against `f32::atan2`) and the usual octant
+/// folds. Why not `atan2`: three to four of these per light triangle at every shading
+/// point made libm's atan ~10 % of the shading time; the error is far below f32 noise
+/// in the irradiance sum.
+#[inline]
+fn edge_angle(s: f32, c: f32) -> f32 {
+    let (ay, ax) = (s.abs(), c.abs());
+    let (lo, hi) = if ay <= ax { (ay, ax) } else { (ax, ay) };
+    if !(hi > 0.0) {
+        return 0.0;
+    }
+    let t = lo / hi;
+    let t2 = t * t;
+    let mut r = t
+        * (0.999_999_3
+            + t2 * (-0.333_298_6
+                + t2 * (0.199_465_4 + t2 * (-0.139_085_3 + t2 * (0.096_420_03 + t2 * (-0.055_909_89 + t2 * (0.021_861_23 - 0.004_054_058 * t2)))))));
+    if ay > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if c < 0.0 { std::f32::consts::PI - r } else { r }
 }
 
 /// Sutherland–Hodgman clip of a triangle against the half-space `n · x ≥ 0`: writes the
@@ -127,6 +152,21 @@ mod tests {
             }
         }
         acc / samples as f64
+    }
+
+    #[test]
+    fn edge_angle_matches_atan2() {
+        let mut worst = 0.0f32;
+        for i in 0..=20_000 {
+            let phi = std::f32::consts::PI * i as f32 / 20_000.0;
+            let (s, c) = (phi.sin().abs(), phi.cos());
+            for scale in [1.0f32, 1e-3, 7.5] {
+                worst = worst.max((edge_angle(s * scale, c * scale) - (s * scale).atan2(c * scale)).abs());
+            }
+        }
+        assert!(worst < 2e-6, "worst error {worst} rad");
+        assert_eq!(edge_angle(0.0, 0.0), 0.0);
+        assert!((edge_angle(0.0, -1.0) - PI).abs() < 1e-6);
     }
 
     #[test]
