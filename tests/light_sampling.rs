@@ -97,3 +97,65 @@ fn direct_light_override_lists_the_choices() {
     let err = format!("{:#}", exp.set("direct_light=analytic").err().unwrap_or_else(|| panic!("accepted a bad value")));
     assert!(err.contains("mis") && err.contains("ratio"), "{err}");
 }
+
+/// Where the ratio estimator is biased: a floor under a square light with a
+/// square occluder between them, seen from above so that most of the image is umbra and
+/// penumbra. Its image mean is within 4 % of a converged MIS render (128 samples) at 2
+/// shadow samples (4 spp) and within 1.2 % at 8 (the bias falls), its per-pixel error
+/// at 2 samples is no larger than MIS's;
+/// no pixel is brighter than the unshadowed closed form.
+#[test]
+fn ratio_estimator_in_a_wide_penumbra() {
+    use glam::Vec3;
+    use photonlab::scene::{Albedo, CameraDesc, MaterialDesc, Projection, Scene, SceneDesc};
+    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+    let grey = |name: &str, a: f32, le: f32| MaterialDesc {
+        name: name.into(),
+        diffuse: Albedo::Constant(Vec3::splat(a)),
+        reflective: Vec3::ZERO,
+        roughness: 0.0,
+        emitted: Vec3::splat(le),
+    };
+    let scene = |with_occluder: bool| {
+        let mut tris = quad_facing([c(-2., 0., -2.), c(2., 0., -2.), c(2., 0., 2.), c(-2., 0., 2.)], c(0., 1., 0.), 0);
+        tris.extend(quad_facing([c(-0.5, 2., -0.5), c(0.5, 2., -0.5), c(0.5, 2., 0.5), c(-0.5, 2., 0.5)], c(0., 0., 0.), 1));
+        if with_occluder {
+            // Two-sided in effect: both windings, so it blocks from below and above.
+            let sq = [c(-0.4, 1., -0.4), c(0.4, 1., -0.4), c(0.4, 1., 0.4), c(-0.4, 1., 0.4)];
+            tris.extend(quad_facing(sq, c(0., 0., 0.), 0));
+            tris.extend(quad_facing(sq, c(0., 2., 0.), 0));
+        }
+        Scene::build(SceneDesc {
+            name: "penumbra".into(),
+            materials: vec![grey("floor", 0.5, 0.0), grey("light", 0.5, 5.0)],
+            triangles: tris,
+            camera: CameraDesc { position: c(0.0, 0.9, 0.0), look_at: c(0.0, 0.0, 0.0), up: Vec3::Z, projection: Projection::Perspective { fov_deg: 90.0 } },
+            ..Default::default()
+        })
+    };
+    let run = |samples: u32, extra: &str, occluder: bool| {
+        render_scene(&experiment("unused.obj", 48, 48, &format!("shade: direct(spp: 4, shadow_samples: {samples})"), extra), scene(occluder))
+    };
+    let converged = run(128, "", true);
+    let (mis, ratio) = (run(2, "", true), run(2, "direct_light: ratio", true));
+    let unshadowed = run(1, "direct_light: ratio", false);
+    let (m_ref, m_ratio) = (converged.film.mean(), ratio.film.mean());
+    let dark = converged.film.pixels.iter().zip(&unshadowed.film.pixels).filter(|(a, b)| a.x < 0.9 * b.x).count();
+    assert!(dark * 2 > converged.film.pixels.len(), "only {dark} pixels in shadow: the test needs a wide penumbra");
+    // The ratio of sums is biased for finitely many samples (self-normalised importance
+    // sampling: the light samples' density is not proportional to the unshadowed
+    // contribution), and the bias falls like 1/N. Measured over seeds 1-5: -2.5 % at 2
+    // samples, -0.5 % at 8; MIS's own image mean scatters by ±1.5 % at 2 samples.
+    let m_ratio8 = run(8, "direct_light: ratio", true).film.mean();
+    let (b2, b8) = ((m_ratio.x - m_ref.x) / m_ref.x, (m_ratio8.x - m_ref.x) / m_ref.x);
+    assert!(b2.abs() < 0.04, "ratio mean at 2 samples {m_ratio} vs converged MIS {m_ref}");
+    assert!(b8.abs() < 0.012 && b8.abs() < b2.abs(), "ratio mean at 8 samples {m_ratio8} (at 2: {m_ratio}) vs converged MIS {m_ref}: the bias must fall");
+    assert!((mis.film.mean().x - m_ref.x).abs() < 0.03 * m_ref.x, "MIS mean {} vs converged {m_ref}", mis.film.mean());
+    let rmse = |f: &photonlab::film::Film| photonlab::metrics::compare(f, &converged.film).unwrap_or_else(|e| panic!("{e:#}")).rmse;
+    let (e_mis, e_ratio) = (rmse(&mis.film), rmse(&ratio.film));
+    eprintln!("wide penumbra: RMSE MIS {e_mis:.4}, ratio {e_ratio:.4}; means ratio {m_ratio} converged {m_ref}; {dark} shadowed pixels");
+    assert!(e_ratio <= e_mis, "ratio {e_ratio} vs MIS {e_mis}");
+    for (r, u) in ratio.film.pixels.iter().zip(&unshadowed.film.pixels) {
+        assert!(r.x <= u.x * (1.0 + 1e-5) + 1e-6, "a shadowed pixel {r} over its unshadowed closed form {u}");
+    }
+}
