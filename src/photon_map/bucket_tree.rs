@@ -17,7 +17,7 @@
 
 use glam::Vec3;
 
-use super::tree::{MAX_DEPTH, SCAN_BATCH, StackEntry, batch_dist2, box_dist2, prefetch};
+use super::tree::{MAX_DEPTH, SCAN_BATCH, StackEntry, TraversalStack, batch_dist2, box_dist2, prefetch};
 use super::{Bounds, KnnHeap, PhotonArray, PhotonFilter, PhotonTree, QueryStats};
 
 /// One node, 8 bytes. Interior: `a` = split plane (f32 bits), `b` = right child << 2 |
@@ -140,12 +140,9 @@ impl BucketKdTree {
         let nodes = &self.nodes[..];
         let pos = self.photons.positions();
         let rest = self.photons.payloads();
-        let mut stack = [StackEntry::ROOT; MAX_DEPTH + 1];
-        let mut top = 1;
+        let mut stack = TraversalStack::with_root();
         let (mut visited, mut tested) = (0u64, 0u64);
-        while top > 0 {
-            top -= 1;
-            let StackEntry { mut node, rd, off } = stack[top];
+        while let Some(StackEntry { mut node, rd, off }) = stack.pop() {
             if rd > heap.bound() {
                 continue;
             }
@@ -174,8 +171,7 @@ impl BucketKdTree {
                 far_off[axis] = diff;
                 let far_rd = box_dist2(&far_off);
                 if far_rd <= heap.bound() {
-                    stack[top] = StackEntry { node: far, rd: far_rd, off: far_off };
-                    top += 1;
+                    stack.push(StackEntry { node: far, rd: far_rd, off: far_off });
                     self.prefetch_if_leaf(far);
                 }
                 node = near;
@@ -231,11 +227,8 @@ impl PhotonTree for BucketKdTree {
         let q = q.to_array();
         let nodes = &self.nodes[..];
         let pos = self.photons.positions();
-        let mut stack = [StackEntry::ROOT; MAX_DEPTH + 1];
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let StackEntry { mut node, off, .. } = stack[top];
+        let mut stack = TraversalStack::with_root();
+        while let Some(StackEntry { mut node, off, .. }) = stack.pop() {
             loop {
                 stats.nodes_visited += 1;
                 let n = nodes[node as usize];
@@ -261,8 +254,7 @@ impl PhotonTree for BucketKdTree {
                 far_off[axis] = diff;
                 let far_rd = box_dist2(&far_off);
                 if far_rd <= r2 {
-                    stack[top] = StackEntry { node: far, rd: far_rd, off: far_off };
-                    top += 1;
+                    stack.push(StackEntry { node: far, rd: far_rd, off: far_off });
                     self.prefetch_if_leaf(far);
                 }
                 node = near;

@@ -11,7 +11,7 @@
 
 use glam::Vec3;
 
-use super::tree::{MAX_DEPTH, StackEntry, box_dist2, dist2};
+use super::tree::{MAX_DEPTH, StackEntry, TraversalStack, box_dist2, dist2};
 use super::{Bounds, KnnHeap, MapPhoton, PhotonArray, PhotonFilter, PhotonTree, QueryStats};
 
 #[derive(Clone, Debug)]
@@ -75,12 +75,9 @@ impl LeftBalancedTree {
         if n == 0 {
             return;
         }
-        let mut stack = [StackEntry::ROOT; MAX_DEPTH + 1];
-        let mut top = 1;
+        let mut stack = TraversalStack::with_root();
         let (mut visited, mut tested) = (0u64, 0u64);
-        while top > 0 {
-            top -= 1;
-            let StackEntry { mut node, rd, off } = stack[top];
+        while let Some(StackEntry { mut node, rd, off }) = stack.pop() {
             if rd > bound() {
                 continue;
             }
@@ -106,8 +103,7 @@ impl LeftBalancedTree {
                     far_off[axis] = diff;
                     let far_rd = box_dist2(&far_off);
                     if far_rd <= bound() {
-                        stack[top] = StackEntry { node: far as u32, rd: far_rd, off: far_off };
-                        top += 1;
+                        stack.push(StackEntry { node: far as u32, rd: far_rd, off: far_off });
                     }
                 }
                 if near >= n {

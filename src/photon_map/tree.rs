@@ -130,3 +130,41 @@ pub(crate) struct StackEntry {
 impl StackEntry {
     pub const ROOT: StackEntry = StackEntry { node: 0, rd: 0.0, off: [0.0; 3] };
 }
+
+/// The pending subtrees of one query: a fixed array of [`MAX_DEPTH`] + 1 slots that is
+/// *not* initialised up front. Why: an initialised `[StackEntry; 97]` is a 1.9 KB
+/// `memset` per query, 3 % of the Cornell box's shading time, where every lookup is a
+/// k = 1 query on a small radiance-photon tree that touches ~10 nodes.
+pub(crate) struct TraversalStack {
+    items: [std::mem::MaybeUninit<StackEntry>; MAX_DEPTH + 1],
+    len: usize,
+}
+
+impl TraversalStack {
+    /// A stack holding the root.
+    #[inline(always)]
+    pub fn with_root() -> Self {
+        let mut s = TraversalStack { items: [const { std::mem::MaybeUninit::uninit() }; MAX_DEPTH + 1], len: 0 };
+        s.push(StackEntry::ROOT);
+        s
+    }
+
+    /// Pushes `e`; a tree deeper than [`MAX_DEPTH`] (which the trees' constructors
+    /// refuse) panics on the bounds check rather than writing past the array.
+    #[inline(always)]
+    pub fn push(&mut self, e: StackEntry) {
+        self.items[self.len] = std::mem::MaybeUninit::new(e);
+        self.len += 1;
+    }
+
+    #[inline(always)]
+    pub fn pop(&mut self) -> Option<StackEntry> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        // SAFETY: every slot below `len` was written by `push` (slots are only ever
+        // written at `len` before it grows), and `StackEntry` is `Copy`.
+        Some(unsafe { self.items[self.len].assume_init_read() })
+    }
+}
