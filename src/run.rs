@@ -110,9 +110,23 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
     if scene.lights.is_empty() {
         p.world.resource_mut::<Notes>().0.push(NO_LIGHTS_NOTE.into());
     }
+    if let Some(note) = direct_light_note(exp, &scene) {
+        p.world.resource_mut::<Notes>().0.push(note);
+    }
     p.schedule(Stage::Output, "film").1.add_systems(assemble_film.in_set(Stage::Output));
     crate::viz::install(&mut p, &exp.output.debug);
     p
+}
+
+/// What the report says when `direct_light: ratio` cannot run on this scene (its
+/// closed form loops over every emitting triangle, so it is limited to
+/// [`RATIO_MAX_TRIS`](crate::render::direct_light_ratio::RATIO_MAX_TRIS) of them), so
+/// that a run never silently measures the other estimator.
+pub fn direct_light_note(exp: &Experiment, scene: &Scene) -> Option<String> {
+    use crate::render::direct_light_ratio::RATIO_MAX_TRIS;
+    let n = scene.lights.tris.len();
+    (exp.direct_light == DirectLight::Ratio && n > RATIO_MAX_TRIS)
+        .then(|| format!("direct_light: ratio needs at most {RATIO_MAX_TRIS} emitting triangles and this scene has {n}: direct light used the MIS estimator"))
 }
 
 /// The report's note for a scene without an emitting face.

@@ -159,3 +159,28 @@ fn ratio_estimator_in_a_wide_penumbra() {
         assert!(r.x <= u.x * (1.0 + 1e-5) + 1e-6, "a shadowed pixel {r} over its unshadowed closed form {u}");
     }
 }
+
+/// `direct_light: ratio` on a light of more emitting triangles than its closed form
+/// takes (an 80-face sphere light) runs MIS and says so in the report; on the Cornell
+/// box (2 light triangles) it says nothing.
+#[test]
+fn ratio_estimator_reports_when_it_falls_back_to_mis() {
+    use glam::Vec3;
+    use photonlab::scene::{CameraDesc, Projection, Scene, SceneDesc};
+    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+    let mut tris = quad_facing([c(-2., 0., -2.), c(2., 0., -2.), c(2., 0., 2.), c(-2., 0., 2.)], c(0., 1., 0.), 0);
+    tris.extend(common::extreme::icosphere_outward(c(0.0, 1.0, 0.0), 0.3, 1, 1));
+    let desc = SceneDesc {
+        name: "sphere light".into(),
+        materials: vec![common::extreme::grey("floor", 0.5, 0.0), common::extreme::grey("light", 0.5, 3.0)],
+        triangles: tris,
+        camera: CameraDesc { position: c(0.0, 2.0, 3.0), look_at: c(0.0, 0.0, 0.0), up: Vec3::Y, projection: Projection::Perspective { fov_deg: 60.0 } },
+        ..Default::default()
+    };
+    let exp = experiment("unused.obj", 8, 8, "shade: direct(spp: 1, shadow_samples: 1)", "direct_light: ratio");
+    let out = render_scene(&exp, Scene::build(desc));
+    assert!(out.report.notes.iter().any(|n| n.contains("direct_light: ratio needs at most 64") && n.contains("has 80")), "{:?}", out.report.notes);
+    assert!(out.film.mean().x > 0.0);
+    let cornell = render(&cornell("direct_light: ratio"));
+    assert!(!cornell.report.notes.iter().any(|n| n.contains("direct_light")), "{:?}", cornell.report.notes);
+}
