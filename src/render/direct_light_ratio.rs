@@ -11,16 +11,19 @@
 //! closed-form contribution at the point (so a light that is bright *here* gets the
 //! rays, not one that is bright overall), then a point on it as
 //! [`Lights::sample_triangle_from`](crate::material::light::Lights::sample_triangle_from)
-//! draws it (uniform in solid angle for triangles that subtend ≥ 0.1 sr, else by area).
+//! draws it (with `light_sampling: solid_angle`, uniform in solid angle for triangles
+//! that subtend ≥ 0.1 sr; otherwise by area, which the fast settings use: the bounded
+//! ratio gains little from the spherical sampler and pays its trigonometry).
 //! Where all of a point's shadow rays reach the light the ratio is 1 and the point gets
 //! the exact unshadowed value: the noise of *where* on the light the samples landed
 //! (1/r², the cosines: the Cornell box's light wall meets four walls) is gone, and only
 //! the noise of *whether* they were blocked is left. The ratio lies in [0, 1] whatever
 //! the weights, so the cosine samples the MIS estimator needs next to a large light (its
 //! 1/r² weights are unbounded there) are not needed: one ray per sample. The estimator
-//! is consistent, not unbiased: at a penumbra point the ratio of sums is not the ratio
-//! of expectations for finitely many samples; Heitz et al. measure that bias as far
-//! below the noise it removes.
+//! is consistent, not unbiased: at a penumbra point the ratio of sums is
+//! self-normalised importance sampling, biased by O(1/N) (measured in a scene that is
+//! nearly all penumbra: the image mean 2.5 % low at 2 samples, 0.5 % at 8;
+//! `tests/light_sampling.rs`, docs/direct_light.md).
 //!
 //! With a shadow-photon test (Jensen & Christensen 1995) a light classified *lit* takes
 //! its closed-form value with no sample and no ray, and a *shadowed* one adds nothing;
