@@ -139,16 +139,16 @@ impl Lights {
     /// A point on the lights, uniform by area within the chosen triangle.
     pub fn sample(&self, u_sel: f32, u: Vec2) -> Option<LightSample> {
         let (i, _) = self.choose(u_sel)?;
-        Some(self.sample_area(i, u))
+        Some(self.sample_area(i, self.select_pdf(i), u))
     }
 
-    /// A point uniform by area on triangle `i`.
-    fn sample_area(&self, i: usize, u: Vec2) -> LightSample {
+    /// A point uniform by area on triangle `i`, which was chosen with probability `sel`.
+    fn sample_area(&self, i: usize, sel: f32, u: Vec2) -> LightSample {
         let t = &self.tris[i];
         let (b0, b1) = uniform_triangle(u);
         // p = p0 + b1·e1 + b2·e2 with b2 = 1 − b0 − b1 (any barycentric labelling is uniform).
         let p = t.p0 + t.e1 * b1 + t.e2 * (1.0 - b0 - b1);
-        LightSample { p, n: t.n, le: t.le, pdf_area: self.select_pdf(i) / t.area, tri: i as u32, light_id: t.light_id }
+        LightSample { p, n: t.n, le: t.le, pdf_area: sel / t.area, tri: i as u32, light_id: t.light_id }
     }
 
     /// A point on the lights to shade `p` with: the triangle chosen by power with `u_sel`,
@@ -171,10 +171,7 @@ impl Lights {
     /// probability `sel` (which `pdf_area` includes).
     pub fn sample_triangle_from(&self, i: usize, sel: f32, p: Vec3, u: Vec2) -> Option<LightSample> {
         let t = self.tris.get(i)?;
-        let Some(st) = self.spherical(t, p) else {
-            let s = self.sample_area(i, u);
-            return Some(LightSample { pdf_area: sel / t.area, ..s });
-        };
+        let Some(st) = self.spherical(t, p) else { return Some(self.sample_area(i, sel, u)) };
         let omega = st.solid_angle;
         let w = st.sample(u)?;
         // Where the direction meets the triangle's plane.
