@@ -354,5 +354,9 @@ fn run_flags_before_other_commands_are_refused() {
         assert!(String::from_utf8_lossy(&o.stderr).contains("not apply to this command"), "{args:?}");
     }
     assert!(!out.join("runs").exists() && !out.join("X").exists());
-    assert!(photonlab(&["stages"], &out).status.success());
+    let o = photonlab(&["stages"], &out);
+    assert!(o.status.success());
+    // `stages` lists the experiment-wide choices too, so `direct_light` can be found.
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("direct_light") && text.contains("mis | ratio") && text.contains("light_sampling"), "{text}");
 }

@@ -149,4 +149,7 @@ fn print_stages() {
         let variants = Stages::variants_of(s.slot).unwrap_or(&[]);
         println!("  {:<14} [{}] default {}{}", s.slot, variants.join(" | "), s.variant, s.params);
     }
+    println!("experiment-wide choices (set with --set NAME=VALUE or `NAME: value` in the file):");
+    println!("  {:<14} [solid_angle | area] default solid_angle (how shading points sample light triangles)", "light_sampling");
+    println!("  {:<14} [mis | ratio] default mis (ratio: Lambert's closed form x the shadow rays' visible fraction)", "direct_light");
 }
