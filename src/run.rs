@@ -43,8 +43,7 @@ pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
         bail!("scene file {} not found", path.display());
     };
     let mut scene = Scene::build(desc);
-    scene.lights.area_only = exp.light_sampling == LightSampling::Area;
-    scene.lights.ratio = exp.direct_light == DirectLight::Ratio;
+    light_options(exp).apply(&mut scene.lights);
     Ok((Arc::new(scene), t0.elapsed().as_secs_f64()))
 }
 
@@ -161,19 +160,40 @@ pub fn check_reference_size(exp: &Experiment) -> Result<()> {
     Ok(())
 }
 
+/// The experiment's choices that live in the scene's [`Lights`](crate::material::Lights)
+/// (`light_sampling`, `direct_light`): set where a scene is loaded for an experiment,
+/// and checked where a shared scene is reused, from this one place.
+#[derive(Clone, Copy)]
+struct LightOptions {
+    area_only: bool,
+    ratio: bool,
+}
+
+fn light_options(exp: &Experiment) -> LightOptions {
+    LightOptions { area_only: exp.light_sampling == LightSampling::Area, ratio: exp.direct_light == DirectLight::Ratio }
+}
+
+impl LightOptions {
+    fn apply(self, lights: &mut crate::material::Lights) {
+        lights.area_only = self.area_only;
+        lights.ratio = self.ratio;
+    }
+    fn matches(self, lights: &crate::material::Lights) -> bool {
+        lights.area_only == self.area_only && lights.ratio == self.ratio
+    }
+}
+
 /// Runs an experiment in memory (no files): what tests and sweeps call.
 pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &RunOptions) -> Result<RunOutcome> {
     // A scene built elsewhere (tests, embedders) gets the experiment's light sampling
     // and direct-light estimator.
-    let area_only = exp.light_sampling == LightSampling::Area;
-    let ratio = exp.direct_light == DirectLight::Ratio;
+    let options = light_options(exp);
     let scene = match Arc::try_unwrap(scene) {
         Ok(mut s) => {
-            s.lights.area_only = area_only;
-            s.lights.ratio = ratio;
+            options.apply(&mut s.lights);
             Arc::new(s)
         }
-        Err(shared) if shared.lights.area_only == area_only && shared.lights.ratio == ratio => shared,
+        Err(shared) if options.matches(&shared.lights) => shared,
         Err(_) => bail!("the shared scene was built for another light_sampling or direct_light; load it with this experiment (run::load_scene)"),
     };
     let threads = resolve_threads(exp.threads);

@@ -190,7 +190,7 @@ fn emitter_on_line(scene: &Scene, o: Vec3, d: Vec3) -> bool {
 /// The nearest emitting triangle (front side) along `o + t·d`, ignoring every other
 /// surface: where a cosine sample would reach a light if nothing were in the way. Lights
 /// are few triangles, so this is a short loop and no BVH traversal.
-pub(super) fn nearest_emitter(scene: &Scene, o: Vec3, d: Vec3) -> Option<(&LightTriangle, f32)> {
+fn nearest_emitter(scene: &Scene, o: Vec3, d: Vec3) -> Option<(&LightTriangle, f32)> {
     let wt = WatertightRay::new(o, d);
     let mut best: Option<(&LightTriangle, f32)> = None;
     for tri in &scene.lights.tris {
