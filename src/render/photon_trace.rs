@@ -272,6 +272,18 @@ pub const WAVEFRONT_MIN_BVH_BYTES: usize = 2 << 20;
 /// the batch's join for one long chunk (8192-photon chunks, two per batch, left the
 /// second thread ~17 % idle in the ring's 3M-photon casting; 2048 × 8: ~10 %).
 const CHUNK: u64 = 2048;
+/// Smaller casts get smaller chunks (down to [`MIN_CHUNK`]), so that they too run in
+/// several batches: the photon pool is sized by the first batch and reused by the rest,
+/// and a spawn costs ~10x an overwrite plus the first touch of its table memory. With
+/// 2048-photon chunks a 20k-photon Cornell cast was two batches, the first spawning ~80 %
+/// of the entities.
+const MIN_CHUNK: u64 = 256;
+
+/// Photons per chunk for a cast of `n`: about 1/64 of it, between [`MIN_CHUNK`] and
+/// [`CHUNK`] (8 batches of 8 chunks).
+fn chunk_size(n: u64) -> u64 {
+    (n / 64).clamp(MIN_CHUNK, CHUNK)
+}
 /// Chunks traced in parallel before their landings go to the sink: bounds the landings
 /// (two batches: one traced, one being stored) and photon entities (one batch) alive at
 /// once, whatever `n` is: 8 chunks × 2048 photons × up to ~4 stores per photon (closed
@@ -292,7 +304,8 @@ const CHUNKS_PER_BATCH: u64 = 8;
 /// still reach `sink` in order and hold the same photons whatever the thread count.
 pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32, mut sink: impl FnMut(&[Landing]) + Send) -> RayCounters {
     use rayon::prelude::*;
-    let chunks = n.div_ceil(CHUNK);
+    let chunk = chunk_size(n);
+    let chunks = n.div_ceil(chunk);
     let projection = (kind == PassKind::CausticProjected).then(|| crate::render::projection_map::ProjectionMap::new(scene));
     let wavefront = scene.bvh.memory_bytes() >= WAVEFRONT_MIN_BVH_BYTES;
     let trace_batch = |first: u64| -> (Vec<Landing>, RayCounters) {
@@ -300,16 +313,16 @@ pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassK
             .into_par_iter()
             .map(|ci| {
                 let _span = tracing::info_span!("photon_chunk", map, chunk = ci).entered();
-                let mut out = Vec::with_capacity(CHUNK as usize);
+                let mut out = Vec::with_capacity(chunk as usize);
                 let mut c = RayCounters::default();
-                let paths: Vec<(PhotonPath, Rng, u32)> = (ci * CHUNK..((ci + 1) * CHUNK).min(n))
+                let paths: Vec<(PhotonPath, Rng, u32)> = (ci * chunk..((ci + 1) * chunk).min(n))
                     .filter_map(|i| {
                         let mut rng = Rng::new(seed, crate::sampling::StreamKey::Photon { map, pass: 0, index: i });
                         let e = match &projection {
                             Some(targets) => targets.emit(scene, n, &mut rng),
                             None => emit(scene, n, &mut rng),
                         };
-                        e.map(|e| (PhotonPath::from(e), rng, (i - ci * CHUNK) as u32))
+                        e.map(|e| (PhotonPath::from(e), rng, (i - ci * chunk) as u32))
                     })
                     .collect();
                 if wavefront {
@@ -346,7 +359,20 @@ pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassK
 
 #[cfg(test)]
 mod tests {
-    use super::roulette_probabilities;
+    use super::{CHUNK, MIN_CHUNK, chunk_size, roulette_probabilities};
+
+    /// A small cast still runs in several batches (so the photon pool is reused), a big
+    /// one in full-size chunks; every photon lands in exactly one chunk.
+    #[test]
+    fn chunks_shrink_for_small_casts() {
+        let batches = |n: u64| n.div_ceil(chunk_size(n)).div_ceil(super::CHUNKS_PER_BATCH);
+        assert!(batches(20_000) >= 8, "{}", batches(20_000));
+        assert_eq!(chunk_size(10_000_000), CHUNK);
+        assert_eq!(chunk_size(100), MIN_CHUNK);
+        for n in [1u64, 255, 20_000, 131_073] {
+            assert!(n.div_ceil(chunk_size(n)) * chunk_size(n) >= n);
+        }
+    }
     use glam::Vec3;
 
     #[test]

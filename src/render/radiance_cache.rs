@@ -122,6 +122,14 @@ fn irradiance(tree: &dyn PhotonTree, res: &GatherRes, p: Vec3, n: Vec3, base: Ph
     SCRATCH.with(|s| radiance_estimate(tree, res.0.as_ref(), p, n, Vec3::splat(PI), base, kernel, &mut s.borrow_mut(), c))
 }
 
+/// The global map's photons without the `left_out` flags, for a tree of their own; `None`
+/// when no photon carries one (direct photons not stored, caustic paths folded in): the
+/// subset is then the whole map, whose tree already exists.
+fn indirect_subset(global: &dyn PhotonTree, left_out: u8) -> Option<Vec<MapPhoton>> {
+    let photons = global.photons();
+    photons.iter().any(|p| p.flags() & left_out != 0).then(|| photons.iter().filter(|p| p.flags() & left_out == 0).collect())
+}
+
 /// The photon-tree stage's second system (after `build_photon_maps`): turns the
 /// [`CacheEntry`] positions the cache stage chose into a [`RadianceCache`]. Does nothing
 /// unless the `radiance_photons` variant asked for it.
@@ -171,9 +179,8 @@ pub fn build_radiance_cache(world: &mut World) {
     // the Cornell box at the seed's settings tested ~200 photons per indirect estimate).
     // The same photons pass the same filter, so each estimate has the same k nearest
     // photons and radius; only the order of the sum over them may differ (last bits).
-    let indirect_tree: Option<Arc<dyn PhotonTree>> = indirect_too.then(|| {
+    let indirect_tree: Option<Arc<dyn PhotonTree>> = indirect_too.then(|| indirect_subset(global.as_ref(), left_out)).flatten().map(|subset| {
         let _span = tracing::info_span!("indirect_photon_tree").entered();
-        let subset: Vec<MapPhoton> = global.photons().iter().filter(|p| p.flags() & left_out == 0).collect();
         Arc::from((builder.0)(subset))
     });
     let indirect_source: &dyn PhotonTree = indirect_tree.as_deref().unwrap_or(global.as_ref());
@@ -289,6 +296,19 @@ mod tests {
             }
         }
         assert_eq!(c.gather_queries, 3);
+    }
+
+    /// No copy of the map is made when nothing would be left out of it.
+    #[test]
+    fn indirect_subset_is_none_when_it_would_be_the_whole_map() {
+        let mut photons = uniform_square(1000, 1e-3);
+        let tree = median::build(photons.clone(), &Default::default());
+        assert!(indirect_subset(&tree, flags::DIRECT).is_none());
+        photons[7].set_flags(flags::DIRECT);
+        photons[9].set_flags(flags::CAUSTIC);
+        let tree = median::build(photons, &Default::default());
+        assert_eq!(indirect_subset(&tree, flags::DIRECT).map(|s| s.len()), Some(999));
+        assert_eq!(indirect_subset(&tree, flags::DIRECT | flags::CAUSTIC).map(|s| s.len()), Some(998));
     }
 
     /// The indirect-only estimate on a tree of the indirect photons alone equals the
