@@ -65,6 +65,22 @@ fn white_furnace() {
     assert_eq!(out.film.count_nan_inf(), (0, 0));
 }
 
+/// A one-pass run keeps no snapshot (it would be the final image again) and still
+/// reports its error; two passes keep both snapshots.
+#[test]
+fn one_pass_writes_no_duplicate_snapshot() {
+    let scene = seed_scene("cornell_box_diffuse_sphere.obj");
+    let snaps = |passes: u32| {
+        let exp = experiment(&scene, 16, 16, &format!("shade: sppm(passes: {passes}, photons_per_pass: 2000)"), &cornell_ref("cornell_box_diffuse_sphere"));
+        let out = render(&exp);
+        assert!(out.report.error.is_some());
+        let names: Vec<String> = out.debug_images.iter().map(|(n, _)| n.clone()).filter(|n| n.starts_with("sppm_pass_")).collect();
+        (names, out.report.error_curve.len())
+    };
+    assert_eq!(snaps(1), (vec![], 0));
+    assert_eq!(snaps(2), (vec!["sppm_pass_0001".to_string(), "sppm_pass_0002".to_string()], 2));
+}
+
 #[test]
 fn bit_identical_across_thread_counts() {
     let mut a = experiment(&seed_scene("cornell_box_reflective_sphere.obj"), 16, 16, "shade: sppm(passes: 3, photons_per_pass: 3000)", "");

@@ -12,9 +12,10 @@
 //! every pass; photons carry only light that bounced at least once (see
 //! [`crate::render::sppm`]). The photon stages are not used (they skip themselves).
 //!
-//! At passes 1, 2, 4, 8, … and at the last pass the current image goes into
-//! `DebugImages` as `sppm_pass_NNNN` and into [`Snapshots`], so a run with a reference
-//! reports its whole error-against-time curve (`report.json` → `error_curve`).
+//! At passes 1, 2, 4, 8, … and at the last pass (unless the run has only one) the
+//! current image goes into `DebugImages` as `sppm_pass_NNNN` and into [`Snapshots`], so a
+//! run with a reference reports its whole error-against-time curve (`report.json` →
+//! `error_curve`).
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -266,7 +267,9 @@ fn run_passes<'h>(
         pass += 1;
         let out_of_time = params.seconds > 0.0 && t0.elapsed().as_secs_f64() >= params.seconds;
         let done = out_of_time || (params.passes > 0 && pass >= params.passes);
-        if pass.is_power_of_two() || done {
+        // A one-pass run records no snapshot: it would be the final image, written twice
+        // (its error is the report's own).
+        if (pass.is_power_of_two() || done) && !(done && pass == 1) {
             let mut img = Film::new(settings.width, settings.height);
             img.pixels.par_iter_mut().zip(&stats).for_each(|(o, s)| *o = s.radiance(pass));
             let name = snapshot_name(pass);
