@@ -66,6 +66,9 @@ pub struct Lights {
     /// unshadowed light times the shadow rays' visible fraction; `direct_light: ratio`,
     /// [`crate::render::direct_light_ratio`]).
     pub ratio: bool,
+    /// The triangles merged back into the planar polygons (split quads) they came from,
+    /// for the closed form of the ratio estimator ([`super::light_polygon`]).
+    pub polygons: Vec<super::light_polygon::LightPolygon>,
 }
 
 impl Lights {
@@ -109,7 +112,8 @@ impl Lights {
         }
         let total_power = tris.iter().map(|t| PI * t.area * t.le).fold(Vec3::ZERO, |a, b| a + b);
         let num_lights = tris.iter().map(|t| t.light_id as usize + 1).max().unwrap_or(0);
-        Lights { tris, cdf, prim_to_tri, total_power, num_lights, area_only: false, ratio: false }
+        let polygons = super::light_polygon::merge_into_polygons(&tris);
+        Lights { tris, cdf, prim_to_tri, total_power, num_lights, area_only: false, ratio: false, polygons }
     }
 
     pub fn is_empty(&self) -> bool {

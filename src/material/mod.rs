@@ -5,6 +5,7 @@
 //! one surface point (texture looked up).
 pub mod bsdf;
 pub mod light;
+pub mod light_polygon;
 
 pub use bsdf::{Bsdf, BsdfSample, Lobe};
 pub use light::{LightSample, Lights};

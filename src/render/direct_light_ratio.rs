@@ -7,9 +7,10 @@
 //! L_d ≈ (kd/π) · Σ_l Le_l · ∫_l cos θ dω  ·  Σ_i f_i V_i / p_i  /  Σ_i f_i / p_i.
 //! ```
 //!
-//! The samples `i` are light samples only: a triangle chosen in proportion to its own
-//! closed-form contribution at the point (so a light that is bright *here* gets the
-//! rays, not one that is bright overall), then a point on it as
+//! The samples `i` are light samples only: a polygon (a triangle, or a split quad merged
+//! back, [`crate::material::light_polygon`]) chosen in proportion to its own closed-form
+//! contribution at the point (so a light that is bright *here* gets the rays, not one
+//! that is bright overall), one of its triangles by area, then a point on it as
 //! [`Lights::sample_triangle_from`](crate::material::light::Lights::sample_triangle_from)
 //! draws it (with `light_sampling: solid_angle`, uniform in solid angle for triangles
 //! that subtend ≥ 0.1 sr; otherwise by area, which the fast settings use: the bounded
@@ -31,7 +32,7 @@
 //! (`E[num] / E[den]` over their union), so a light that drew no sample in a many-light
 //! scene is not dropped.
 use super::direct_light::{light_contribution, light_path, visible};
-use super::polygon_irradiance::projected_solid_angle;
+use super::polygon_irradiance::projected_solid_angle_polygon;
 use super::shadow_classify::{LightClass, LightClasses, MAX_CLASSIFIED_LIGHTS, ShadowClassifier};
 use crate::ecs::RayCounters;
 use crate::material::{Bsdf, luminance};
@@ -60,16 +61,18 @@ pub fn direct_light_ratio(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples:
     let class_of =
         |id: u16| if num_lights <= MAX_CLASSIFIED_LIGHTS { classes.get(id as usize).copied().unwrap_or(LightClass::Penumbra) } else { LightClass::Penumbra };
     // Closed-form unshadowed irradiance, split by what the test said of each light; the
-    // penumbra triangles' shares (luminance) are the sampling weights.
-    let tris = &scene.lights.tris;
+    // penumbra polygons' shares (luminance) are the sampling weights. Polygons: the
+    // emitting triangles with split quads merged back (`material::light_polygon`), the
+    // same integral for fewer edges.
+    let polys = &scene.lights.polygons;
     let mut share = [0.0f32; RATIO_MAX_TRIS];
     let (mut e_lit, mut e_pen, mut total) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
-    for (i, tri) in tris.iter().enumerate().take(RATIO_MAX_TRIS) {
-        let class = class_of(tri.light_id);
+    for (i, poly) in polys.iter().enumerate().take(RATIO_MAX_TRIS) {
+        let class = class_of(poly.light_id);
         if class == LightClass::Shadowed {
             continue;
         }
-        let e = tri.le * projected_solid_angle(tri, p, n);
+        let e = poly.le * projected_solid_angle_polygon(poly.vertices(), poly.n, p, n);
         if class == LightClass::Lit {
             e_lit += e;
         } else {
@@ -86,23 +89,30 @@ pub fn direct_light_ratio(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples:
     // sample's unshadowed contribution over its density.
     let (mut num, mut den) = (0.0f32, 0.0f32);
     for s in 0..samples {
-        // Stratified over the triangles' cumulative shares.
+        // Stratified over the polygons' cumulative shares.
         let u_sel = ((s as f32 + rng.f32()) / samples as f32).min(0.999_999_94) * total;
         let u = rng.vec2();
-        // The first triangle whose cumulative share passes u_sel (the last positive one
-        // if rounding runs past the end).
+        // The first polygon whose cumulative share passes u_sel (the last positive one
+        // if rounding runs past the end), and where in its share u_sel fell.
         let (mut chosen, mut acc) = (None, 0.0f32);
-        for (i, &w) in share.iter().enumerate().take(tris.len()) {
+        for (i, &w) in share.iter().enumerate().take(polys.len()) {
             if w > 0.0 {
-                chosen = Some((i, w));
+                chosen = Some((i, w, ((u_sel - acc) / w).clamp(0.0, 1.0)));
                 acc += w;
                 if u_sel < acc {
                     break;
                 }
             }
         }
-        let Some((i, w_i)) = chosen else { continue };
-        let Some(ls) = scene.lights.sample_triangle_from(i, w_i / total, p, u) else { continue };
+        let Some((i, w_i, u_in)) = chosen else { continue };
+        // Within a merged quad, a triangle in proportion to its area (the rest of u_sel).
+        let poly = &polys[i];
+        let (tri, tri_sel) = if poly.tris[1] == usize::MAX || u_in < poly.first_area_fraction {
+            (poly.tris[0], poly.first_area_fraction)
+        } else {
+            (poly.tris[1], 1.0 - poly.first_area_fraction)
+        };
+        let Some(ls) = scene.lights.sample_triangle_from(tri, w_i / total * tri_sel, p, u) else { continue };
         let Some(lp) = light_path(p, n, &ls) else { continue };
         let w = channel_sum(light_contribution(bsdf, &lp, &ls));
         if !(w > 0.0) || !w.is_finite() {

@@ -26,17 +26,30 @@ use glam::Vec3;
 /// `[0, π]`, finite for every input (a receiver on the triangle's edge or plane
 /// gets the limit's value or 0, never NaN).
 pub fn projected_solid_angle(tri: &LightTriangle, p: Vec3, n: Vec3) -> f32 {
+    projected_solid_angle_polygon(&[tri.p0, tri.p0 + tri.e1, tri.p0 + tri.e2], tri.n, p, n)
+}
+
+/// [`projected_solid_angle`] of a planar convex polygon of 3 or 4 `vertices` (in order
+/// around its boundary, either winding) whose emitting side faces `facing`, as
+/// [`crate::material::light_polygon`] merges a split quad light back into. A split quad's
+/// diagonal adds two opposite terms to the triangles' sum, so the quad's own four edges
+/// give the same value (to rounding) for two thirds of the work.
+pub fn projected_solid_angle_polygon(vertices: &[Vec3], facing: Vec3, p: Vec3, n: Vec3) -> f32 {
+    let Some(&v0) = vertices.first() else { return 0.0 };
     // One-sided: only points in front of the emitting face receive light.
-    if (p - tri.p0).dot(tri.n) <= 0.0 {
+    if vertices.len() > 4 || (p - v0).dot(facing) <= 0.0 {
         return 0.0;
     }
-    let v = [tri.p0 - p, tri.p0 + tri.e1 - p, tri.p0 + tri.e2 - p];
-    let mut poly = [Vec3::ZERO; 4];
-    let k = clip_to_horizon(&v, n, &mut poly);
+    let mut v = [Vec3::ZERO; 4];
+    for (o, x) in v.iter_mut().zip(vertices) {
+        *o = *x - p;
+    }
+    let mut poly = [Vec3::ZERO; 5];
+    let k = clip_to_horizon(&v[..vertices.len()], n, &mut poly);
     if k < 3 {
         return 0.0;
     }
-    let mut unit = [Vec3::ZERO; 4];
+    let mut unit = [Vec3::ZERO; 5];
     for i in 0..k {
         let len = poly[i].length();
         if !(len > 0.0) || !len.is_finite() {
@@ -91,20 +104,25 @@ fn edge_angle(s: f32, c: f32) -> f32 {
     if c < 0.0 { std::f32::consts::PI - r } else { r }
 }
 
-/// Sutherland–Hodgman clip of a triangle against the half-space `n · x ≥ 0`: writes the
-/// ≤ 4 vertices of what is left into `out` and returns their count.
-fn clip_to_horizon(v: &[Vec3; 3], n: Vec3, out: &mut [Vec3; 4]) -> usize {
-    let d = [n.dot(v[0]), n.dot(v[1]), n.dot(v[2])];
+/// Sutherland–Hodgman clip of a convex polygon (3 or 4 vertices) against the half-space
+/// `n · x ≥ 0`: writes the ≤ 5 vertices of what is left into `out` and returns their
+/// count.
+fn clip_to_horizon(v: &[Vec3], n: Vec3, out: &mut [Vec3; 5]) -> usize {
+    let mut d = [0.0f32; 4];
+    for (d, x) in d.iter_mut().zip(v) {
+        *d = n.dot(*x);
+    }
+    let m = v.len().min(4);
     let mut k = 0;
-    for i in 0..3 {
-        let j = (i + 1) % 3;
+    for i in 0..m {
+        let j = (i + 1) % m;
         let (a, b, da, db) = (v[i], v[j], d[i], d[j]);
-        if da >= 0.0 && k < 4 {
+        if da >= 0.0 && k < 5 {
             out[k] = a;
             k += 1;
         }
         // The edge crosses the plane: keep the crossing point.
-        if (da >= 0.0) != (db >= 0.0) && k < 4 {
+        if (da >= 0.0) != (db >= 0.0) && k < 5 {
             let t = da / (da - db);
             out[k] = a + (b - a) * t.clamp(0.0, 1.0);
             k += 1;
@@ -234,5 +252,38 @@ mod tests {
         // A micron below the light's interior, facing it: the light fills the hemisphere.
         let e = projected_solid_angle(&t, Vec3::new(0.2, 1.0 - 1e-6, 0.2), Vec3::Y);
         assert!((e - PI).abs() < 1e-2, "{e}");
+    }
+
+    /// A split quad's polygon gives its two triangles' sum: receivers all around it,
+    /// with the quad above, straddling and touching their horizons, facing it or not.
+    #[test]
+    fn a_quad_equals_its_two_triangles() {
+        use crate::material::light_polygon::merge_into_polygons;
+        // The Cornell box's light wall (z = 1, emitting toward −z), split as the loader
+        // splits an `f` quad.
+        let c = [Vec3::new(-1.0, -1.0, 1.0), Vec3::new(-1.0, 1.0, 1.0), Vec3::new(1.0, 1.0, 1.0), Vec3::new(1.0, -1.0, 1.0)];
+        let tris = [tri(c[0], c[1], c[2]), tri(c[0], c[2], c[3])];
+        assert!(tris[0].n.z < 0.0 && tris[1].n.z < 0.0);
+        let polys = merge_into_polygons(&tris);
+        assert_eq!(polys.len(), 1);
+        let q = &polys[0];
+        let mut rng = Rng::new(11, crate::sampling::rng::StreamKey::Other { purpose: 91, index: 0 });
+        let mut clipped = 0;
+        for _ in 0..4000 {
+            let p = Vec3::new(2.4 * rng.f32() - 1.2, 2.4 * rng.f32() - 1.2, 3.0 * rng.f32() - 2.0);
+            let n = crate::sampling::uniform_sphere(rng.vec2());
+            let two = projected_solid_angle(&tris[0], p, n) + projected_solid_angle(&tris[1], p, n);
+            let one = projected_solid_angle_polygon(q.vertices(), q.n, p, n);
+            assert!((one - two).abs() <= 2e-5 * two.max(1.0), "{p} {n}: quad {one} vs triangles {two}");
+            clipped += c.iter().any(|v| (*v - p).dot(n) < 0.0) as usize * (two > 0.0) as usize;
+        }
+        assert!(clipped > 500, "only {clipped} receivers had the quad across their horizon");
+        // On the floor (y = −1, normal +y) the light's bottom edge lies in the horizon.
+        for x in [-0.99f32, 0.0, 0.7] {
+            let (p, n) = (Vec3::new(x, -1.0, 0.3), Vec3::Y);
+            let two = projected_solid_angle(&tris[0], p, n) + projected_solid_angle(&tris[1], p, n);
+            let one = projected_solid_angle_polygon(q.vertices(), q.n, p, n);
+            assert!(two > 0.0 && (one - two).abs() <= 2e-5 * two, "floor {p}: {one} vs {two}");
+        }
     }
 }
