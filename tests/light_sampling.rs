@@ -184,3 +184,32 @@ fn ratio_estimator_reports_when_it_falls_back_to_mis() {
     let cornell = render(&cornell("direct_light: ratio"));
     assert!(!cornell.report.notes.iter().any(|n| n.contains("direct_light")), "{:?}", cornell.report.notes);
 }
+
+/// `ratio_filter` (Heitz et al. 2018 §5): at one shadow sample, filtering the visible
+/// fraction over 2 pixels each way brings the direct light much closer to the
+/// converged ratio estimate (64 shadow samples, same camera rays) without moving the
+/// image mean; with MIS direct light it is ignored, and the report says so.
+#[test]
+fn ratio_filter_removes_visibility_noise_without_bias() {
+    let pdv = |ss: u32, filter: u32, extra: &str| {
+        let shade = format!("shade: photon_direct_vis(spp: 1, shadow_samples: {ss}, terms: direct, ratio_filter: {filter})");
+        render(&experiment("../scenes/cornell_box_reflective_sphere.obj", 64, 64, &shade, extra))
+    };
+    let ratio = "direct_light: ratio, light_sampling: area";
+    let converged = pdv(64, 0, ratio);
+    let (raw, filtered) = (pdv(1, 0, ratio), pdv(1, 2, ratio));
+    let rmse = |f: &photonlab::film::Film| photonlab::metrics::compare(f, &converged.film).unwrap_or_else(|e| panic!("{e:#}")).rmse;
+    let (e_raw, e_filtered) = (rmse(&raw.film), rmse(&filtered.film));
+    eprintln!("direct light, 1 shadow sample, RMSE against 64: unfiltered {e_raw:.4}, filtered {e_filtered:.4}");
+    assert!(e_filtered < 0.6 * e_raw, "filtered {e_filtered} vs unfiltered {e_raw}");
+    let (m, m_ref) = (filtered.film.mean(), converged.film.mean());
+    for k in 0..3 {
+        assert!((m[k] - m_ref[k]).abs() < 0.01 * m_ref[k], "filtered mean {m} vs converged {m_ref}");
+    }
+    assert_eq!(filtered.film.count_nan_inf(), (0, 0));
+    // MIS: the filter is a no-op, with a note.
+    let (mis, mis_filtered) = (pdv(1, 0, ""), pdv(1, 2, ""));
+    assert_eq!(mis.film.pixels, mis_filtered.film.pixels);
+    assert!(mis_filtered.report.notes.iter().any(|n| n.contains("ratio_filter 2 ignored")), "{:?}", mis_filtered.report.notes);
+    assert!(!filtered.report.notes.iter().any(|n| n.contains("ratio_filter")), "{:?}", filtered.report.notes);
+}

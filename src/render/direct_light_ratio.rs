@@ -49,11 +49,51 @@ pub fn ratio_applies(scene: &Scene) -> bool {
     scene.lights.ratio && !scene.lights.tris.is_empty() && scene.lights.tris.len() <= RATIO_MAX_TRIS
 }
 
+/// The ratio estimator's pieces at one shading point: what is known exactly (`lit`: the
+/// lights the shadow test found lit, in closed form) and the penumbra lights' closed form
+/// `pen`, to be scaled by the visible fraction `num / den` of the shadow rays. Kept apart
+/// so that the fraction can be filtered over neighbouring pixels before it is applied
+/// (Heitz et al. 2018 §5; [`super::ratio_filter`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RatioParts {
+    pub lit: Vec3,
+    pub pen: Vec3,
+    pub num: f32,
+    pub den: f32,
+}
+
+impl RatioParts {
+    /// The visible fraction the shadow rays found (0 when none reached a penumbra light).
+    pub fn ratio(&self) -> f32 {
+        if self.den > 0.0 { (self.num / self.den).clamp(0.0, 1.0) } else { 0.0 }
+    }
+
+    /// The estimate: `lit + pen · num / den`.
+    pub fn value(&self) -> Vec3 {
+        self.lit + self.pen * self.ratio()
+    }
+}
+
 /// Direct light through the diffuse lobe at `p` (normal `n`) by the ratio estimator,
 /// with `samples` shadow rays toward the penumbra lights. Call only when
 /// [`ratio_applies`].
 #[allow(clippy::too_many_arguments)]
 pub fn direct_light_ratio(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, shadow: &ShadowClassifier, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+    direct_light_ratio_parts(scene, p, n, bsdf, samples, shadow, rng, c).value()
+}
+
+/// [`direct_light_ratio`] in its parts (the BRDF applied to both closed forms).
+#[allow(clippy::too_many_arguments)]
+pub fn direct_light_ratio_parts(
+    scene: &Scene,
+    p: Vec3,
+    n: Vec3,
+    bsdf: &Bsdf,
+    samples: u32,
+    shadow: &ShadowClassifier,
+    rng: &mut Rng,
+    c: &mut RayCounters,
+) -> RatioParts {
     let mut classes: LightClasses = [LightClass::Penumbra; MAX_CLASSIFIED_LIGHTS];
     shadow.classify(p, n, c, &mut classes);
     let num_lights = scene.lights.num_lights;
@@ -83,7 +123,7 @@ pub fn direct_light_ratio(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples:
     }
     let f = bsdf.f_diffuse();
     if !(total > 0.0) || !total.is_finite() || samples == 0 {
-        return f * e_lit;
+        return RatioParts { lit: f * e_lit, ..Default::default() };
     }
     // The penumbra lights' visible fraction: Σ w·V / Σ w over the samples, w = the
     // sample's unshadowed contribution over its density.
@@ -126,8 +166,7 @@ pub fn direct_light_ratio(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples:
     // No sample reached a penumbra light (it lies nearly edge-on): its visibility is
     // unknown and it is left out; as the samples grow this happens with vanishing
     // probability.
-    let ratio = if den > 0.0 { (num / den).clamp(0.0, 1.0) } else { 0.0 };
-    f * (e_lit + e_pen * ratio)
+    RatioParts { lit: f * e_lit, pen: f * e_pen, num, den }
 }
 
 fn channel_sum(v: Vec3) -> f32 {

@@ -12,6 +12,7 @@ pub mod pixel_loop;
 pub mod polygon_irradiance;
 pub mod projection_map;
 pub mod radiance_cache;
+pub mod ratio_filter;
 pub mod shadow_classify;
 pub mod shadow_rays_image;
 pub mod specular;
@@ -19,4 +20,4 @@ pub mod sppm;
 
 pub use direct_light::direct_light_tested;
 pub use direct_light::{direct_light, direct_light_mis};
-pub use pixel_loop::{PixelSample, camera_sample, shade_pixels};
+pub use pixel_loop::{PixelSample, camera_sample, shade_pixels, shade_pixels_with};

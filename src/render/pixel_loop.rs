@@ -28,7 +28,7 @@ pub struct PixelSample<'a> {
 
 /// Shades every pixel: `f` returns the radiance of one camera sample.
 pub fn shade_pixels<F>(
-    mut q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    q: Query<(&Pixel, &Hit, &mut Radiance)>,
     scene: &Scene,
     settings: &RunSettings,
     spp: u32,
@@ -38,10 +38,31 @@ pub fn shade_pixels<F>(
 where
     F: Fn(&PixelSample, &mut Rng, &mut RayCounters) -> Vec3 + Sync,
 {
+    shade_pixels_with::<(), _>(q, scene, settings, spp, progress, &mut [], |s, rng, c, _| f(s, rng, c))
+}
+
+/// [`shade_pixels`] with a per-pixel side record a shader fills beside the radiance
+/// (e.g. [`super::ratio_filter::PixelSplit`]): `side` is the film's pixels in row-major
+/// order, and `f` gets pixel `(x, y)`'s record for each of its samples. `f` gets `None`
+/// when `side` does not cover the film or the pixels are not one complete row-major set;
+/// it must then put all of its estimate into the radiance.
+pub fn shade_pixels_with<T, F>(
+    mut q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    scene: &Scene,
+    settings: &RunSettings,
+    spp: u32,
+    progress: Option<&ProgressBar>,
+    side: &mut [T],
+    f: F,
+) -> RayCounters
+where
+    T: Send,
+    F: Fn(&PixelSample, &mut Rng, &mut RayCounters, Option<&mut T>) -> Vec3 + Sync,
+{
     let camera = Camera::new(&scene.camera, settings.width, settings.height);
     let spp = spp.max(1);
     let width = settings.width as usize;
-    let shade = |pixel: &Pixel, hit: &Hit, radiance: &mut Radiance, c: &mut RayCounters| {
+    let shade = |pixel: &Pixel, hit: &Hit, radiance: &mut Radiance, mut slot: Option<&mut T>, c: &mut RayCounters| {
         let index = pixel.y as u64 * settings.width as u64 + pixel.x as u64;
         let mut sum = Vec3::ZERO;
         for s in 0..spp {
@@ -58,7 +79,7 @@ where
                 c.prim_tests += st.prim_tests;
                 (ray, traced.as_ref())
             };
-            let l = f(&PixelSample { pixel: *pixel, ray, hit: h, sample: s }, &mut rng, c);
+            let l = f(&PixelSample { pixel: *pixel, ray, hit: h, sample: s }, &mut rng, c, slot.as_deref_mut());
             // A non-finite sample would poison the pixel: it is dropped (and counted).
             // Signed estimates (antiphotons) may come out negative: they are clamped to
             // 0 here, at the very end of the sample, and counted.
@@ -73,6 +94,7 @@ where
         }
         radiance.0 = sum / spp as f32;
     };
+    let has_side = side.len() == width * settings.height as usize && width > 0;
     // The pixels' own columns split into rows when they form one row-major table (as
     // spawned), else a gathered, sorted array of references.
     let mut tables: Vec<_> = q.contiguous_iter_mut().map(|t| t.collect()).unwrap_or_default();
@@ -80,9 +102,16 @@ where
         if is_row_major(pixels, settings.width, settings.height) {
             let radiance: &mut [Radiance] = radiance;
             let rows = pixels.par_chunks(width.max(1)).zip(hits.par_chunks(width.max(1))).zip(radiance.par_chunks_mut(width.max(1)));
+            if has_side {
+                return par_row_iter(rows.zip(side.par_chunks_mut(width)), "shade", progress, |_, (((p, h), r), sd), c| {
+                    for (((pixel, hit), radiance), slot) in p.iter().zip(h).zip(r).zip(sd) {
+                        shade(pixel, hit, radiance, Some(slot), c);
+                    }
+                });
+            }
             return par_row_iter(rows, "shade", progress, |_, ((p, h), r), c| {
                 for ((pixel, hit), radiance) in p.iter().zip(h).zip(r) {
-                    shade(pixel, hit, radiance, c);
+                    shade(pixel, hit, radiance, None, c);
                 }
             });
         }
@@ -92,9 +121,20 @@ where
     if !items.windows(2).all(|w| w[0].0 <= w[1].0) {
         items.sort_unstable_by_key(|i| *i.0);
     }
+    // Sorted, inside the film and as many as it has: row-major exactly when no pixel
+    // repeats.
+    let complete =
+        items.len() == side.len() && items.iter().all(|i| i.0.x < settings.width && i.0.y < settings.height) && items.windows(2).all(|w| w[0].0 < w[1].0);
+    if has_side && complete {
+        return par_row_iter(items.par_chunks_mut(width).zip(side.par_chunks_mut(width)), "shade", progress, |_, (row, sd), c| {
+            for ((pixel, hit, radiance), slot) in row.iter_mut().zip(sd) {
+                shade(pixel, hit, radiance, Some(slot), c);
+            }
+        });
+    }
     par_rows(&mut items, width, "shade", progress, |_, row, c| {
         for (pixel, hit, radiance) in row.iter_mut() {
-            shade(pixel, hit, radiance, c);
+            shade(pixel, hit, radiance, None, c);
         }
     })
 }

@@ -7,14 +7,16 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::ecs::{Counters, Hit, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
 use crate::geometry::Ray;
 use crate::photon_map::GatherScratch;
+use crate::render::direct_light_ratio::direct_light_ratio_parts;
 use crate::render::photon_lookup::PhotonLookup;
 use crate::render::photon_maps::{GatherRes, Kernel, PhotonMaps};
+use crate::render::ratio_filter::PixelSplit;
 use crate::render::shadow_classify::ShadowClassifier;
 use crate::render::shadow_rays_image::{PixelMarks, ShadowShading};
-use crate::render::{direct_light_tested, shade_pixels};
+use crate::render::{direct_light_tested, shade_pixels_with};
 use crate::sampling::Rng;
 use crate::scene::Scene;
 
@@ -32,6 +34,10 @@ pub struct Params {
     /// Which terms to render: `all`, or one of them alone (`emitted`, `direct`,
     /// `caustic`, `global`) to look at a map by itself.
     pub terms: Terms,
+    /// With `direct_light: ratio`: filter the shadow rays' visible fraction over this many
+    /// pixels each way before it scales the closed form (Heitz et al. 2018 §5,
+    /// `render::ratio_filter`); 0 = off. Other direct-light estimators ignore it.
+    pub ratio_filter: u32,
 }
 
 /// The terms of the photon-mapping estimate, to render one alone.
@@ -54,7 +60,7 @@ impl Terms {
 
 impl Default for Params {
     fn default() -> Self {
-        Params { spp: 4, shadow_samples: 4, max_depth: 16, kernel: Kernel::Box, terms: Terms::All }
+        Params { spp: 4, shadow_samples: 4, max_depth: 16, kernel: Kernel::Box, terms: Terms::All, ratio_filter: 0 }
     }
 }
 
@@ -76,8 +82,15 @@ fn shade(
     maps: Option<Res<PhotonMaps>>,
     gather: Option<Res<GatherRes>>,
     mut counters: ResMut<Counters>,
+    mut notes: ResMut<Notes>,
     mut shadow: ShadowShading,
 ) {
+    if params.ratio_filter > 0 && !crate::render::direct_light_ratio::ratio_applies(&scene.0) {
+        notes.0.push(format!(
+            "photon_direct_vis: ratio_filter {} ignored: it filters the ratio estimator's visible fraction, and direct light here is not the ratio estimator (`direct_light: ratio`)",
+            params.ratio_filter
+        ));
+    }
     let lookup = PhotonLookup::new(maps.as_deref(), gather.as_deref(), params.kernel);
     let classifier = shadow.classifier(maps.as_deref(), gather.as_deref(), scene.0.lights.num_lights);
     let marks = shadow.marks(&settings);
@@ -87,7 +100,7 @@ fn shade(
 
 #[allow(clippy::too_many_arguments)]
 fn run(
-    q: Query<(&Pixel, &Hit, &mut Radiance)>,
+    mut q: Query<(&Pixel, &Hit, &mut Radiance)>,
     scene: &Scene,
     settings: &RunSettings,
     params: &Params,
@@ -97,20 +110,72 @@ fn run(
     counters: &mut Counters,
 ) {
     let pb = progress_bar(settings.progress, settings.height as u64, "shade");
-    let c = shade_pixels(q, scene, settings, params.spp, pb.as_ref(), |s, rng, c| {
+    // The split estimate for the ratio filter: only when the ratio estimator runs and the
+    // direct term is rendered.
+    let filter = params.ratio_filter > 0 && params.terms.has(Terms::Direct) && crate::render::direct_light_ratio::ratio_applies(scene);
+    let mut splits: Vec<PixelSplit> = if filter { vec![PixelSplit::default(); settings.width as usize * settings.height as usize] } else { Vec::new() };
+    let c = shade_pixels_with(q.reborrow(), scene, settings, params.spp, pb.as_ref(), &mut splits, |s, rng, c, split| {
         thread_local!(static SCRATCH: std::cell::RefCell<GatherScratch> = std::cell::RefCell::new(GatherScratch::new()));
         let before = c.shadow_rays;
-        let l = SCRATCH.with(|sc| radiance(scene, params, lookup, shadow, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c));
+        let l = SCRATCH.with(|sc| radiance_split(scene, params, lookup, shadow, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c, split));
         if let Some(m) = marks {
             m.mark(s.pixel, c.shadow_rays > before);
         }
         l
     });
     c.record(counters);
+    if filter {
+        let _span = tracing::info_span!("ratio_filter", radius = params.ratio_filter).entered();
+        apply_ratio_filter(q.reborrow(), settings, &splits, params.ratio_filter as usize);
+    }
 }
 
+/// Adds each pixel's filtered penumbra light to its `Radiance`: into the pixels' own
+/// column, row by row in parallel, when they form one row-major table (as spawned; the
+/// split records were filled only then), else by pixel index.
+fn apply_ratio_filter(mut q: Query<(&Pixel, &Hit, &mut Radiance)>, settings: &RunSettings, splits: &[PixelSplit], radius: usize) {
+    use crate::render::ratio_filter::{resolve, resolve_into};
+    use rayon::prelude::*;
+    let w = settings.width as usize;
+    let mut tables: Vec<_> = q.contiguous_iter_mut().map(|t| t.collect()).unwrap_or_default();
+    if let [(pixels, _, radiance)] = tables.as_mut_slice()
+        && crate::ecs::is_row_major(pixels, settings.width, settings.height)
+    {
+        let radiance: &mut [Radiance] = radiance;
+        resolve_into(splits, w, radius, radiance.par_chunks_mut(w.max(1)), |r, v| r.0 += v);
+        return;
+    }
+    drop(tables);
+    let add = resolve(splits, w, radius);
+    for (p, _, mut r) in q.iter_mut() {
+        if let Some(a) = add.get(p.y as usize * w + p.x as usize) {
+            r.0 += *a;
+        }
+    }
+}
+
+/// One camera sample's radiance (see [`radiance_split`]).
 #[allow(clippy::too_many_arguments)]
 pub fn radiance(
+    scene: &Scene,
+    params: &Params,
+    lookup: &PhotonLookup,
+    shadow: &ShadowClassifier,
+    ray: Ray,
+    hit: Option<crate::geometry::Hit>,
+    rng: &mut Rng,
+    scratch: &mut GatherScratch,
+    c: &mut RayCounters,
+) -> Vec3 {
+    radiance_split(scene, params, lookup, shadow, ray, hit, rng, scratch, c, None)
+}
+
+/// One camera sample's radiance. With `split`, the ratio estimator's penumbra part at
+/// the first diffuse vertex is left out of the result and added to `split` instead, for
+/// [`crate::render::ratio_filter`] to apply after filtering (the scene must use the
+/// ratio estimator).
+#[allow(clippy::too_many_arguments)]
+fn radiance_split(
     scene: &Scene,
     params: &Params,
     lookup: &PhotonLookup,
@@ -120,9 +185,11 @@ pub fn radiance(
     rng: &mut Rng,
     scratch: &mut GatherScratch,
     c: &mut RayCounters,
+    mut split: Option<&mut PixelSplit>,
 ) -> Vec3 {
     let mut l = Vec3::ZERO;
     let mut beta = Vec3::ONE;
+    let mut path_length = 0.0f32;
     for depth in 0..=params.max_depth {
         let t = params.terms;
         let Some(h) = hit else {
@@ -134,10 +201,18 @@ pub fn radiance(
         if t.has(Terms::Emitted) {
             l += beta * scene.emitted(&h);
         }
+        path_length += h.t;
         let bsdf = scene.bsdf(&h);
         if bsdf.has_diffuse() {
             if t.has(Terms::Direct) {
-                l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
+                match split.take() {
+                    Some(sp) if params.shadow_samples > 0 && !scene.lights.is_empty() => {
+                        let parts = direct_light_ratio_parts(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
+                        l += beta * parts.lit;
+                        sp.add(&parts, beta, params.spp, path_length, h.ng);
+                    }
+                    _ => l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c),
+                }
             }
             if t == Terms::All {
                 // Both photon terms at once (one radiance-photon lookup when its entries

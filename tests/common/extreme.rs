@@ -58,14 +58,17 @@ pub fn photon_variants(photons: u64, spp: u32, radius: f32) -> Vec<Variant> {
         out.push(v(format!("shadow_test {test}"), format!("{}, shadow_photons: all_hits(), shadow_test: {test}(), {pdv}", cast("standard"))));
         out.push(v(format!("antiphoton shadow_test {test}"), format!("{}, shadow_test: {test}(), {pdv}", cast("antiphoton"))));
     }
-    // The ratio estimator's closed form (Lambert's formula, horizon clipping) alone and
-    // with a shadow test that skips the rays of lit points.
+    // The ratio estimator's closed form (Lambert's formula, horizon clipping) alone, with
+    // a shadow test that skips the rays of lit points, and with its filter.
     let ratio = |mut x: Variant| {
         x.extra = "direct_light: ratio".into();
         x
     };
     out.push(ratio(v("ratio/photon_direct_vis", format!("{}, {pdv}", cast("standard")))));
     out.push(ratio(v("ratio shadow_test full", format!("{}, shadow_photons: all_hits(), shadow_test: full(), {pdv}", cast("standard")))));
+    // With its visible fraction filtered over neighbouring pixels (Heitz et al. §5).
+    let filtered = format!("shade: photon_direct_vis(spp: {spp}, shadow_samples: 1, ratio_filter: 2)");
+    out.push(ratio(v("ratio_filter/photon_direct_vis", format!("{}, {filtered}", cast("standard")))));
     out
 }
 
