@@ -207,6 +207,24 @@ fn ratio_filter_removes_visibility_noise_without_bias() {
         assert!((m[k] - m_ref[k]).abs() < 0.01 * m_ref[k], "filtered mean {m} vs converged {m_ref}");
     }
     assert_eq!(filtered.film.count_nan_inf(), (0, 0));
+    // Rays at one pixel in two (interleaved), the filter filling in: still far below the
+    // raw single ray, with half its rays and the same mean.
+    let interleaved = render(&experiment(
+        "../scenes/cornell_box_reflective_sphere.obj",
+        64,
+        64,
+        "shade: photon_direct_vis(spp: 1, shadow_samples: 1, terms: direct, ratio_filter: 3, shadow_ray_stride: 2)",
+        ratio,
+    ));
+    let e_interleaved = rmse(&interleaved.film);
+    let rays = |o: &photonlab::run::RunOutcome| o.report.counters.get("shadow_rays").copied().unwrap_or(0);
+    eprintln!("interleaved (stride 2, radius 3): RMSE {e_interleaved:.4}, {} rays against {}", rays(&interleaved), rays(&filtered));
+    assert!(e_interleaved < 0.6 * e_raw, "interleaved {e_interleaved} vs unfiltered {e_raw}");
+    assert!(2 * rays(&interleaved) <= rays(&filtered) + 64, "{} vs {}", rays(&interleaved), rays(&filtered));
+    let m = interleaved.film.mean();
+    for k in 0..3 {
+        assert!((m[k] - m_ref[k]).abs() < 0.01 * m_ref[k], "interleaved mean {m} vs converged {m_ref}");
+    }
     // MIS: the filter is a no-op, with a note.
     let (mis, mis_filtered) = (pdv(1, 0, ""), pdv(1, 2, ""));
     assert_eq!(mis.film.pixels, mis_filtered.film.pixels);

@@ -122,8 +122,12 @@ pub fn direct_light_ratio_parts(
         }
     }
     let f = bsdf.f_diffuse();
-    if !(total > 0.0) || !total.is_finite() || samples == 0 {
+    if !(total > 0.0) || !total.is_finite() {
         return RatioParts { lit: f * e_lit, ..Default::default() };
+    }
+    if samples == 0 {
+        // No rays: the visible fraction is unknown (0 in `value`; a filter may borrow it).
+        return RatioParts { lit: f * e_lit, pen: f * e_pen, num: 0.0, den: 0.0 };
     }
     // The penumbra lights' visible fraction: Σ w·V / Σ w over the samples, w = the
     // sample's unshadowed contribution over its density.

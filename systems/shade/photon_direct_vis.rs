@@ -38,6 +38,11 @@ pub struct Params {
     /// pixels each way before it scales the closed form (Heitz et al. 2018 §5,
     /// `render::ratio_filter`); 0 = off. Other direct-light estimators ignore it.
     pub ratio_filter: u32,
+    /// With `ratio_filter`: trace the shadow rays at one pixel in this many (a diagonal
+    /// pattern, interleaved sampling after Keller & Heidrich 2001); the filter gives the
+    /// pixels between their neighbours' visible fraction, the closed form stays per pixel.
+    /// 1 = every pixel. Ignored without the filter.
+    pub shadow_ray_stride: u32,
 }
 
 /// The terms of the photon-mapping estimate, to render one alone.
@@ -60,7 +65,7 @@ impl Terms {
 
 impl Default for Params {
     fn default() -> Self {
-        Params { spp: 4, shadow_samples: 4, max_depth: 16, kernel: Kernel::Box, terms: Terms::All, ratio_filter: 0 }
+        Params { spp: 4, shadow_samples: 4, max_depth: 16, kernel: Kernel::Box, terms: Terms::All, ratio_filter: 0, shadow_ray_stride: 1 }
     }
 }
 
@@ -85,6 +90,11 @@ fn shade(
     mut notes: ResMut<Notes>,
     mut shadow: ShadowShading,
 ) {
+    if params.shadow_ray_stride > 1 && params.ratio_filter == 0 {
+        notes
+            .0
+            .push(format!("photon_direct_vis: shadow_ray_stride {} ignored: it needs ratio_filter > 0 to fill the pixels between", params.shadow_ray_stride));
+    }
     if params.ratio_filter > 0 && !crate::render::direct_light_ratio::ratio_applies(&scene.0) {
         notes.0.push(format!(
             "photon_direct_vis: ratio_filter {} ignored: it filters the ratio estimator's visible fraction, and direct light here is not the ratio estimator (`direct_light: ratio`)",
@@ -117,6 +127,11 @@ fn run(
     let c = shade_pixels_with(q.reborrow(), scene, settings, params.spp, pb.as_ref(), &mut splits, |s, rng, c, split| {
         thread_local!(static SCRATCH: std::cell::RefCell<GatherScratch> = std::cell::RefCell::new(GatherScratch::new()));
         let before = c.shadow_rays;
+        // Interleaved: with a stride n, only every n-th pixel along each row (the pattern
+        // shifted by one per row and per sample) traces its shadow rays; the filter gives
+        // the others their neighbours' fraction.
+        let stride = params.shadow_ray_stride.max(1);
+        let split = split.map(|sp| (sp, if (s.pixel.x + s.pixel.y + s.sample) % stride == 0 { params.shadow_samples } else { 0 }));
         let l = SCRATCH.with(|sc| radiance_split(scene, params, lookup, shadow, s.ray, s.hit.copied(), rng, &mut sc.borrow_mut(), c, split));
         if let Some(m) = marks {
             m.mark(s.pixel, c.shadow_rays > before);
@@ -170,10 +185,11 @@ pub fn radiance(
     radiance_split(scene, params, lookup, shadow, ray, hit, rng, scratch, c, None)
 }
 
-/// One camera sample's radiance. With `split`, the ratio estimator's penumbra part at
-/// the first diffuse vertex is left out of the result and added to `split` instead, for
-/// [`crate::render::ratio_filter`] to apply after filtering (the scene must use the
-/// ratio estimator).
+/// One camera sample's radiance. With `split = (record, rays)`, the ratio estimator's
+/// penumbra part at the first diffuse vertex, estimated with `rays` shadow rays (0: none,
+/// the filter lends the fraction), is left out of the result and added to the record
+/// instead, for [`crate::render::ratio_filter`] to apply after filtering (the scene must
+/// use the ratio estimator).
 #[allow(clippy::too_many_arguments)]
 fn radiance_split(
     scene: &Scene,
@@ -185,7 +201,7 @@ fn radiance_split(
     rng: &mut Rng,
     scratch: &mut GatherScratch,
     c: &mut RayCounters,
-    mut split: Option<&mut PixelSplit>,
+    mut split: Option<(&mut PixelSplit, u32)>,
 ) -> Vec3 {
     let mut l = Vec3::ZERO;
     let mut beta = Vec3::ONE;
@@ -206,8 +222,8 @@ fn radiance_split(
         if bsdf.has_diffuse() {
             if t.has(Terms::Direct) {
                 match split.take() {
-                    Some(sp) if params.shadow_samples > 0 && !scene.lights.is_empty() => {
-                        let parts = direct_light_ratio_parts(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
+                    Some((sp, rays)) if params.shadow_samples > 0 && !scene.lights.is_empty() => {
+                        let parts = direct_light_ratio_parts(scene, h.p, h.ng, &bsdf, rays, shadow, rng, c);
                         l += beta * parts.lit;
                         sp.add(&parts, beta, params.spp, path_length, h.ng);
                     }
