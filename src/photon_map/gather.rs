@@ -15,6 +15,9 @@ pub struct GatherScratch {
     pub heap: KnnHeap,
     /// The photons found (radius gathers).
     pub found: Vec<Neighbor>,
+    /// The last nearest-entry lookup, for the next one to reuse when it can
+    /// ([`super::NearestHint`]).
+    pub hint: super::NearestHint,
 }
 
 impl GatherScratch {

@@ -57,12 +57,13 @@ impl PhotonLookup {
     /// shadow rays: [`Self::caustic`] + [`Self::global`] with `first_hit`. When the
     /// radiance photons' indirect entries hold the caustic-path photons too (no caustic
     /// map; see [`super::radiance_cache::RadianceCache::indirect_has_caustics`]), one
-    /// nearest-entry lookup answers both; where no entry is near, both are estimated
-    /// from the maps as usual.
+    /// nearest-entry lookup answers both (reusing the thread's previous lookup when it
+    /// certainly has the same answer, `scratch.hint`); where no entry is near, both are
+    /// estimated from the maps as usual.
     pub fn first_hit(&self, p: Vec3, n: Vec3, kd: Vec3, scratch: &mut GatherScratch, c: &mut RayCounters) -> Vec3 {
         if let Some(rc) = self.radiance.as_deref()
             && rc.indirect_has_caustics
-            && let Some(l) = rc.radiance(p, n, kd, false, &mut scratch.heap, c)
+            && let Some(l) = rc.radiance_hinted(p, n, kd, false, &mut scratch.heap, Some(&mut scratch.hint), c)
         {
             return l;
         }

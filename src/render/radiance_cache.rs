@@ -22,7 +22,7 @@
 //! [`PhotonMaps::radiance`], which [`PhotonLookup::global`](super::photon_lookup::PhotonLookup::global) consults first.
 use super::photon_maps::{GatherRes, Kernel, PhotonMaps, TreeBuilder, flags, radiance_estimate};
 use crate::ecs::{CacheEntry, Counters, MemoryUsage, Notes, RayCounters};
-use crate::photon_map::{KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
+use crate::photon_map::{KnnHeap, MapPhoton, NearestHint, PhotonFilter, PhotonTree, QueryStats};
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -72,6 +72,17 @@ pub struct RadianceCache {
     pub indirect_has_caustics: bool,
     pub max_r2: f32,
     pub min_cos: f32,
+    /// Distinguishes this cache's trees in a thread's [`NearestHint`] (unique per cache
+    /// in the process, so a hint never outlives its trees' meaning).
+    pub id: u64,
+}
+
+/// Ids of radiance caches, for [`RadianceCache::id`] (0 is never issued).
+static NEXT_CACHE_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+/// A fresh [`RadianceCache::id`].
+pub fn next_cache_id() -> u64 {
+    NEXT_CACHE_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl RadianceCache {
@@ -94,24 +105,53 @@ impl RadianceCache {
     /// entry lies within the lookup radius (the caller then estimates in full).
     /// `with_direct = false` reads the indirect-only irradiance.
     pub fn radiance(&self, p: Vec3, n: Vec3, kd: Vec3, with_direct: bool, heap: &mut KnnHeap, c: &mut RayCounters) -> Option<Vec3> {
+        self.radiance_hinted(p, n, kd, with_direct, heap, None, c)
+    }
+
+    /// [`Self::radiance`] for a run of nearby lookups (the pixels of a row): with a
+    /// `hint`, the previous lookup's entry is returned without a tree query whenever it
+    /// is certainly the nearest again ([`NearestHint`]; the same entry the query would
+    /// find), and a query that has to run finds the two nearest entries to renew the
+    /// hint.
+    #[allow(clippy::too_many_arguments)]
+    pub fn radiance_hinted(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        kd: Vec3,
+        with_direct: bool,
+        heap: &mut KnnHeap,
+        hint: Option<&mut NearestHint>,
+        c: &mut RayCounters,
+    ) -> Option<Vec3> {
         if kd.max_element() <= 0.0 {
             return Some(Vec3::ZERO);
         }
-        let tree = match (with_direct, &self.indirect) {
-            (true, _) => self.all.as_ref()?,
-            (false, Some(t)) => t,
-            (false, None) if !self.has_direct => self.all.as_ref()?,
+        let (tree, which) = match (with_direct, &self.indirect) {
+            (true, _) => (self.all.as_ref()?, 1),
+            (false, Some(t)) => (t, 2),
+            (false, None) if !self.has_direct => (self.all.as_ref()?, 1),
             (false, None) => return None,
         };
+        let key = self.id * 4 + which;
+        c.gather_queries += 1;
+        if let Some(i) = hint.as_deref().and_then(|h| h.reuse(key, p, n, self.max_r2)) {
+            return Some(kd * FRAC_1_PI * tree.photons().get(i as usize)?.power());
+        }
         let filter = PhotonFilter::ALL.with_normal(n, self.min_cos);
         let mut st = QueryStats::default();
-        tree.knn(p, 1, self.max_r2, &filter, heap, &mut st);
-        c.gather_queries += 1;
+        tree.knn(p, if hint.is_some() { 2 } else { 1 }, self.max_r2, &filter, heap, &mut st);
         c.tree_nodes_visited += st.nodes_visited;
         c.photons_tested += st.photons_tested;
-        let nb = heap.as_slice().first()?;
-        let e = tree.photons().get(nb.index as usize)?.power();
-        Some(kd * FRAC_1_PI * e)
+        let found = heap.as_slice();
+        let nb = *found.iter().min_by(|a, b| a.dist2.total_cmp(&b.dist2))?;
+        let e = tree.photons().get(nb.index as usize)?;
+        if let Some(h) = hint {
+            let second = found.iter().filter(|x| x.index != nb.index).map(|x| x.dist2).fold(f32::INFINITY, f32::min);
+            let d2 = if second.is_finite() { second.sqrt() } else { self.max_r2.sqrt() };
+            *h = NearestHint { key, q: p, n, index: nb.index, at: e.position(), d2 };
+        }
+        Some(kd * FRAC_1_PI * e.power())
     }
 }
 
@@ -216,7 +256,8 @@ pub fn build_radiance_cache(world: &mut World) {
         let density = all.as_ref().or(indirect.as_ref()).map_or(0, |t| t.photons().len()) as f64 / area;
         if density > 0.0 { (4.0 * 0.5 / density.sqrt()) as f32 } else { 0.0 }
     };
-    let cache = RadianceCache { all, indirect, has_direct, indirect_has_caustics, max_r2: lookup_radius.max(0.0).powi(2), min_cos: req.min_cos };
+    let cache =
+        RadianceCache { all, indirect, has_direct, indirect_has_caustics, max_r2: lookup_radius.max(0.0).powi(2), min_cos: req.min_cos, id: next_cache_id() };
     let (n, bytes) = (cache.len() as u64, cache.memory_bytes() as u64);
     if let Some(mut maps) = world.get_resource_mut::<PhotonMaps>() {
         maps.radiance = Some(Arc::new(cache));
@@ -257,7 +298,15 @@ mod tests {
             MapPhoton::new(Vec3::new(0.52, 0.5, 0.0), -Vec3::X, Vec3::X, Vec3::new(100.0, 100.0, 100.0), 0, 0, 0),
         ];
         let tree: Arc<dyn PhotonTree> = Arc::new(median::build(e.to_vec(), &Default::default()));
-        let mut cache = RadianceCache { all: Some(tree), indirect: None, has_direct: false, indirect_has_caustics: false, max_r2: 0.2 * 0.2, min_cos: 0.7 };
+        let mut cache = RadianceCache {
+            all: Some(tree),
+            indirect: None,
+            has_direct: false,
+            indirect_has_caustics: false,
+            max_r2: 0.2 * 0.2,
+            min_cos: 0.7,
+            id: next_cache_id(),
+        };
         let (mut heap, mut c) = (KnnHeap::new(), RayCounters::default());
         let kd = Vec3::new(0.5, 0.25, 1.0);
         let l = cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::Z, kd, true, &mut heap, &mut c).unwrap();
@@ -280,6 +329,50 @@ mod tests {
         assert!(cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, true, &mut heap, &mut c).is_none());
         assert!(cache.radiance(Vec3::new(0.53, 0.5, 0.0), Vec3::X, Vec3::ONE, false, &mut heap, &mut c).is_some());
         assert_eq!(cache.len(), 3);
+    }
+
+    /// Hinted lookups along scanlines (and jumps between them, normals switching
+    /// between a floor and a wall) return exactly what unhinted ones return, and skip
+    /// most of the tree queries.
+    #[test]
+    fn hinted_lookups_equal_plain_ones_and_skip_queries() {
+        let mut rng = crate::sampling::Rng::new(5, crate::sampling::StreamKey::Other { purpose: 79, index: 0 });
+        let entries: Vec<MapPhoton> = (0..2000)
+            .map(|i| {
+                let (n, p) = if i % 4 == 0 { (Vec3::X, Vec3::new(0.0, rng.f32(), rng.f32())) } else { (Vec3::Z, Vec3::new(rng.f32(), rng.f32(), 0.0)) };
+                MapPhoton::new(p, -n, n, Vec3::splat(i as f32), 0, 0, 0)
+            })
+            .collect();
+        let tree: Arc<dyn PhotonTree> = Arc::new(median::build(entries, &Default::default()));
+        let cache = RadianceCache {
+            all: Some(tree),
+            indirect: None,
+            has_direct: false,
+            indirect_has_caustics: false,
+            max_r2: 0.05 * 0.05,
+            min_cos: 0.7,
+            id: next_cache_id(),
+        };
+        let (mut heap, mut plain, mut hinted) = (KnnHeap::new(), RayCounters::default(), RayCounters::default());
+        let mut hint = NearestHint::default();
+        let mut answered = 0;
+        for row in 0..40 {
+            let y = row as f32 / 40.0;
+            for x in 0..400 {
+                let (p, n) = if x % 97 < 80 { (Vec3::new(x as f32 / 400.0, y, 0.0), Vec3::Z) } else { (Vec3::new(0.001, y, x as f32 / 400.0), Vec3::X) };
+                let a = cache.radiance(p, n, Vec3::ONE, true, &mut heap, &mut plain);
+                let b = cache.radiance_hinted(p, n, Vec3::ONE, true, &mut heap, Some(&mut hint), &mut hinted);
+                assert_eq!(a.map(|v| v.to_array().map(f32::to_bits)), b.map(|v| v.to_array().map(f32::to_bits)), "row {row} x {x}");
+                answered += a.is_some() as u32;
+            }
+        }
+        assert!(answered > 10_000, "{answered}");
+        assert!(
+            3 * hinted.tree_nodes_visited < 2 * plain.tree_nodes_visited,
+            "hinted {} vs plain {} nodes",
+            hinted.tree_nodes_visited,
+            plain.tree_nodes_visited
+        );
     }
 
     #[test]
