@@ -244,15 +244,12 @@ fn run_passes<'h>(
         // Photon pass through a grid over this pass's visible points.
         let grid = {
             let _s = tracing::info_span!("sppm_grid", pass).entered();
-            let pts: Vec<Option<(Vec3, f32)>> = (stats.par_iter_mut(), &vps, &lds)
-                .into_par_iter()
-                .map(|(s, vp, ld)| {
-                    s.ld += *ld;
-                    s.seen |= vp.is_some();
-                    vp.map(|v| (v.p, s.radius))
-                })
-                .collect();
-            VisiblePointGrid::build(&pts)
+            (stats.par_iter_mut(), &vps, &lds).into_par_iter().for_each(|(s, vp, ld)| {
+                s.ld += *ld;
+                s.seen |= vp.is_some();
+            });
+            // Straight from the visible points and the radii (no gathered copy of both).
+            VisiblePointGrid::build_from(npix, |i| vps[i].map(|v| (v.p, stats[i].radius)))
         };
         out.grid_bytes = out.grid_bytes.max(grid.memory_bytes());
         let ps = photon_pass(scene, &grid, &vps, settings.seed, pass as u64, params.photons_per_pass, params.max_bounces, &mut phi, &mut m);

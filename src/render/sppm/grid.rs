@@ -50,13 +50,21 @@ impl VisiblePointGrid {
     /// A grid over `points` (position, radius); `None` entries are pixels without a
     /// visible point this pass.
     pub fn build(points: &[Option<(Vec3, f32)>]) -> VisiblePointGrid {
+        Self::build_from(points.len(), |i| points[i])
+    }
+
+    /// [`Self::build`] over `count` points given by `point(i)`, so that callers whose
+    /// points live in other arrays (SPPM's visible points and per-pixel radii) need not
+    /// gather them into one image-sized array first.
+    pub fn build_from(count: usize, point: impl Fn(usize) -> Option<(Vec3, f32)> + Sync) -> VisiblePointGrid {
         use rayon::prelude::*;
         // Bounds, largest radius and count: a parallel reduction (exact: min/max/count).
-        let (lo, hi, r_max, n) = points
-            .par_iter()
+        let (lo, hi, r_max, n) = (0..count)
+            .into_par_iter()
+            .map(&point)
             .fold(
                 || (Vec3::INFINITY, Vec3::NEG_INFINITY, 0.0f32, 0usize),
-                |(lo, hi, rm, n), pr| match *pr {
+                |(lo, hi, rm, n), pr| match pr {
                     Some((p, r)) => (lo.min(p - Vec3::splat(r)), hi.max(p + Vec3::splat(r)), rm.max(r), n + 1),
                     None => (lo, hi, rm, n),
                 },
@@ -72,7 +80,7 @@ impl VisiblePointGrid {
         // Each point's bucket, hashed in parallel (u32::MAX: no point); then the counting
         // sort's count, prefix sum and fill, serial but without hashing. `cap` ≤ 2^31 as
         // long as there are fewer than 2^31 points (pixels), so buckets fit in u32.
-        let bucket: Vec<u32> = points.par_iter().map(|pr| pr.map_or(u32::MAX, |(p, _)| hash(cell_of(origin, inv, p), mask) as u32)).collect();
+        let bucket: Vec<u32> = (0..count).into_par_iter().map(|i| point(i).map_or(u32::MAX, |(p, _)| hash(cell_of(origin, inv, p), mask) as u32)).collect();
         let mut starts = vec![0u32; cap + 1];
         for &b in bucket.iter().filter(|&&b| b != u32::MAX) {
             starts[b as usize + 1] += 1;
@@ -83,8 +91,11 @@ impl VisiblePointGrid {
         let mut entries = vec![0u32; n];
         let mut spheres = vec![[0.0f32; 4]; n];
         let mut fill = starts[..cap].to_vec();
-        for (i, (pr, &b)) in points.iter().zip(&bucket).enumerate() {
-            if let Some((p, r)) = *pr {
+        for (i, &b) in bucket.iter().enumerate() {
+            if b == u32::MAX {
+                continue;
+            }
+            if let Some((p, r)) = point(i) {
                 let f = &mut fill[b as usize];
                 entries[*f as usize] = i as u32;
                 spheres[*f as usize] = [p.x, p.y, p.z, r];
