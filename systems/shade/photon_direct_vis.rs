@@ -41,7 +41,9 @@ pub struct Params {
     /// With `ratio_filter`: trace the shadow rays at one pixel in this many (a diagonal
     /// pattern, interleaved sampling after Keller & Heidrich 2001); the filter gives the
     /// pixels between their neighbours' visible fraction, the closed form stays per pixel.
-    /// 1 = every pixel. Ignored without the filter.
+    /// 1 = every pixel. Ignored without the filter. A pixel with no alike neighbour that
+    /// traced rays (an isolated pixel of a thin object) gets no penumbra light: keep the
+    /// stride below the filter's radius.
     pub shadow_ray_stride: u32,
 }
 
