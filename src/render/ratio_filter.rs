@@ -73,15 +73,17 @@ impl PixelSplit {
 /// `width` per row.
 pub fn resolve(splits: &[PixelSplit], width: usize, radius: usize) -> Vec<Vec3> {
     let mut out = vec![Vec3::ZERO; splits.len()];
-    resolve_into(splits, width, radius, out.par_chunks_mut(width.max(1)), |o, v| *o = v);
+    resolve_into(&mut splits.to_vec(), width, radius, out.par_chunks_mut(width.max(1)), |o, v| *o = v);
     out
 }
 
 /// [`resolve`], handing pixel `i`'s value to `apply` with the `i`-th item of `rows`
 /// (the film's rows, e.g. the pixels' own `Radiance` column split by row), so that no
-/// image-sized output is allocated. `rows` must have `width` items per row.
+/// image-sized output is allocated. `rows` must have `width` items per row. The
+/// horizontal pass's sums overwrite `splits`' `num` and `den` (no image-sized buffer of
+/// their own either: on this VM fresh memory costs ~1 ms per MB).
 pub fn resolve_into<'a, T: Send + 'a>(
-    splits: &[PixelSplit],
+    splits: &mut [PixelSplit],
     width: usize,
     radius: usize,
     rows: impl IndexedParallelIterator<Item = &'a mut [T]>,
@@ -90,17 +92,18 @@ pub fn resolve_into<'a, T: Send + 'a>(
     let height = if width == 0 { 0 } else { splits.len() / width };
     let radius = if height * width == splits.len() { radius } else { 0 };
     let tent = |k: usize| (radius + 1 - k) as f32;
-    // Horizontal pass: (Σ w·num, Σ w·den) per pixel (nothing to do at radius 0).
-    let mut horizontal: Vec<(f32, f32)> = Vec::new();
+    // Horizontal pass, in place: each row's (num, den) become their filtered sums, read
+    // from a copy of the row (nothing to do at radius 0).
     if radius > 0 {
-        horizontal = vec![(0.0, 0.0); splits.len()];
-        horizontal.par_chunks_mut(width).zip(splits.par_chunks(width)).with_max_len(4).for_each(|(out, row)| {
-            for (x, (o, c)) in out.iter_mut().zip(row).enumerate() {
+        splits.par_chunks_mut(width).with_max_len(4).for_each_init(Vec::new, |copy: &mut Vec<PixelSplit>, row| {
+            copy.clear();
+            copy.extend_from_slice(row);
+            for (x, (o, c)) in row.iter_mut().zip(copy.iter()).enumerate() {
                 let (mut n, mut d) = (tent(0) * c.num, tent(0) * c.den);
                 if c.depth > 0.0 {
                     // The taps x − radius ..= x + radius that exist, the centre done.
                     let (lo, hi) = (x.saturating_sub(radius), (x + radius).min(width - 1));
-                    for (j, nb) in row[lo..=hi].iter().enumerate() {
+                    for (j, nb) in copy[lo..=hi].iter().enumerate() {
                         let k = (lo + j).abs_diff(x);
                         if k != 0 && c.alike(nb) {
                             n += tent(k) * nb.num;
@@ -108,10 +111,11 @@ pub fn resolve_into<'a, T: Send + 'a>(
                         }
                     }
                 }
-                *o = (n, d);
+                (o.num, o.den) = (n, d);
             }
         });
     }
+    let splits: &[PixelSplit] = splits;
     // Vertical pass over the horizontal sums, with the same likeness test.
     rows.zip(splits.par_chunks(width.max(1))).enumerate().with_max_len(4).for_each(|(y, (out, row))| {
         for (x, (o, c)) in out.iter_mut().zip(row).enumerate() {
@@ -121,18 +125,18 @@ pub fn resolve_into<'a, T: Send + 'a>(
             let ratio = if radius == 0 {
                 c.own_ratio()
             } else {
-                let i = y * width + x;
-                let (mut n, mut d) = (tent(0) * horizontal[i].0, tent(0) * horizontal[i].1);
+                // `num`, `den` now hold the horizontal sums.
+                let (mut n, mut d) = (tent(0) * c.num, tent(0) * c.den);
                 if c.depth > 0.0 {
                     for r in y.saturating_sub(radius)..=(y + radius).min(height - 1) {
-                        let (k, j) = (r.abs_diff(y), r * width + x);
-                        if k != 0 && c.alike(&splits[j]) {
-                            n += tent(k) * horizontal[j].0;
-                            d += tent(k) * horizontal[j].1;
+                        let (k, nb) = (r.abs_diff(y), &splits[r * width + x]);
+                        if k != 0 && c.alike(nb) {
+                            n += tent(k) * nb.num;
+                            d += tent(k) * nb.den;
                         }
                     }
                 }
-                if d > 0.0 { (n / d).clamp(0.0, 1.0) } else { c.own_ratio() }
+                if d > 0.0 { (n / d).clamp(0.0, 1.0) } else { 0.0 }
             };
             apply(o, c.pen * ratio);
         }

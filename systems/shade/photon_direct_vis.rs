@@ -125,7 +125,13 @@ fn run(
     // The split estimate for the ratio filter: only when the ratio estimator runs and the
     // direct term is rendered.
     let filter = params.ratio_filter > 0 && params.terms.has(Terms::Direct) && crate::render::direct_light_ratio::ratio_applies(scene);
-    let mut splits: Vec<PixelSplit> = if filter { vec![PixelSplit::default(); settings.width as usize * settings.height as usize] } else { Vec::new() };
+    // Made in parallel: the first touch of its fresh pages (7 MB at 500x500) is then
+    // shared by the threads instead of run serially before the shading starts.
+    let n = if filter { settings.width as usize * settings.height as usize } else { 0 };
+    let mut splits: Vec<PixelSplit> = {
+        use rayon::prelude::*;
+        (0..n).into_par_iter().map(|_| PixelSplit::default()).collect()
+    };
     let c = shade_pixels_with(q.reborrow(), scene, settings, params.spp, pb.as_ref(), &mut splits, |s, rng, c, split| {
         thread_local!(static SCRATCH: std::cell::RefCell<GatherScratch> = std::cell::RefCell::new(GatherScratch::new()));
         let before = c.shadow_rays;
@@ -143,14 +149,14 @@ fn run(
     c.record(counters);
     if filter {
         let _span = tracing::info_span!("ratio_filter", radius = params.ratio_filter).entered();
-        apply_ratio_filter(q.reborrow(), settings, &splits, params.ratio_filter as usize);
+        apply_ratio_filter(q.reborrow(), settings, &mut splits, params.ratio_filter as usize);
     }
 }
 
 /// Adds each pixel's filtered penumbra light to its `Radiance`: into the pixels' own
 /// column, row by row in parallel, when they form one row-major table (as spawned; the
 /// split records were filled only then), else by pixel index.
-fn apply_ratio_filter(mut q: Query<(&Pixel, &Hit, &mut Radiance)>, settings: &RunSettings, splits: &[PixelSplit], radius: usize) {
+fn apply_ratio_filter(mut q: Query<(&Pixel, &Hit, &mut Radiance)>, settings: &RunSettings, splits: &mut [PixelSplit], radius: usize) {
     use crate::render::ratio_filter::{resolve, resolve_into};
     use rayon::prelude::*;
     let w = settings.width as usize;
