@@ -88,8 +88,10 @@ impl VisiblePointGrid {
         for i in 0..cap {
             starts[i + 1] += starts[i];
         }
-        let mut entries = vec![0u32; n];
-        let mut spheres = vec![[0.0f32; 4]; n];
+        // Made (and so first touched) in parallel: the scatter below is serial, and on a
+        // VM where fresh memory costs ~1 ms per MB its page faults were most of it.
+        let mut entries: Vec<u32> = (0..n).into_par_iter().map(|_| 0).collect();
+        let mut spheres: Vec<[f32; 4]> = (0..n).into_par_iter().map(|_| [0.0; 4]).collect();
         let mut fill = starts[..cap].to_vec();
         for (i, &b) in bucket.iter().enumerate() {
             if b == u32::MAX {
