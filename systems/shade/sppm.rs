@@ -171,9 +171,9 @@ struct Outcome {
     images: Vec<(String, Film)>,
 }
 
-/// Bytes per pixel of the passes' working arrays (statistics, this pass's visible point
-/// and path radiance, the photon pass's flux and count).
-const BYTES_PER_PIXEL: usize = size_of::<PixelStats>() + size_of::<Option<VisiblePoint>>() + 2 * size_of::<Vec3>() + size_of::<u32>();
+/// Bytes per pixel of the passes' working arrays (statistics, this pass's visible point,
+/// the photon pass's flux and count).
+const BYTES_PER_PIXEL: usize = size_of::<PixelStats>() + size_of::<Option<VisiblePoint>>() + size_of::<Vec3>() + size_of::<u32>();
 
 /// Runs the passes. `first(i)` is pixel `i`'s camera-hits `Hit` (row-major index).
 /// Every per-pixel step runs in parallel over the pixels (the arrays are also first
@@ -190,10 +190,9 @@ fn run_passes<'h>(
     let (w, h) = (settings.width as usize, settings.height as usize);
     let npix = w * h;
     let mut stats: Vec<PixelStats> = (0..npix).into_par_iter().map(|_| PixelStats::new(r0)).collect();
-    // This pass's camera points, split in two arrays: the visible points are what the
-    // photon pass reads, the path radiance only goes into the statistics.
+    // This pass's visible points (what the photon pass reads); the path radiance goes
+    // straight into the statistics.
     let mut vps: Vec<Option<VisiblePoint>> = (0..npix).into_par_iter().map(|_| None).collect();
-    let mut lds: Vec<Vec3> = (0..npix).into_par_iter().map(|_| Vec3::ZERO).collect();
     let mut phi: Vec<Vec3> = (0..npix).into_par_iter().map(|_| Vec3::ZERO).collect();
     let mut m: Vec<u32> = vec![0u32; npix];
     let camera = Camera::new(&scene.camera, settings.width, settings.height);
@@ -211,9 +210,9 @@ fn run_passes<'h>(
     loop {
         let _span = tracing::info_span!("sppm_pass", pass).entered();
         // Camera pass: one jittered path per pixel, in parallel by row.
-        let rows = vps.par_chunks_mut(w.max(1)).zip(lds.par_chunks_mut(w.max(1)));
-        out.rays += par_row_iter(rows, "sppm_camera", None, |y, (vp_row, ld_row), c| {
-            for (x, (vp_out, ld_out)) in vp_row.iter_mut().zip(ld_row).enumerate() {
+        let rows = vps.par_chunks_mut(w.max(1)).zip(stats.par_chunks_mut(w.max(1)));
+        out.rays += par_row_iter(rows, "sppm_camera", None, |y, (vp_row, stats_row), c| {
+            for (x, (vp_out, st)) in vp_row.iter_mut().zip(stats_row).enumerate() {
                 let index = (y * w + x) as u64;
                 let (mut rng, jitter) = camera_sample(settings.seed, index, pass);
                 let (ray, hit) = match first(index as usize) {
@@ -238,16 +237,13 @@ fn run_passes<'h>(
                     point.vp = None;
                 }
                 *vp_out = point.vp;
-                *ld_out = point.ld;
+                st.ld += point.ld;
+                st.seen |= point.vp.is_some();
             }
         });
         // Photon pass through a grid over this pass's visible points.
         let grid = {
             let _s = tracing::info_span!("sppm_grid", pass).entered();
-            (stats.par_iter_mut(), &vps, &lds).into_par_iter().for_each(|(s, vp, ld)| {
-                s.ld += *ld;
-                s.seen |= vp.is_some();
-            });
             // Straight from the visible points and the radii (no gathered copy of both).
             VisiblePointGrid::build_from(npix, |i| vps[i].map(|v| (v.p, stats[i].radius)))
         };
