@@ -231,3 +231,33 @@ fn ratio_filter_removes_visibility_noise_without_bias() {
     assert!(mis_filtered.report.notes.iter().any(|n| n.contains("ratio_filter 2 ignored")), "{:?}", mis_filtered.report.notes);
     assert!(!filtered.report.notes.iter().any(|n| n.contains("ratio_filter")), "{:?}", filtered.report.notes);
 }
+
+/// A small light (~0.01 sr from the floor): MIS direct light takes light samples alone
+/// there (no cosine samples, no cosine rays), and still agrees with the exact closed
+/// form (the ratio estimator with nothing in the way) within 1 % of the image mean.
+#[test]
+fn small_lights_are_sampled_by_light_samples_alone() {
+    use glam::Vec3;
+    use photonlab::scene::{CameraDesc, Projection, Scene, SceneDesc};
+    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+    let mut tris = quad_facing([c(-2., 0., -2.), c(2., 0., -2.), c(2., 0., 2.), c(-2., 0., 2.)], c(0., 1., 0.), 0);
+    tris.extend(quad_facing([c(-0.1, 2., -0.1), c(0.1, 2., -0.1), c(0.1, 2., 0.1), c(-0.1, 2., 0.1)], c(0., 0., 0.), 1));
+    let desc = SceneDesc {
+        name: "small light".into(),
+        materials: vec![common::extreme::grey("floor", 0.5, 0.0), common::extreme::grey("light", 0.5, 50.0)],
+        triangles: tris,
+        // Looking straight down from below the light: the floor fills the view.
+        camera: CameraDesc { position: c(0.0, 1.5, 0.0), look_at: c(0.0, 0.0, 0.0), up: Vec3::Z, projection: Projection::Perspective { fov_deg: 60.0 } },
+        ..Default::default()
+    };
+    let shade = "shade: direct(spp: 1, shadow_samples: 4)";
+    let mis = render_scene(&experiment("unused.obj", 24, 24, shade, ""), Scene::build(desc.clone()));
+    let exact = render_scene(&experiment("unused.obj", 24, 24, shade, "direct_light: ratio"), Scene::build(desc));
+    // Four light rays per pixel, not one more.
+    assert_eq!(mis.report.counters.get("shadow_rays").copied(), Some(4 * 24 * 24), "cosine samples were traced");
+    let (m, m_ref) = (mis.film.mean(), exact.film.mean());
+    assert!(m_ref.x > 0.0);
+    for k in 0..3 {
+        assert!((m[k] - m_ref[k]).abs() < 0.01 * m_ref[k], "MIS mean {m} vs closed form {m_ref}");
+    }
+}

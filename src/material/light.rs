@@ -225,6 +225,18 @@ impl Lights {
         (SOLID_ANGLE_SAMPLING_MIN..=spherical_triangle::MAX_SOLID_ANGLE).contains(&st.solid_angle).then_some(st)
     }
 
+    /// Does every light triangle subtend less than `max_sr` from `p`, by a bound from its
+    /// bounding sphere (π r² / (d² − r²))? False when there are none or more than 32
+    /// (the loop would cost more than it saves).
+    pub fn all_small_from(&self, p: Vec3, max_sr: f32) -> bool {
+        !self.tris.is_empty()
+            && self.tris.len() <= 32
+            && self.tris.iter().all(|t| {
+                let (d2, r2) = ((p - t.centroid).length_squared(), t.radius * t.radius);
+                d2 > r2 && PI * r2 < max_sr * (d2 - r2)
+            })
+    }
+
     /// The light triangle of primitive `prim`, if it emits.
     pub fn tri_of_prim(&self, prim: u32) -> Option<&LightTriangle> {
         self.tri_index(prim).map(|i| &self.tris[i])
@@ -251,6 +263,20 @@ mod tests {
 
     /// The same primitives stored in another (BVH) order, visited in scene order, give the
     /// same light list and CDF: only each triangle's BVH index differs.
+    /// The small-light bound: far from the quad light every triangle is small, close to
+    /// it (or inside a triangle's bounding sphere) not; no lights is never "all small".
+    #[test]
+    fn all_small_from_bounds_the_solid_angle() {
+        let lights = quad_light();
+        let t = &lights.tris[0];
+        let far = t.centroid + t.n * 100.0;
+        assert!(lights.all_small_from(far, 0.05));
+        assert!(!lights.all_small_from(t.centroid + t.n * 0.01, 0.05));
+        assert!(!lights.all_small_from(t.centroid, 0.05));
+        let none = Lights::build(&[], &[], |_| Vec3::ZERO, |_| 0);
+        assert!(!none.all_small_from(far, 0.05));
+    }
+
     #[test]
     fn light_list_follows_the_given_order_not_the_storage_order() {
         let scene: Vec<Primitive> = (0..6).map(|i| tri(i as f32, if i % 3 == 0 { 0 } else { 1 })).collect();

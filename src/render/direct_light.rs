@@ -103,6 +103,12 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
     let frame = crate::sampling::Frame::from_normal(n);
     let side = (samples as f32).sqrt().ceil() as u32;
     let rows = samples.div_ceil(side);
+    // Lights that all look small from here: light samples alone (weight 1), no cosine
+    // samples. Both estimators are unbiased; MIS would give a cosine sample a weight
+    // below (1/π ÷ 1/Ω)² ≈ 3·10⁻⁴ at Ω = 0.05 sr, for a cosine sample, an emitter test and
+    // often a ray (the ring's light, ~0.02 sr from the scene). Decided per point, before
+    // any sample, so the choice itself biases nothing.
+    let light_only = scene.lights.all_small_from(p, LIGHT_ONLY_MAX_SOLID_ANGLE);
     for i in 0..samples {
         // Light sampling, the light choice and the point sharing one stratified number.
         let u_sel = ((i as f32 + rng.f32()) / samples as f32).min(0.999_999_94);
@@ -116,9 +122,13 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
                 if unblocked {
                     let pdf_light = ls.pdf_area * lp.dist * lp.dist / lp.cos_light;
                     let pdf_cos = lp.cos_surface * FRAC_1_PI;
-                    sum += light_contribution(bsdf, &lp, &ls) * power_heuristic(pdf_light, pdf_cos);
+                    let w = if light_only { 1.0 } else { power_heuristic(pdf_light, pdf_cos) };
+                    sum += light_contribution(bsdf, &lp, &ls) * w;
                 }
             }
+        }
+        if light_only {
+            continue;
         }
         // Cosine sampling of the diffuse lobe, stratified over the square.
         let u = glam::Vec2::new(((i % side) as f32 + rng.f32()) / side as f32, ((i / side) as f32 + rng.f32()) / rows as f32);
@@ -168,6 +178,10 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
     }
     sum / samples as f32
 }
+
+/// Solid angle (sr) below which every light must appear, bounded by its triangles'
+/// bounding spheres, for [`direct_light_tested`] to use light samples alone.
+pub const LIGHT_ONLY_MAX_SOLID_ANGLE: f32 = 0.05;
 
 /// Emitting triangles up to which a cosine sample is first tested against the lights
 /// alone: the test is a loop over them, so with an emissive mesh of thousands of
