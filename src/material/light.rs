@@ -38,6 +38,16 @@ pub struct LightTriangle {
     pub light_id: u16,
 }
 
+impl LightTriangle {
+    /// Does the triangle certainly subtend less than `max_sr` from `p`? Bounded by its
+    /// bounding sphere's cone, π r² / (d² − r²); false from inside the sphere.
+    #[inline]
+    pub fn subtends_less_than(&self, p: Vec3, max_sr: f32) -> bool {
+        let (d2, r2) = ((p - self.centroid).length_squared(), self.radius * self.radius);
+        d2 > r2 && PI * r2 < max_sr * (d2 - r2)
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
     pub p: Vec3,
@@ -216,25 +226,18 @@ impl Lights {
         if self.area_only || !((p - t.p0).dot(t.n) > 0.0) {
             return None;
         }
-        let d2 = (p - t.centroid).length_squared();
-        let r2 = t.radius * t.radius;
-        if d2 > r2 && PI * r2 < SOLID_ANGLE_SAMPLING_MIN * (d2 - r2) {
+        if t.subtends_less_than(p, SOLID_ANGLE_SAMPLING_MIN) {
             return None;
         }
         let st = SphericalTriangle::new(p, [t.p0, t.p0 + t.e1, t.p0 + t.e2])?;
         (SOLID_ANGLE_SAMPLING_MIN..=spherical_triangle::MAX_SOLID_ANGLE).contains(&st.solid_angle).then_some(st)
     }
 
-    /// Does every light triangle subtend less than `max_sr` from `p`, by a bound from its
-    /// bounding sphere (π r² / (d² − r²))? False when there are none or more than 32
+    /// Does every light triangle subtend less than `max_sr` from `p`
+    /// ([`LightTriangle::subtends_less_than`])? False when there are none or more than 32
     /// (the loop would cost more than it saves).
     pub fn all_small_from(&self, p: Vec3, max_sr: f32) -> bool {
-        !self.tris.is_empty()
-            && self.tris.len() <= 32
-            && self.tris.iter().all(|t| {
-                let (d2, r2) = ((p - t.centroid).length_squared(), t.radius * t.radius);
-                d2 > r2 && PI * r2 < max_sr * (d2 - r2)
-            })
+        !self.tris.is_empty() && self.tris.len() <= 32 && self.tris.iter().all(|t| t.subtends_less_than(p, max_sr))
     }
 
     /// The light triangle of primitive `prim`, if it emits.
