@@ -91,6 +91,38 @@ fn bit_identical_across_thread_counts() {
     assert!(fa.pixels.iter().zip(&fb.pixels).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
 }
 
+/// Hashing the landings (`grid: photons`, each visible point gathers) and hashing the
+/// visible points (`grid: visible_points`, each landing scatters) pair the same photons
+/// with the same points in the same order: the images are equal bit for bit, over passes
+/// whose radii shrink, in both layouts of the landing grid (the ring's few landings are
+/// spread over the cells they reach; the Cornell box's many are listed once), and the
+/// default (`auto`) is the photon side.
+#[test]
+fn both_grid_sides_give_the_same_image_bit_for_bit() {
+    let bits = |f: &photonlab::film::Film| f.pixels.iter().flat_map(|p| p.to_array().map(f32::to_bits)).collect::<Vec<u32>>();
+    for (scene, photons, many_landings) in [("cornell_box_reflective_sphere.obj", 3000, true), ("reflective_ring.obj", 1500, false)] {
+        let (w, h) = (32u32, 24u32);
+        let run = |grid: &str| {
+            let exp = experiment(&seed_scene(scene), w, h, &format!("shade: sppm(passes: 3, photons_per_pass: {photons}{grid})"), "");
+            render(&exp)
+        };
+        let (gather, scatter, auto) = (run(", grid: photons"), run(", grid: visible_points"), run(""));
+        assert_eq!(bits(&gather.film), bits(&scatter.film), "{scene}: the two sides differ");
+        assert_eq!(bits(&gather.film), bits(&auto.film), "{scene}: auto is not the photon side");
+        let counter = |o: &photonlab::run::RunOutcome, c: &str| o.report.counters.get(c).copied().unwrap_or(0);
+        for c in ["sppm_photon_landings", "sppm_photon_contributions", "shadow_rays"] {
+            assert_eq!(counter(&gather, c), counter(&scatter, c), "{scene}: {c}");
+        }
+        let (landings, contributions) = (counter(&gather, "sppm_photon_landings"), counter(&gather, "sppm_photon_contributions"));
+        assert!(contributions > 0, "{scene}: no photon reached a visible point");
+        // The landing grid's layout rule: spread while 8 entries per landing fit in one per pixel.
+        assert_eq!(8 * landings / 3 > (w * h) as u64, many_landings, "{scene}: {landings} landings in 3 passes");
+        // The photon side keeps no per-pixel visible points, flux or counts.
+        let mem = |o: &photonlab::run::RunOutcome| o.report.memory_bytes.get("sppm_pixels").copied().unwrap_or(0);
+        assert!(mem(&gather) * 2 < mem(&scatter), "{scene}: {} vs {} bytes", mem(&gather), mem(&scatter));
+    }
+}
+
 /// The three pictures are written with the image's size, and the photon picture
 /// accounts for every stored photon (drawn or off-screen).
 #[test]

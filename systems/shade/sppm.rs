@@ -1,11 +1,13 @@
 //! `sppm`: stochastic progressive photon mapping (Hachisuka & Jensen 2009, after
 //! Hachisuka, Ogaki & Jensen 2008; pbrt-v4's `SPPMIntegrator` is the public reference
-//! design this follows in outline). Each pass traces one jittered camera path per pixel
-//! to its first diffuse vertex (the visible point), then casts a fresh set of photons
-//! that splat onto the visible points within each pixel's radius through a hash grid
-//! built for the pass; after the pass every pixel shrinks its radius with α (2/3 by
-//! default), so the bias and the noise both fall as passes go on: a consistent method,
-//! unlike a fixed photon map whose error stops at its bias.
+//! design this follows in outline). Each pass casts a fresh set of photons and traces
+//! one jittered camera path per pixel to its first diffuse vertex (the visible point);
+//! every photon landing within a pixel's radius of its visible point adds to the
+//! pixel's flux, found through a hash grid over the landings (each point gathers) or
+//! over the visible points (each landing scatters): the `grid` parameter, the same image
+//! either way. After the pass every pixel shrinks its radius with α (2/3 by default), so
+//! the bias and the noise both fall as passes go on: a consistent method, unlike a fixed
+//! photon map whose error stops at its bias.
 //!
 //! Direct light at the visible point is estimated by the framework's
 //! [`direct_light`](crate::render::direct_light) (light + cosine sampling with MIS) in
@@ -19,6 +21,7 @@
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use crate::ecs::{
@@ -29,8 +32,9 @@ use crate::film::Film;
 use crate::metrics::report::{Snapshot, Snapshots};
 use crate::render::camera_sample;
 use crate::render::sppm::grid::VisiblePointGrid;
+use crate::render::sppm::landing_grid::{LandingGrid, SppmLanding};
 use crate::render::sppm::pixel::PixelStats;
-use crate::render::sppm::{VisiblePoint, auto_initial_radius, camera_path, photon_pass};
+use crate::render::sppm::{CameraPoint, VisiblePoint, auto_initial_radius, camera_path, cast_landings, gather_landings, scatter_landings};
 use crate::scene::Camera;
 use crate::viz::RadiusMap;
 use rayon::prelude::*;
@@ -56,11 +60,38 @@ pub struct Params {
     pub max_depth: u32,
     /// Bounces after which a photon path is cut (Russian roulette ends most earlier).
     pub max_bounces: u32,
+    /// Which side is hashed to pair photons with visible points; the image is the same
+    /// bit for bit, only the cost differs. `visible_points`: the pass's visible points
+    /// are hashed and every photon landing looks itself up (Hachisuka & Jensen 2009,
+    /// pbrt-v4). `photons`: the landings are hashed and every visible point gathers
+    /// them as soon as its camera path finds it (`render/sppm/landing_grid.rs`: no
+    /// per-pixel visible-point arrays, no serial scatter). `auto`: `photons`.
+    pub grid: Grid,
+}
+
+/// The side of the photon / visible-point pairing that is hashed (see [`Params::grid`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Grid {
+    #[default]
+    Auto,
+    Photons,
+    VisiblePoints,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { passes: 64, photons_per_pass: 100_000, initial_radius: 0.0, alpha: 2.0 / 3.0, seconds: 0.0, shadow_samples: 1, max_depth: 16, max_bounces: 16 }
+        Params {
+            passes: 64,
+            photons_per_pass: 100_000,
+            initial_radius: 0.0,
+            alpha: 2.0 / 3.0,
+            seconds: 0.0,
+            shadow_samples: 1,
+            max_depth: 16,
+            max_bounces: 16,
+            grid: Grid::Auto,
+        }
     }
 }
 
@@ -139,8 +170,7 @@ fn shade(
         }
         out
     };
-    let Outcome { stats, passes: pass, rays, landings, contributions, grid_bytes, snapshots, images } = out;
-    let npix = stats.len();
+    let Outcome { stats, passes: pass, rays, landings, contributions, pixel_bytes, grid_bytes, landing_bytes, snapshots, images } = out;
     debug.0.extend(images);
     let radii = stats.iter().map(|s| if s.seen { s.radius } else { f32::NAN }).collect();
     commands.insert_resource(RadiusMap { width: settings.width, height: settings.height, radius: radii, what: "sppm final per-pixel radius".into() });
@@ -150,8 +180,9 @@ fn shade(
     counters.add("photons_emitted_sppm", pass as u64 * params.photons_per_pass);
     counters.add("sppm_photon_landings", landings);
     counters.add("sppm_photon_contributions", contributions);
-    memory.set("sppm_pixels", (npix * BYTES_PER_PIXEL) as u64);
+    memory.set("sppm_pixels", pixel_bytes as u64);
     memory.set("sppm_grid", grid_bytes as u64);
+    memory.set("sppm_landings", landing_bytes as u64);
     let r_final: Vec<f32> = stats.iter().filter(|s| s.seen).map(|s| s.radius).collect();
     if !r_final.is_empty() {
         let mean = r_final.iter().sum::<f32>() / r_final.len() as f32;
@@ -166,19 +197,62 @@ struct Outcome {
     rays: RayCounters,
     landings: u64,
     contributions: u64,
+    /// Bytes of the per-pixel working arrays, of the largest grid and of the largest
+    /// pass's landings.
+    pixel_bytes: usize,
     grid_bytes: usize,
+    landing_bytes: usize,
     snapshots: Vec<Snapshot>,
     images: Vec<(String, Film)>,
 }
 
-/// Bytes per pixel of the passes' working arrays (statistics, this pass's visible point,
-/// the photon pass's flux and count).
-const BYTES_PER_PIXEL: usize = size_of::<PixelStats>() + size_of::<Option<VisiblePoint>>() + size_of::<Vec3>() + size_of::<u32>();
+/// Extra bytes per pixel of the scatter side's working arrays (this pass's visible
+/// point, the photon pass's flux and count), beside the statistics both sides keep.
+const SCATTER_BYTES_PER_PIXEL: usize = size_of::<Option<VisiblePoint>>() + size_of::<Vec3>() + size_of::<u32>();
+
+/// Pixel `(x, y)`'s camera path of pass `pass`, non-finite results dropped (and counted).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn camera_point<'h>(
+    scene: &crate::scene::Scene,
+    camera: &Camera,
+    settings: &RunSettings,
+    params: &Params,
+    first: &(dyn Fn(usize) -> Option<&'h Hit> + Sync),
+    (x, y, pass): (usize, usize, u32),
+    c: &mut RayCounters,
+) -> CameraPoint {
+    let index = (y * settings.width as usize + x) as u64;
+    let (mut rng, jitter) = camera_sample(settings.seed, index, pass);
+    let (ray, hit) = match first(index as usize) {
+        Some(h) if pass == 0 => (h.ray, h.hit),
+        _ => {
+            let ray = camera.generate_ray(x as u32, y as u32, jitter);
+            c.camera_rays += 1;
+            let mut st = crate::geometry::TraversalStats::default();
+            let hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
+            c.bvh_nodes_visited += st.nodes_visited;
+            c.prim_tests += st.prim_tests;
+            (ray, hit)
+        }
+    };
+    let mut point = camera_path(scene, ray, hit, params.max_depth, params.shadow_samples, &mut rng, c);
+    if !point.ld.is_finite() {
+        c.nonfinite_samples += 1;
+        point.ld = Vec3::ZERO;
+    }
+    if point.vp.is_some_and(|v| !v.weight.is_finite() || !v.p.is_finite()) {
+        c.nonfinite_samples += 1;
+        point.vp = None;
+    }
+    point
+}
 
 /// Runs the passes. `first(i)` is pixel `i`'s camera-hits `Hit` (row-major index).
+/// Each pass casts its photons first (they do not depend on the camera paths), then
+/// pairs them with the camera pass's visible points on the side [`Params::grid`] picks.
 /// Every per-pixel step runs in parallel over the pixels (the arrays are also first
-/// touched there, so the kernel's page faults are shared by the threads); the only serial
-/// steps are the grid's counting sort and the photon contributions' sum in photon order.
+/// touched there, so the kernel's page faults are shared by the threads).
 fn run_passes<'h>(
     scene: &crate::scene::Scene,
     settings: &RunSettings,
@@ -189,12 +263,14 @@ fn run_passes<'h>(
 ) -> Outcome {
     let (w, h) = (settings.width as usize, settings.height as usize);
     let npix = w * h;
+    let scatter = params.grid == Grid::VisiblePoints;
     let mut stats: Vec<PixelStats> = (0..npix).into_par_iter().map(|_| PixelStats::new(r0)).collect();
-    // This pass's visible points (what the photon pass reads); the path radiance goes
-    // straight into the statistics.
-    let mut vps: Vec<Option<VisiblePoint>> = (0..npix).into_par_iter().map(|_| None).collect();
-    let mut phi: Vec<Vec3> = (0..npix).into_par_iter().map(|_| Vec3::ZERO).collect();
-    let mut m: Vec<u32> = vec![0u32; npix];
+    // The scatter side's arrays: this pass's visible points (what the landings look up),
+    // and the flux and count they collect. The gather side needs none of them.
+    let scatter_len = if scatter { npix } else { 0 };
+    let mut vps: Vec<Option<VisiblePoint>> = (0..scatter_len).into_par_iter().map(|_| None).collect();
+    let mut phi: Vec<Vec3> = (0..scatter_len).into_par_iter().map(|_| Vec3::ZERO).collect();
+    let mut m: Vec<u32> = vec![0u32; scatter_len];
     let camera = Camera::new(&scene.camera, settings.width, settings.height);
     let mut out = Outcome {
         stats: Vec::new(),
@@ -202,61 +278,70 @@ fn run_passes<'h>(
         rays: RayCounters::default(),
         landings: 0,
         contributions: 0,
+        pixel_bytes: npix * (size_of::<PixelStats>() + if scatter { SCATTER_BYTES_PER_PIXEL } else { 0 }),
         grid_bytes: 0,
+        landing_bytes: 0,
         snapshots: Vec::new(),
         images: Vec::new(),
     };
     let mut pass = 0u32;
     loop {
         let _span = tracing::info_span!("sppm_pass", pass).entered();
-        // Camera pass: one jittered path per pixel, in parallel by row.
-        let rows = vps.par_chunks_mut(w.max(1)).zip(stats.par_chunks_mut(w.max(1)));
-        out.rays += par_row_iter(rows, "sppm_camera", None, |y, (vp_row, stats_row), c| {
-            for (x, (vp_out, st)) in vp_row.iter_mut().zip(stats_row).enumerate() {
-                let index = (y * w + x) as u64;
-                let (mut rng, jitter) = camera_sample(settings.seed, index, pass);
-                let (ray, hit) = match first(index as usize) {
-                    Some(h) if pass == 0 => (h.ray, h.hit),
-                    _ => {
-                        let ray = camera.generate_ray(x as u32, y as u32, jitter);
-                        c.camera_rays += 1;
-                        let mut st = crate::geometry::TraversalStats::default();
-                        let hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-                        c.bvh_nodes_visited += st.nodes_visited;
-                        c.prim_tests += st.prim_tests;
-                        (ray, hit)
+        let (landings, photon_rays) = cast_landings(scene, settings.seed, pass as u64, params.photons_per_pass, params.max_bounces);
+        out.rays += photon_rays;
+        out.landings += landings.len() as u64;
+        out.landing_bytes = out.landing_bytes.max(landings.len() * size_of::<SppmLanding>());
+        if scatter {
+            // Camera pass: one jittered path per pixel, in parallel by row.
+            let rows = vps.par_chunks_mut(w.max(1)).zip(stats.par_chunks_mut(w.max(1)));
+            out.rays += par_row_iter(rows, "sppm_camera", None, |y, (vp_row, stats_row), c| {
+                for (x, (vp_out, st)) in vp_row.iter_mut().zip(stats_row).enumerate() {
+                    let point = camera_point(scene, &camera, settings, params, first, (x, y, pass), c);
+                    *vp_out = point.vp;
+                    st.ld += point.ld;
+                    st.seen |= point.vp.is_some();
+                }
+            });
+            let grid = {
+                let _s = tracing::info_span!("sppm_grid", pass).entered();
+                // Straight from the visible points and the radii (no gathered copy of both).
+                VisiblePointGrid::build_from(npix, |i| vps[i].map(|v| (v.p, stats[i].radius)))
+            };
+            out.grid_bytes = out.grid_bytes.max(grid.memory_bytes());
+            out.contributions += scatter_landings(&grid, &vps, &landings, &mut phi, &mut m);
+            (stats.par_iter_mut(), phi.par_iter_mut(), m.par_iter_mut()).into_par_iter().for_each(|(s, phi, m)| {
+                s.update(*m, *phi, params.alpha);
+                *phi = Vec3::ZERO;
+                *m = 0;
+            });
+        } else {
+            let grid = {
+                let _s = tracing::info_span!("sppm_grid", pass).entered();
+                // Radii only shrink, but the largest one now bounds the cells tighter than r0.
+                let r_max = stats.par_iter().map(|s| s.radius).reduce(|| 0.0, f32::max);
+                // Few landings: list each in every cell it reaches, so a point reads one
+                // bucket; the table then has at most 8 entries per landing, ≤ one per pixel.
+                LandingGrid::build(&landings, r_max, 8 * landings.len() <= npix)
+            };
+            out.grid_bytes = out.grid_bytes.max(grid.memory_bytes());
+            let contributions = AtomicU64::new(0);
+            // Camera pass, gather and update in one parallel loop over the rows.
+            out.rays += par_row_iter(stats.par_chunks_mut(w.max(1)), "sppm_camera", None, |y, stats_row, c| {
+                let (mut scratch, mut row_contributions) = (Vec::new(), 0u64);
+                for (x, st) in stats_row.iter_mut().enumerate() {
+                    let point = camera_point(scene, &camera, settings, params, first, (x, y, pass), c);
+                    st.ld += point.ld;
+                    if let Some(vp) = &point.vp {
+                        st.seen = true;
+                        let (phi, m) = gather_landings(&grid, &landings, vp, st.radius, &mut scratch, c);
+                        row_contributions += m as u64;
+                        st.update(m, phi, params.alpha);
                     }
-                };
-                let mut point = camera_path(scene, ray, hit, params.max_depth, params.shadow_samples, &mut rng, c);
-                if !point.ld.is_finite() {
-                    c.nonfinite_samples += 1;
-                    point.ld = Vec3::ZERO;
                 }
-                if point.vp.is_some_and(|v| !v.weight.is_finite() || !v.p.is_finite()) {
-                    c.nonfinite_samples += 1;
-                    point.vp = None;
-                }
-                *vp_out = point.vp;
-                st.ld += point.ld;
-                st.seen |= point.vp.is_some();
-            }
-        });
-        // Photon pass through a grid over this pass's visible points.
-        let grid = {
-            let _s = tracing::info_span!("sppm_grid", pass).entered();
-            // Straight from the visible points and the radii (no gathered copy of both).
-            VisiblePointGrid::build_from(npix, |i| vps[i].map(|v| (v.p, stats[i].radius)))
-        };
-        out.grid_bytes = out.grid_bytes.max(grid.memory_bytes());
-        let ps = photon_pass(scene, &grid, &vps, settings.seed, pass as u64, params.photons_per_pass, params.max_bounces, &mut phi, &mut m);
-        out.rays += ps.rays;
-        out.landings += ps.landings;
-        out.contributions += ps.contributions;
-        (stats.par_iter_mut(), phi.par_iter_mut(), m.par_iter_mut()).into_par_iter().for_each(|(s, phi, m)| {
-            s.update(*m, *phi, params.alpha);
-            *phi = Vec3::ZERO;
-            *m = 0;
-        });
+                contributions.fetch_add(row_contributions, Ordering::Relaxed);
+            });
+            out.contributions += contributions.into_inner();
+        }
         pass += 1;
         let out_of_time = params.seconds > 0.0 && t0.elapsed().as_secs_f64() >= params.seconds;
         let done = out_of_time || (params.passes > 0 && pass >= params.passes);

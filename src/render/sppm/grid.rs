@@ -35,13 +35,13 @@ pub struct VisiblePointGrid {
 }
 
 #[inline(always)]
-fn hash(c: [i32; 3], mask: usize) -> usize {
+pub(super) fn hash(c: [i32; 3], mask: usize) -> usize {
     let key = (c[0] as u32 as u64) | ((c[1] as u32 as u64) << 21) | ((c[2] as u32 as u64) << 42);
     mix64(key) as usize & mask
 }
 
 #[inline(always)]
-fn cell_of(origin: Vec3, inv: f32, p: Vec3) -> [i32; 3] {
+pub(super) fn cell_of(origin: Vec3, inv: f32, p: Vec3) -> [i32; 3] {
     let c = (p - origin) * inv;
     [c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32]
 }

@@ -1,7 +1,8 @@
 //! Stochastic progressive photon mapping (Hachisuka & Jensen 2009) as building blocks:
-//! the camera pass that finds each pixel's visible point, the photon pass that splats
-//! photons onto the visible points through a per-pass hash grid, and the per-pixel
-//! statistics ([`pixel`]). The `sppm` shading variant (`systems/shade/sppm.rs`) runs
+//! the camera pass that finds each pixel's visible point, the photon pass whose
+//! landings are paired with the visible points through a per-pass hash grid over either
+//! side ([`landing_grid`]: each point gathers; [`grid`]: each landing scatters), and the
+//! per-pixel statistics ([`pixel`]). The `sppm` shading variant (`systems/shade/sppm.rs`) runs
 //! them in turn.
 //!
 //! Light transport split (what each pass estimates):
@@ -13,6 +14,7 @@
 //!   first landing is skipped; L S+ D caustic photons are kept), so nothing is counted
 //!   twice.
 pub mod grid;
+pub mod landing_grid;
 pub mod pixel;
 
 use glam::Vec3;
@@ -25,6 +27,7 @@ use crate::render::photon_trace::{PassKind, emit, trace_photon};
 use crate::sampling::{Rng, StreamKey};
 use crate::scene::Scene;
 use grid::VisiblePointGrid;
+use landing_grid::{LandingGrid, SppmLanding};
 
 /// Photon-map id of SPPM's photon streams (0 and 1 are the global and caustic maps of
 /// the `standard` photon stage), so SPPM's photons are independent of theirs.
@@ -90,77 +93,104 @@ pub fn camera_path(scene: &Scene, mut ray: Ray, mut hit: Option<Hit>, max_depth:
     CameraPoint { vp: None, ld }
 }
 
-/// Totals of one photon pass.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PhotonPassStats {
-    pub rays: RayCounters,
-    /// Photon landings offered to the grid (after the first bounce).
-    pub landings: u64,
-    /// (photon, visible point) pairs that contributed.
-    pub contributions: u64,
-}
-
-/// Photons per parallel chunk; each chunk's contributions are applied in chunk order.
+/// Photons per parallel chunk of a photon pass.
 const CHUNK: u64 = 4096;
 
-/// Casts `n` photons (pass `pass`), and adds to `phi[i]` / `m[i]` the weighted flux and
-/// count of the photons landing within the radius `grid` holds for visible point `i` from above its
-/// surface (and on a surface facing the same way: the framework's normal test,
-/// [`PhotonFilter::DEFAULT_MIN_COS`]). Chunks run in parallel and record their
-/// contributions; the sums are then made in photon order, so the result is the same
-/// for any thread count, with no locks or atomics in the parallel part.
-#[allow(clippy::too_many_arguments)]
-pub fn photon_pass(
-    scene: &Scene,
-    grid: &VisiblePointGrid,
-    vps: &[Option<VisiblePoint>],
-    seed: u64,
-    pass: u64,
-    n: u64,
-    max_bounces: u32,
-    phi: &mut [Vec3],
-    m: &mut [u32],
-) -> PhotonPassStats {
+/// Casts `n` photons (pass `pass`) and returns, in photon order, every landing after the
+/// first bounce (direct light is the camera pass's; L S+ D caustic landings are kept), and
+/// the pass's ray counts. Chunks run in parallel and are joined in chunk order, so the
+/// list is the same for any thread count. The photons do not depend on the camera paths,
+/// so a pass may cast them before or after its camera pass.
+pub fn cast_landings(scene: &Scene, seed: u64, pass: u64, n: u64, max_bounces: u32) -> (Vec<SppmLanding>, RayCounters) {
     use rayon::prelude::*;
     let kind = PassKind::Global { store_direct: false };
-    let chunks = n.div_ceil(CHUNK);
-    let parts: Vec<(Vec<(u32, Vec3)>, RayCounters, u64)> = (0..chunks)
+    let parts: Vec<(Vec<SppmLanding>, RayCounters)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|ci| {
             let _span = tracing::info_span!("photon_chunk", map = PHOTON_MAP_ID, chunk = ci, pass).entered();
             let mut out = Vec::new();
             let mut c = RayCounters::default();
-            let mut landings = 0u64;
             for i in ci * CHUNK..((ci + 1) * CHUNK).min(n) {
                 let mut rng = Rng::new(seed, StreamKey::Photon { map: PHOTON_MAP_ID, pass, index: i });
                 let Some(e) = emit(scene, n, &mut rng) else { continue };
                 trace_photon(scene, e, kind, max_bounces, &mut rng, &mut c, &mut |l| {
-                    landings += 1;
-                    grid.for_each_within(l.position, |vi| {
-                        let Some(vp) = &vps[vi as usize] else { return };
-                        // Arrives from above the visible point's surface (the BRDF is
-                        // zero otherwise) and landed on a surface facing the same way.
-                        if vp.n.dot(-l.direction) <= 0.0 || vp.n.dot(l.normal) < PhotonFilter::DEFAULT_MIN_COS {
-                            return;
-                        }
-                        out.push((vi, vp.weight * l.power));
-                    });
+                    out.push(SppmLanding { position: l.position, direction: l.direction, normal: l.normal, power: l.power });
                 });
             }
-            (out, c, landings)
+            (out, c)
         })
         .collect();
-    let mut stats = PhotonPassStats::default();
-    for (contribs, c, landings) in parts {
-        stats.rays += c;
-        stats.landings += landings;
-        stats.contributions += contribs.len() as u64;
+    crate::ecs::rows::concat_parts(parts)
+}
+
+/// Does a photon landing `l` count for visible point `vp`, once it is within the
+/// point's radius? It must arrive from above the point's surface (the BRDF is zero
+/// otherwise) and have landed on a surface facing the same way (the framework's normal
+/// test, [`PhotonFilter::DEFAULT_MIN_COS`]).
+#[inline(always)]
+pub fn landing_counts(vp: &VisiblePoint, l: &SppmLanding) -> bool {
+    // Written as the negation of the rejection test, so a NaN counts as it always has.
+    !(vp.n.dot(-l.direction) <= 0.0 || vp.n.dot(l.normal) < PhotonFilter::DEFAULT_MIN_COS)
+}
+
+/// The scatter side (Hachisuka & Jensen 2009; pbrt-v4): every landing looks itself up in
+/// `grid`, a hash grid over this pass's visible points `vps`, and adds to `phi[i]` /
+/// `m[i]` the weighted flux and count of each point `i` it counts for. Chunks of
+/// landings run in parallel and record their contributions; the sums are then made in
+/// landing order, so the result is the same for any thread count, with no locks or
+/// atomics in the parallel part. Returns the number of contributions.
+pub fn scatter_landings(grid: &VisiblePointGrid, vps: &[Option<VisiblePoint>], landings: &[SppmLanding], phi: &mut [Vec3], m: &mut [u32]) -> u64 {
+    use rayon::prelude::*;
+    let parts: Vec<Vec<(u32, Vec3)>> = landings
+        .par_chunks(CHUNK as usize)
+        .map(|chunk| {
+            let mut out = Vec::new();
+            for l in chunk {
+                grid.for_each_within(l.position, |vi| {
+                    if let Some(vp) = &vps[vi as usize]
+                        && landing_counts(vp, l)
+                    {
+                        out.push((vi, vp.weight * l.power));
+                    }
+                });
+            }
+            out
+        })
+        .collect();
+    let mut contributions = 0u64;
+    for contribs in parts {
+        contributions += contribs.len() as u64;
         for (vi, f) in contribs {
             phi[vi as usize] += f;
             m[vi as usize] += 1;
         }
     }
-    stats
+    contributions
+}
+
+/// The gather side ([`landing_grid`]): the weighted flux and count of the landings that
+/// count for `vp` within `radius`, summed in landing order (so equal, bit for bit, to
+/// what [`scatter_landings`] gives the same point). Adds the distance tests to
+/// `c.photons_tested`.
+#[inline]
+pub fn gather_landings(
+    grid: &LandingGrid,
+    landings: &[SppmLanding],
+    vp: &VisiblePoint,
+    radius: f32,
+    scratch: &mut Vec<u32>,
+    c: &mut RayCounters,
+) -> (Vec3, u32) {
+    let (mut phi, mut m) = (Vec3::ZERO, 0u32);
+    c.gather_queries += 1;
+    grid.for_each_within(vp.p, radius, scratch, |i| {
+        let l = &landings[i as usize];
+        if landing_counts(vp, l) {
+            phi += vp.weight * l.power;
+            m += 1;
+        }
+    });
+    (phi, m)
 }
 
 /// Photons per gather in the first pass that the automatic initial radius aims at.
