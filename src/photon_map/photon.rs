@@ -69,6 +69,16 @@ impl MapPhoton {
     pub fn dir(&self) -> Vec3 {
         octahedral::decode(self.dir)
     }
+    /// The direction's octahedral code, as stored.
+    #[inline]
+    pub fn dir_code(&self) -> [u16; 2] {
+        self.dir
+    }
+    /// The normal's octahedral code, as stored.
+    #[inline]
+    pub fn normal_code(&self) -> [u16; 2] {
+        self.normal
+    }
     /// Unit surface normal at the photon.
     #[inline]
     pub fn normal(&self) -> Vec3 {

@@ -56,8 +56,18 @@ impl Default for Params {
 /// unit vector across a cell boundary for well under 1 % of photons) and its bounce,
 /// compared with f: independent of every other photon and of the spawn order.
 pub fn chosen(direction: Vec3, normal: Vec3, bounce: u8, f: f64) -> bool {
-    let [d0, d1] = crate::photon_map::octahedral::encode(direction);
-    let [n0, n1] = crate::photon_map::octahedral::encode(normal);
+    use crate::photon_map::octahedral::encode;
+    chosen_codes(encode(direction), encode(normal), bounce, f)
+}
+
+/// [`chosen`] on the octahedral codes themselves, as a stored photon holds them: no
+/// decode and re-encode per photon. Encoding a decoded code gives the code back (tested
+/// below) except on the square's folded edge, where a code and its mirror name one
+/// direction (a direction with a component below ~1e-8 of the fold can be stored as
+/// either); there the two rules may pick differently (1 photon of the default
+/// experiment's 570k), each still a function of the photon alone.
+#[inline]
+pub fn chosen_codes([d0, d1]: [u16; 2], [n0, n1]: [u16; 2], bounce: u8, f: f64) -> bool {
     let key = (d0 as u64) | (d1 as u64) << 16 | (n0 as u64) << 32 | (n1 as u64) << 48;
     let mut z = key ^ (bounce as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -69,11 +79,13 @@ pub fn chosen(direction: Vec3, normal: Vec3, bounce: u8, f: f64) -> bool {
 fn select(world: &mut World) {
     let f = world.resource::<Params>().fraction.clamp(0.0, 1.0) as f64;
     let Some(store) = world.get_resource::<crate::render::photon_store::PhotonStore>() else { return };
+    // In parallel; `collect` keeps the store's order.
+    use rayon::prelude::*;
     let entries: Vec<CacheEntry> = store
         .global
-        .iter()
+        .par_iter()
         .filter(|p| !p.has(MapPhoton::FLAG_SHADOW))
-        .filter(|p| chosen(p.dir(), p.normal(), p.bounce, f))
+        .filter(|p| chosen_codes(p.dir_code(), p.normal_code(), p.bounce, f))
         .map(|p| CacheEntry { position: p.position(), normal: p.normal(), irradiance: Vec3::ZERO, irradiance_indirect: Vec3::ZERO })
         .collect();
     world.spawn_batch(entries);
@@ -121,5 +133,42 @@ mod tests {
         // for almost all photons.
         let kept = photons.iter().filter(|(d, n, b)| chosen(*d, *n, *b, 0.25) == chosen((*d * (1.0 + 3e-7)).normalize(), *n, *b, 0.25)).count();
         assert!(kept as f64 > 0.99 * photons.len() as f64, "{kept} of {}", photons.len());
+    }
+
+    /// Hashing a stored photon's codes picks what hashing its decoded vectors picks:
+    /// encode(decode(c)) = c over random unit vectors, vectors in the coordinate planes
+    /// and on the axes, and the vectors of every code on the square's edges and axes;
+    /// and where it is not (a component within rounding of the fold), the code and what
+    /// it comes back as name the same direction.
+    #[test]
+    fn stored_codes_round_trip_so_the_choice_is_unchanged() {
+        use crate::photon_map::octahedral::{decode, encode};
+        let mut rng = crate::sampling::Rng::new(7, crate::sampling::StreamKey::Other { purpose: 94, index: 0 });
+        let mut vectors: Vec<Vec3> = (0..200_000).map(|_| Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5)).collect();
+        for k in 0..2000 {
+            let (a, b) = ((k as f32 * 0.0031).sin(), (k as f32 * 0.0031).cos());
+            vectors.extend([Vec3::new(a, b, 0.0), Vec3::new(a, 0.0, b), Vec3::new(0.0, a, b)]);
+        }
+        for s in [-1.0, 1.0] {
+            vectors.extend([Vec3::X * s, Vec3::Y * s, Vec3::Z * s]);
+        }
+        for a in (0..=u16::MAX).step_by(3) {
+            for b in [0, 1, 32767, 32768, 65534, 65535] {
+                vectors.extend([decode([a, b]), decode([b, a])]);
+            }
+        }
+        for v in [Vec3::new(0.6, -1e-9, -0.8), Vec3::new(-1e-9, 0.6, -0.8)] {
+            let c = encode(v);
+            assert_ne!(encode(decode(c)), c, "the fold's edge: {v} as {c:?}");
+            assert_eq!(decode(encode(decode(c))), decode(c));
+        }
+        for v in vectors {
+            let c = encode(v);
+            assert_eq!(encode(decode(c)), c, "vector {v}, code {c:?}");
+            let d = decode(c);
+            for (bounce, f) in [(0, 0.125), (3, 0.5)] {
+                assert_eq!(chosen_codes(c, c, bounce, f), chosen(d, d, bounce, f));
+            }
+        }
     }
 }
