@@ -253,7 +253,7 @@ pub fn trace_wavefront(scene: &Scene, mut paths: Vec<(PhotonPath, Rng, u32)>, ki
 /// the same for any thread count.
 pub fn cast_pass(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32) -> (Vec<Landing>, RayCounters) {
     let mut all = Vec::new();
-    let counters = cast_pass_batched(scene, seed, map, n, kind, max_bounces, |batch| all.extend_from_slice(batch));
+    let counters = cast_pass_batched(scene, seed, map, n, kind, max_bounces, |batch| batch.iter().for_each(|part| all.extend_from_slice(part)));
     (all, counters)
 }
 
@@ -296,19 +296,30 @@ const CHUNKS_PER_BATCH: u64 = 8;
 /// [`cast_pass`] that hands the landings to `sink` batch by batch, in photon order, instead
 /// of returning them all: the caller can move each batch into its own storage (the ECS
 /// world) and the full landing array never exists. This is what keeps peak memory per
-/// photon near the ECS's own cost (issue #3).
+/// photon near the ECS's own cost (issue #3). A batch is its chunks' landing lists, in
+/// chunk order: joining them into one array first was a serial copy per batch into
+/// ~3 MB of fresh memory (a big block is its own mapping, returned to the kernel when
+/// freed), which held the Cornell box's 2-thread casting at ~1.8x.
 ///
 /// `sink` runs on the calling thread while the pool traces the next batch
 /// (`rayon::join`): the ECS insertion is serial, and run after the tracing it held 2-thread
 /// casting well under 2x (it was ~25 % of casting's CPU time on the ring). The batches
 /// still reach `sink` in order and hold the same photons whatever the thread count.
-pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassKind, max_bounces: u32, mut sink: impl FnMut(&[Landing]) + Send) -> RayCounters {
+pub fn cast_pass_batched(
+    scene: &Scene,
+    seed: u64,
+    map: u64,
+    n: u64,
+    kind: PassKind,
+    max_bounces: u32,
+    mut sink: impl FnMut(&[Vec<Landing>]) + Send,
+) -> RayCounters {
     use rayon::prelude::*;
     let chunk = chunk_size(n);
     let chunks = n.div_ceil(chunk);
     let projection = (kind == PassKind::CausticProjected).then(|| crate::render::projection_map::ProjectionMap::new(scene));
     let wavefront = scene.bvh.memory_bytes() >= WAVEFRONT_MIN_BVH_BYTES;
-    let trace_batch = |first: u64| -> (Vec<Landing>, RayCounters) {
+    let trace_batch = |first: u64| -> (Vec<Vec<Landing>>, RayCounters) {
         let parts: Vec<(Vec<Landing>, RayCounters)> = (first..(first + CHUNKS_PER_BATCH).min(chunks))
             .into_par_iter()
             .map(|ci| {
@@ -335,10 +346,11 @@ pub fn cast_pass_batched(scene: &Scene, seed: u64, map: u64, n: u64, kind: PassK
                 (out, c)
             })
             .collect();
-        crate::ecs::rows::concat_parts(parts)
+        let counters = parts.iter().fold(RayCounters::default(), |a, p| a + p.1);
+        (parts.into_iter().map(|p| p.0).collect(), counters)
     };
     let mut counters = RayCounters::default();
-    let mut pending: Option<Vec<Landing>> = None;
+    let mut pending: Option<Vec<Vec<Landing>>> = None;
     for first in (0..chunks).step_by(CHUNKS_PER_BATCH as usize) {
         let (_, (batch, c)) = rayon::join(
             || {

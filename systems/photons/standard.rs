@@ -132,7 +132,7 @@ pub fn cast_photons(world: &mut World) {
     // ever exist (`render::photon_store` says why).
     // The entities are reused from batch to batch (`render::photon_pool` says why).
     let mut pool = PhotonPool::new();
-    let spawn = |world: &mut World, pool: &mut PhotonPool, batch: &[Landing], caustic_pass: bool| {
+    let spawn = |world: &mut World, pool: &mut PhotonPool, batch: &[Vec<Landing>], caustic_pass: bool| {
         let comp = |l: &Landing| Photon { position: l.position, direction: l.direction, power: l.power, normal: l.normal, bounce: l.bounce };
         let class = |l: &Landing| -> u8 {
             if caustic_pass {
@@ -145,24 +145,23 @@ pub fn cast_photons(world: &mut World) {
                 1
             }
         };
-        if batch.is_empty() {
-            return;
-        }
-        let _span = tracing::info_span!("spawn_photon_entities", photons = batch.len()).entered();
+        let landings = batch.iter().map(Vec::len).sum::<usize>();
+        let Some(first) = batch.iter().flatten().next() else { return };
+        let _span = tracing::info_span!("spawn_photon_entities", photons = landings).entered();
         // Grouped by class with a counting sort into exact-size runs. (Spawning from a
         // filtered iterator, whose size bevy cannot know, left the world inconsistent
         // once despawned ids were being reused: a later despawn panicked on a stale
         // entity generation. Not narrowed down further.)
         let mut start = [0usize; 5];
-        for l in batch {
+        for l in batch.iter().flatten() {
             start[class(l) as usize + 1] += 1;
         }
         for c in 1..5 {
             start[c] += start[c - 1];
         }
         let mut fill = start;
-        let mut order: Vec<&Landing> = vec![&batch[0]; batch.len()];
-        for l in batch {
+        let mut order: Vec<&Landing> = vec![first; landings];
+        for l in batch.iter().flatten() {
             let c = class(l) as usize;
             order[fill[c]] = l;
             fill[c] += 1;
@@ -176,12 +175,12 @@ pub fn cast_photons(world: &mut World) {
     };
     let (mut n_global, mut n_caustic) = (0usize, 0usize);
     let cg = cast_pass_batched(&scene, settings.seed, 0, p.count, PassKind::Global { store_direct: p.store_direct }, p.max_bounces, |b| {
-        n_global += b.len();
+        n_global += b.iter().map(Vec::len).sum::<usize>();
         spawn(world, &mut pool, b, false)
     });
     let cc = if p.caustic_count > 0 {
         cast_pass_batched(&scene, settings.seed, 1, p.caustic_count, p.caustic_pass(), p.max_bounces, |b| {
-            n_caustic += b.len();
+            n_caustic += b.iter().map(Vec::len).sum::<usize>();
             spawn(world, &mut pool, b, true)
         })
     } else {
