@@ -401,24 +401,24 @@ pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Opt
 pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &RunOutcome) -> Result<()> {
     use rayon::prelude::*;
     type Job<'a> = Box<dyn Fn() -> Result<()> + Send + Sync + 'a>;
-    let mut jobs: Vec<Job> = vec![
-        Box::new(|| film::write_exr(&outcome.film, &dir.join("image.exr"))),
-        Box::new(|| film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure)),
-        Box::new(|| film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))),
-        Box::new(|| {
-            let json = serde_json::to_string_pretty(&outcome.report)?;
-            film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))
-        }),
-    ];
+    // Longest first; each job is its own task (`with_max_len(1)`), so an idle thread
+    // takes the next job instead of waiting on a half of the list.
+    let mut jobs: Vec<Job> = vec![Box::new(|| film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure))];
     if let Some(reference) = &outcome.reference {
         jobs.push(Box::new(move || crate::metrics::error_map::write_error_map(&outcome.film, reference, &dir.join("error_map.png"))));
     }
+    jobs.push(Box::new(|| film::write_exr(&outcome.film, &dir.join("image.exr"))));
+    jobs.push(Box::new(|| {
+        let json = serde_json::to_string_pretty(&outcome.report)?;
+        film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))
+    }));
+    jobs.push(Box::new(|| film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))));
     for (name, img) in &outcome.debug_images {
         jobs.push(Box::new(move || film::write_png(img, &dir.join(format!("{name}.png")), 0.0)));
     }
     let _s = tracing::info_span!("write_outputs").entered();
     // On as many threads as the run was given (not rayon's global pool, which has one per core).
     let pool = rayon::ThreadPoolBuilder::new().num_threads(outcome.report.threads.max(1)).build().context("starting the output threads")?;
-    pool.install(|| jobs.par_iter().map(|job| job()).collect::<Result<Vec<()>>>())?;
+    pool.install(|| jobs.par_iter().with_max_len(1).map(|job| job()).collect::<Result<Vec<()>>>())?;
     Ok(())
 }

@@ -41,16 +41,20 @@ pub fn write_png(film: &Film, path: &Path, exposure: f32) -> Result<()> {
 }
 
 /// The film as 8-bit sRGB after `exposure` stops, clamped; non-finite pixels magenta.
+/// Rows in parallel (on the caller's rayon pool: the output jobs' own).
 pub fn to_srgb8(film: &Film, exposure: f32) -> image::RgbImage {
+    use rayon::prelude::*;
     let scale = exposure.exp2();
-    image::RgbImage::from_fn(film.width, film.height, |x, y| {
-        let p = film.get(x, y);
-        if !p.is_finite() {
-            return image::Rgb([255, 0, 255]);
+    let (w, h) = (film.width as usize, film.height as usize);
+    let mut bytes = vec![0u8; w * h * 3];
+    bytes.par_chunks_mut((w * 3).max(1)).zip(film.pixels.par_chunks(w.max(1))).for_each(|(out, row)| {
+        for (o, p) in out.chunks_exact_mut(3).zip(row) {
+            let rgb = if p.is_finite() { (*p * scale).to_array().map(linear_to_srgb8) } else { [255, 0, 255] };
+            o.copy_from_slice(&rgb);
         }
-        let q = p * scale;
-        image::Rgb([q.x, q.y, q.z].map(linear_to_srgb8))
-    })
+    });
+    // The buffer is exactly w·h·3 bytes, which is all `from_raw` checks.
+    image::RgbImage::from_raw(film.width, film.height, bytes).unwrap_or_else(|| image::RgbImage::new(film.width, film.height))
 }
 
 /// Refuses a file that is not OpenEXR (by its magic number): references and compared

@@ -8,7 +8,7 @@
 //! perceptually uniform and readable with colour-vision deficiencies), so maps of different
 //! runs of a sweep can be compared side by side.
 use crate::film::Film;
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use plotters::style::colors::colormaps::ViridisRGB;
 use std::path::Path;
 
@@ -85,7 +85,11 @@ pub fn false_colour(errors: &[f64], width: u32, height: u32) -> Result<image::Rg
     if errors.len() != width as usize * height as usize {
         bail!("{} error values for a {width}x{height} image", errors.len());
     }
-    Ok(image::RgbImage::from_fn(width, height, |x, y| image::Rgb(colour(scale_position(errors[(y * width + x) as usize])))))
+    use rayon::prelude::*;
+    // Pixels in parallel (on the caller's rayon pool: the output jobs' own).
+    let mut bytes = vec![0u8; errors.len() * 3];
+    bytes.par_chunks_mut(3).zip(errors.par_iter()).with_min_len(4096).for_each(|(o, &e)| o.copy_from_slice(&colour(scale_position(e))));
+    image::RgbImage::from_raw(width, height, bytes).context("error map buffer")
 }
 
 /// Writes `path` (PNG): the error map of `img` against `reference`.
