@@ -123,15 +123,15 @@ fn zero_and_one_photon_every_variant() {
 }
 
 /// More photons than `memory_budget_mib` allows: the run is refused before any photon is
-/// traced, and the message gives the estimated memory and the budget. (`sppm` stores no
-/// photons: each pass's photons stream into the visible-point grid, so its memory does
-/// not grow with the photon count and it has no budget to exceed.)
+/// traced, and the message gives the estimated memory and the budget. (`sppm` keeps one
+/// pass's landings at a time, so its budget is per pass.)
 #[test]
 fn over_budget_is_refused_before_casting() {
     let scene_path = seed_scene("cornell_box_reflective_sphere.obj");
     for (kind, stages) in [
         ("standard", "photons: standard(count: 50000000, caustic_count: 0), shade: photon_direct_vis(spp: 1)"),
         ("antiphoton", "photons: antiphoton(count: 50000000, caustic_count: 0), shade: photon_direct_vis(spp: 1)"),
+        ("sppm", "shade: sppm(passes: 2, photons_per_pass: 50000000)"),
     ] {
         let exp = experiment(&scene_path, 8, 8, stages, "memory_budget_mib: 64,");
         let (scene, _) = photonlab::run::load_scene(&exp).unwrap_or_else(|e| panic!("{e:#}"));

@@ -106,7 +106,7 @@ impl StageSystem for Params {
 
 /// Expected stored photons per emitted photon: about 1/(1 − ρ) for a closed scene of
 /// mean reflectance ρ, capped by the bounce limit.
-fn expected_stores(scene: &crate::scene::Scene, max_bounces: u32) -> f64 {
+pub fn expected_stores(scene: &crate::scene::Scene, max_bounces: u32) -> f64 {
     let rho = scene.materials.iter().map(|m| (m.reflective.element_sum() / 3.0) as f64 + 0.5).fold(0.5f64, f64::max).min(0.95);
     (1.0 / (1.0 - rho)).min(max_bounces as f64 + 1.0)
 }

@@ -135,8 +135,22 @@ fn shade(
         errors.0.push(format!("sppm: photons_per_pass must be in 0..=2^32-1, got {}", params.photons_per_pass));
         return;
     }
-    let t0 = Instant::now();
     let scene = &scene.0;
+    // A pass keeps its landings (and, while the grid is built, their chunks' lists
+    // beside them) and a grid entry per landing: refuse before tracing a pass that would
+    // not fit. Landings per photon as the photon stage estimates its stores.
+    let estimate =
+        (params.photons_per_pass as f64 * crate::systems::photons::standard::expected_stores(scene, params.max_bounces) * BYTES_PER_LANDING as f64) as u64;
+    if estimate > settings.memory_budget_bytes {
+        errors.0.push(format!(
+            "sppm: {} photons per pass would need about {:.1} MiB for their landings, over the memory budget of {:.1} MiB (raise memory_budget_mib or cast fewer per pass)",
+            params.photons_per_pass,
+            estimate as f64 / 1048576.0,
+            settings.memory_budget_bytes as f64 / 1048576.0
+        ));
+        return;
+    }
+    let t0 = Instant::now();
     let (w, h) = (settings.width as usize, settings.height as usize);
     let r0 = if params.initial_radius > 0.0 { params.initial_radius } else { auto_initial_radius(scene, params.photons_per_pass) };
     notes.0.push(format!("sppm: initial radius {r0:.4} ({})", if params.initial_radius > 0.0 { "given" } else { "automatic" }));
@@ -205,6 +219,10 @@ struct Outcome {
     snapshots: Vec<Snapshot>,
     images: Vec<(String, Film)>,
 }
+
+/// Bytes a pass holds per photon landing: the landing, its copy in its chunk's list while
+/// the pass joins them, and a grid entry.
+const BYTES_PER_LANDING: usize = 2 * size_of::<SppmLanding>() + size_of::<(Vec3, u32)>();
 
 /// Extra bytes per pixel of the scatter side's working arrays (this pass's visible
 /// point, the photon pass's flux and count), beside the statistics both sides keep.
