@@ -100,15 +100,17 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
     let num_lights = scene.lights.num_lights;
     let any_penumbra = num_lights > MAX_CLASSIFIED_LIGHTS || classes[..num_lights.min(MAX_CLASSIFIED_LIGHTS)].contains(&LightClass::Penumbra);
     let mut sum = Vec3::ZERO;
-    let frame = crate::sampling::Frame::from_normal(n);
-    let side = (samples as f32).sqrt().ceil() as u32;
-    let rows = samples.div_ceil(side);
     // Lights that all look small from here: light samples alone (weight 1), no cosine
     // samples. Both estimators are unbiased; MIS would give a cosine sample a weight
     // below (1/π ÷ 1/Ω)² ≈ 3·10⁻⁴ at Ω = 0.05 sr, for a cosine sample, an emitter test and
     // often a ray (the ring's light, ~0.02 sr from the scene). Decided per point, before
     // any sample, so the choice itself biases nothing.
     let light_only = scene.lights.all_small_from(p, LIGHT_ONLY_MAX_SOLID_ANGLE);
+    // The cosine samples' frame and strata: none when the light samples go alone.
+    let cosine = (!light_only).then(|| {
+        let side = (samples as f32).sqrt().ceil() as u32;
+        (crate::sampling::Frame::from_normal(n), side, samples.div_ceil(side))
+    });
     for i in 0..samples {
         // Light sampling, the light choice and the point sharing one stratified number.
         let u_sel = ((i as f32 + rng.f32()) / samples as f32).min(0.999_999_94);
@@ -127,9 +129,8 @@ pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples
                 }
             }
         }
-        if light_only {
-            continue;
-        }
+        let Some((frame, side, rows)) = &cosine else { continue };
+        let (side, rows) = (*side, *rows);
         // Cosine sampling of the diffuse lobe, stratified over the square.
         let u = glam::Vec2::new(((i % side) as f32 + rng.f32()) / side as f32, ((i / side) as f32 + rng.f32()) / rows as f32);
         let local = crate::sampling::cosine_hemisphere(u);
