@@ -20,14 +20,12 @@ use glam::Vec3;
 use crate::sampling::rng::mix64;
 
 pub struct VisiblePointGrid {
-    origin: Vec3,
-    inv: f32,
+    cells: Cells,
     /// Largest radius of any point: how far from a photon a candidate's centre can be.
     r_max: f32,
     /// Bounds of every point's sphere: photons outside cannot touch any point.
     lo: Vec3,
     hi: Vec3,
-    mask: usize,
     starts: Vec<u32>,
     entries: Vec<u32>,
     /// `(centre, radius)` of `entries[i]`, at the same position.
@@ -35,15 +33,64 @@ pub struct VisiblePointGrid {
 }
 
 #[inline(always)]
-pub(super) fn hash(c: [i32; 3], mask: usize) -> usize {
+fn hash(c: [i32; 3], mask: usize) -> usize {
     let key = (c[0] as u32 as u64) | ((c[1] as u32 as u64) << 21) | ((c[2] as u32 as u64) << 42);
     mix64(key) as usize & mask
 }
 
-#[inline(always)]
-pub(super) fn cell_of(origin: Vec3, inv: f32, p: Vec3) -> [i32; 3] {
-    let c = (p - origin) * inv;
-    [c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32]
+/// The hashed cells of SPPM's grids (this one and [`super::landing_grid`]): cubes of
+/// twice the largest radius, so that a sphere or a box of that radius overlaps at most
+/// 2×2×2 of them, each cell hashed into one of a power-of-two number of buckets.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Cells {
+    origin: Vec3,
+    inv: f32,
+    mask: usize,
+}
+
+impl Cells {
+    /// Cells of size 2·`r_max` from `lo`, over a box reaching to `hi`, in `buckets` (a
+    /// power of two) buckets. Cells are never smaller than a millionth of the box, which
+    /// keeps cell coordinates within i32 however small the radii get.
+    pub(super) fn new(lo: Vec3, hi: Vec3, r_max: f32, buckets: usize) -> Cells {
+        let extent = (hi - lo).max_element().max(0.0);
+        let cell = (2.0 * r_max).max(extent / 1.0e6).max(f32::MIN_POSITIVE);
+        Cells { origin: lo, inv: 1.0 / cell, mask: buckets - 1 }
+    }
+
+    #[inline(always)]
+    fn cell(&self, p: Vec3) -> [i32; 3] {
+        let c = (p - self.origin) * self.inv;
+        [c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32]
+    }
+
+    /// The bucket of the cell holding `p`.
+    #[inline(always)]
+    pub(super) fn bucket(&self, p: Vec3) -> usize {
+        hash(self.cell(p), self.mask)
+    }
+
+    /// Calls `f` once with each distinct bucket of the cells that the box `c ± r`
+    /// overlaps (`r` at most the cells' half size: at most two cells per axis; distinct
+    /// cells that hash to one bucket give it once).
+    #[inline(always)]
+    pub(super) fn for_each_bucket(&self, c: Vec3, r: f32, mut f: impl FnMut(usize)) {
+        let (a, b) = (self.cell(c - Vec3::splat(r)), self.cell(c + Vec3::splat(r)));
+        let mut seen = [usize::MAX; 8];
+        let mut n = 0;
+        for x in a[0]..=b[0].min(a[0] + 1) {
+            for y in a[1]..=b[1].min(a[1] + 1) {
+                for z in a[2]..=b[2].min(a[2] + 1) {
+                    let h = hash([x, y, z], self.mask);
+                    if !seen[..n].contains(&h) {
+                        seen[n] = h;
+                        n += 1;
+                        f(h);
+                    }
+                }
+            }
+        }
+    }
 }
 
 impl VisiblePointGrid {
@@ -71,16 +118,11 @@ impl VisiblePointGrid {
             )
             .reduce(|| (Vec3::INFINITY, Vec3::NEG_INFINITY, 0.0f32, 0usize), |a, b| (a.0.min(b.0), a.1.max(b.1), a.2.max(b.2), a.3 + b.3));
         let cap = n.next_power_of_two().max(2);
-        let mask = cap - 1;
-        // Keep the cell coordinates within i32 however small the radii get.
-        let extent = (hi - lo).max_element().max(0.0);
-        let cell = (2.0 * r_max).max(extent / 1.0e6).max(f32::MIN_POSITIVE);
-        let inv = if n > 0 { 1.0 / cell } else { 1.0 };
-        let origin = if n > 0 { lo } else { Vec3::ZERO };
+        let cells = Cells::new(lo, hi, r_max, cap);
         // Each point's bucket, hashed in parallel (u32::MAX: no point); then the counting
         // sort's count, prefix sum and fill, serial but without hashing. `cap` ≤ 2^31 as
         // long as there are fewer than 2^31 points (pixels), so buckets fit in u32.
-        let bucket: Vec<u32> = (0..count).into_par_iter().map(|i| point(i).map_or(u32::MAX, |(p, _)| hash(cell_of(origin, inv, p), mask) as u32)).collect();
+        let bucket: Vec<u32> = (0..count).into_par_iter().map(|i| point(i).map_or(u32::MAX, |(p, _)| cells.bucket(p) as u32)).collect();
         let mut starts = vec![0u32; cap + 1];
         for &b in bucket.iter().filter(|&&b| b != u32::MAX) {
             starts[b as usize + 1] += 1;
@@ -104,7 +146,7 @@ impl VisiblePointGrid {
                 *f += 1;
             }
         }
-        VisiblePointGrid { origin, inv, r_max, lo, hi, mask, starts, entries, spheres }
+        VisiblePointGrid { cells, r_max, lo, hi, starts, entries, spheres }
     }
 
     /// Calls `f` with the index of every point whose sphere contains `p`
@@ -114,28 +156,14 @@ impl VisiblePointGrid {
         if p.cmplt(self.lo).any() || p.cmpgt(self.hi).any() || self.entries.is_empty() {
             return;
         }
-        let a = cell_of(self.origin, self.inv, p - Vec3::splat(self.r_max));
-        let b = cell_of(self.origin, self.inv, p + Vec3::splat(self.r_max));
-        let mut seen = [usize::MAX; 8];
-        let mut n = 0;
-        for x in a[0]..=b[0].min(a[0] + 1) {
-            for y in a[1]..=b[1].min(a[1] + 1) {
-                for z in a[2]..=b[2].min(a[2] + 1) {
-                    let h = hash([x, y, z], self.mask);
-                    if seen[..n].contains(&h) {
-                        continue;
-                    }
-                    seen[n] = h;
-                    n += 1;
-                    let range = self.starts[h] as usize..self.starts[h + 1] as usize;
-                    for (&i, s) in self.entries[range.clone()].iter().zip(&self.spheres[range]) {
-                        if (Vec3::new(s[0], s[1], s[2]) - p).length_squared() <= s[3] * s[3] {
-                            f(i);
-                        }
-                    }
+        self.cells.for_each_bucket(p, self.r_max, |h| {
+            let range = self.starts[h] as usize..self.starts[h + 1] as usize;
+            for (&i, s) in self.entries[range.clone()].iter().zip(&self.spheres[range]) {
+                if (Vec3::new(s[0], s[1], s[2]) - p).length_squared() <= s[3] * s[3] {
+                    f(i);
                 }
             }
-        }
+        });
     }
 
     pub fn memory_bytes(&self) -> usize {

@@ -25,7 +25,7 @@
 //!   several buckets back in landing order with a small sort.
 use glam::Vec3;
 
-use super::grid::{cell_of, hash};
+use super::grid::Cells;
 
 /// What a visible point needs of a photon landing (a [`Landing`](crate::render::photon_trace::Landing)
 /// without its bookkeeping), 48 bytes.
@@ -40,39 +40,15 @@ pub struct SppmLanding {
 }
 
 pub struct LandingGrid {
-    origin: Vec3,
-    inv: f32,
+    cells: Cells,
     r_max: f32,
     /// Bounds of every landing's `r_max` box: points outside find nothing.
     lo: Vec3,
     hi: Vec3,
-    mask: usize,
     spread: bool,
     starts: Vec<u32>,
     /// `(position, landing index)`, bucket by bucket, each bucket in landing order.
     entries: Vec<(Vec3, u32)>,
-}
-
-/// Calls `f` once with each distinct bucket of the cells that the box `c ± r` overlaps
-/// (cells of size ≥ 2r: at most two per axis).
-#[inline(always)]
-fn for_each_bucket(origin: Vec3, inv: f32, mask: usize, c: Vec3, r: f32, mut f: impl FnMut(usize)) {
-    let a = cell_of(origin, inv, c - Vec3::splat(r));
-    let b = cell_of(origin, inv, c + Vec3::splat(r));
-    let mut seen = [usize::MAX; 8];
-    let mut n = 0;
-    for x in a[0]..=b[0].min(a[0] + 1) {
-        for y in a[1]..=b[1].min(a[1] + 1) {
-            for z in a[2]..=b[2].min(a[2] + 1) {
-                let h = hash([x, y, z], mask);
-                if !seen[..n].contains(&h) {
-                    seen[n] = h;
-                    n += 1;
-                    f(h);
-                }
-            }
-        }
-    }
 }
 
 impl LandingGrid {
@@ -88,17 +64,12 @@ impl LandingGrid {
         let n = landings.len();
         let (lo, hi) = if n > 0 { (lo - Vec3::splat(r_max), hi + Vec3::splat(r_max)) } else { (Vec3::ZERO, Vec3::ZERO) };
         let cap = (if spread { 4 * n } else { n }).next_power_of_two().max(2);
-        let mask = cap - 1;
-        // Keep the cell coordinates within i32 however small the radii get.
-        let extent = (hi - lo).max_element().max(0.0);
-        let cell = (2.0 * r_max).max(extent / 1.0e6).max(f32::MIN_POSITIVE);
-        let inv = 1.0 / cell;
-        let origin = lo;
+        let cells = Cells::new(lo, hi, r_max, cap);
         let reach = if spread { r_max } else { 0.0 };
         // Counting sort by bucket; landings in order, so each bucket is in landing order.
         let mut starts = vec![0u32; cap + 1];
         for l in landings {
-            for_each_bucket(origin, inv, mask, l.position, reach, |h| starts[h + 1] += 1);
+            cells.for_each_bucket(l.position, reach, |h| starts[h + 1] += 1);
         }
         for i in 0..cap {
             starts[i + 1] += starts[i];
@@ -106,12 +77,12 @@ impl LandingGrid {
         let mut entries = vec![(Vec3::ZERO, 0u32); starts[cap] as usize];
         let mut fill = starts[..cap].to_vec();
         for (i, l) in landings.iter().enumerate() {
-            for_each_bucket(origin, inv, mask, l.position, reach, |h| {
+            cells.for_each_bucket(l.position, reach, |h| {
                 entries[fill[h] as usize] = (l.position, i as u32);
                 fill[h] += 1;
             });
         }
-        LandingGrid { origin, inv, r_max, lo, hi, mask, spread, starts, entries }
+        LandingGrid { cells, r_max, lo, hi, spread, starts, entries }
     }
 
     /// Calls `f` with the index of every landing `q` with `|p − q|² ≤ r²`, each once and
@@ -125,7 +96,7 @@ impl LandingGrid {
         let r = r.min(self.r_max);
         let r2 = r * r;
         if self.spread {
-            let h = hash(cell_of(self.origin, self.inv, p), self.mask);
+            let h = self.cells.bucket(p);
             for &(q, i) in &self.entries[self.starts[h] as usize..self.starts[h + 1] as usize] {
                 if (p - q).length_squared() <= r2 {
                     f(i);
@@ -135,7 +106,7 @@ impl LandingGrid {
         }
         scratch.clear();
         let mut buckets = 0;
-        for_each_bucket(self.origin, self.inv, self.mask, p, r, |h| {
+        self.cells.for_each_bucket(p, r, |h| {
             buckets += 1;
             for &(q, i) in &self.entries[self.starts[h] as usize..self.starts[h + 1] as usize] {
                 if (p - q).length_squared() <= r2 {
