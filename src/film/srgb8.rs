@@ -5,9 +5,13 @@
 //! part of a sub-second run's output time. The result is bit-for-bit the formula's: the
 //! table holds, for each code v, the smallest linear value that the formula maps to v or
 //! more (found by bisection over f32 bit patterns, which order like the values for
-//! positive floats), and an encoding counts the thresholds at or below its input. A
-//! coarse index (4096 buckets) gives the count at the start of the input's bucket; at
-//! most a few thresholds fall inside one bucket.
+//! positive floats), and an encoding counts the thresholds at or below its input. The
+//! count at the start of the input's bucket comes from a second table indexed by the
+//! input's top 18 bits (exponent and 9 mantissa bits): buckets are then a constant 0.2 %
+//! of their value wide, narrower than a code everywhere on the curve (the steep linear toe
+//! included), so at most one threshold falls inside a bucket and an encoding is a load
+//! and a compare. (Buckets of equal width, 4096 over [0, 1], held several codes each in
+//! the dark values and cost a loop with a mispredicted exit: ~8 ns per channel.)
 use super::linear_to_srgb;
 use std::sync::OnceLock;
 
@@ -17,14 +21,17 @@ fn formula(c: f32) -> u8 {
     (linear_to_srgb(c) * 255.0 + 0.5) as u8
 }
 
-const BUCKETS: usize = 4096;
+/// Buckets are the inputs' f32 bit patterns shifted right by this much.
+const SHIFT: u32 = 14;
+/// Buckets over [0, 1] (1.0's bucket included).
+const BUCKETS: usize = (1.0f32.to_bits() >> SHIFT) as usize + 1;
 
 struct Table {
     /// `threshold[v]`: the smallest c in [0, 1] with `formula(c) >= v` (v = 1..=255;
     /// index 0 unused), +∞ if none.
     threshold: [f32; 256],
-    /// `start[b]`: `formula(b / BUCKETS)`.
-    start: [u8; BUCKETS + 1],
+    /// `start[b]`: `formula` of the smallest input in bucket `b`.
+    start: Vec<u8>,
 }
 
 fn table() -> &'static Table {
@@ -43,9 +50,16 @@ fn table() -> &'static Table {
             }
             *t = f32::from_bits(lo);
         }
-        let mut start = [0u8; BUCKETS + 1];
+        // Each bucket's start value, encoded by counting the thresholds at or below it
+        // (both ascend, so one merge-like pass; no `powf`).
+        let mut start = vec![0u8; BUCKETS];
+        let mut v = 0usize;
         for (b, s) in start.iter_mut().enumerate() {
-            *s = formula(b as f32 / BUCKETS as f32);
+            let x = f32::from_bits((b as u32) << SHIFT);
+            while v < 255 && threshold[v + 1] <= x {
+                v += 1;
+            }
+            *s = v as u8;
         }
         Table { threshold, start }
     })
@@ -56,7 +70,8 @@ fn table() -> &'static Table {
 pub fn linear_to_srgb8(c: f32) -> u8 {
     let t = table();
     let c = if c >= 0.0 { c.min(1.0) } else { 0.0 };
-    let mut v = t.start[(c * BUCKETS as f32) as usize];
+    let mut v = t.start[(c.to_bits() >> SHIFT) as usize];
+    // At most one step (see the module notes); a loop keeps it exact regardless.
     while v < 255 && c >= t.threshold[v as usize + 1] {
         v += 1;
     }
@@ -86,6 +101,18 @@ mod tests {
         for i in 0..=200_000 {
             let c = i as f32 / 200_000.0;
             assert_eq!(linear_to_srgb8(c), formula(c), "at {c}");
+        }
+        // Every 97th f32 bit pattern in [0, 1], and every bucket's first and last value.
+        for bits in (0..=1.0f32.to_bits()).step_by(97).chain((0..BUCKETS as u32).flat_map(|b| [b << SHIFT, ((b + 1) << SHIFT) - 1])) {
+            let c = f32::from_bits(bits.min(1.0f32.to_bits()));
+            assert_eq!(linear_to_srgb8(c), formula(c), "at {c:e}");
+        }
+        // At most one threshold inside any bucket: an encoding takes at most one step.
+        let t = table();
+        for b in 0..BUCKETS - 1 {
+            let end = f32::from_bits(((b as u32 + 1) << SHIFT) - 1);
+            let v = t.start[b] as usize;
+            assert!(v + 2 > 255 || t.threshold[v + 2] > end, "bucket {b} holds two thresholds");
         }
         assert!(checked > 1500);
         assert_eq!(linear_to_srgb8(-1.0), 0);

@@ -28,13 +28,15 @@ pub fn reference_at_size<'a>(img: &Film, reference: &'a Film) -> Result<std::bor
     }
 }
 
-/// Each pixel's relative RMS error against `reference` (row-major, as the film).
+/// Each pixel's relative RMS error against `reference` (row-major, as the film), in
+/// parallel (on the caller's rayon pool).
 pub fn relative_error(img: &Film, reference: &Film) -> Result<Vec<f64>> {
+    use rayon::prelude::*;
     let reference = reference_at_size(img, reference)?;
     Ok(img
         .pixels
-        .iter()
-        .zip(&reference.pixels)
+        .par_iter()
+        .zip(&reference.pixels[..])
         .map(|(a, r)| {
             let s: f64 = (0..3)
                 .map(|c| {
@@ -80,6 +82,20 @@ pub fn colour(t: f64) -> [u8; 3] {
     table[(t * (COLOUR_STEPS - 1) as f64).round() as usize]
 }
 
+/// The colour of error `e`: `colour(scale_position(e))` with the logarithm taken in f32
+/// (a few times cheaper than f64's, ~40 % of an error map's time; the colour can differ
+/// by one of the table's 4096 steps where `e` lies within f32 rounding of a step's edge).
+#[inline]
+pub fn colour_of_error(e: f64) -> [u8; 3] {
+    if e.is_nan() {
+        return colour(1.0);
+    }
+    let (lo, hi) = (LOG10_RANGE.0 as f32, LOG10_RANGE.1 as f32);
+    let e = e as f32;
+    let t = if e > 0.0 { ((e.log10() - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 };
+    colour(t as f64)
+}
+
 /// False-colour image of per-pixel errors.
 pub fn false_colour(errors: &[f64], width: u32, height: u32) -> Result<image::RgbImage> {
     if errors.len() != width as usize * height as usize {
@@ -88,7 +104,7 @@ pub fn false_colour(errors: &[f64], width: u32, height: u32) -> Result<image::Rg
     use rayon::prelude::*;
     // Pixels in parallel (on the caller's rayon pool: the output jobs' own).
     let mut bytes = vec![0u8; errors.len() * 3];
-    bytes.par_chunks_mut(3).zip(errors.par_iter()).with_min_len(4096).for_each(|(o, &e)| o.copy_from_slice(&colour(scale_position(e))));
+    bytes.par_chunks_mut(3).zip(errors.par_iter()).with_min_len(4096).for_each(|(o, &e)| o.copy_from_slice(&colour_of_error(e)));
     image::RgbImage::from_raw(width, height, bytes).context("error map buffer")
 }
 
