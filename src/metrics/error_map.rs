@@ -87,13 +87,19 @@ pub fn colour(t: f64) -> [u8; 3] {
 /// by one of the table's 4096 steps where `e` lies within f32 rounding of a step's edge).
 #[inline]
 pub fn colour_of_error(e: f64) -> [u8; 3] {
+    colour(error_step(e) as f64 / (COLOUR_STEPS - 1) as f64)
+}
+
+/// The colour table step of error `e`, by the f32 logarithm (see [`colour_of_error`]).
+#[inline]
+fn error_step(e: f64) -> usize {
     if e.is_nan() {
-        return colour(1.0);
+        return COLOUR_STEPS - 1;
     }
     let (lo, hi) = (LOG10_RANGE.0 as f32, LOG10_RANGE.1 as f32);
     let e = e as f32;
     let t = if e > 0.0 { ((e.log10() - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 };
-    colour(t as f64)
+    (t * (COLOUR_STEPS - 1) as f32).round() as usize
 }
 
 /// False-colour image of per-pixel errors.
@@ -152,6 +158,19 @@ mod tests {
         // The ends are viridis' ends: dark violet and yellow.
         assert_eq!(colour(0.0), [68, 1, 84]);
         assert_eq!(colour(1.0), [254, 232, 37]);
+        // The f32 path takes the f64 path's step, or a neighbour at a step's edge.
+        let mut same = 0;
+        for k in 0..20_000 {
+            let e = 10f64.powf(-4.0 + 5.0 * k as f64 / 20_000.0);
+            let exact = (scale_position(e) * (COLOUR_STEPS - 1) as f64).round() as i64;
+            let fast = error_step(e) as i64;
+            assert!((fast - exact).abs() <= 1, "e {e}: step {fast} vs {exact}");
+            same += (fast == exact) as u32;
+        }
+        assert!(same > 19_000, "{same} of 20000 equal");
+        assert_eq!(colour_of_error(f64::NAN), colour(1.0));
+        assert_eq!(colour_of_error(0.0), colour(0.0));
+        assert_eq!(colour_of_error(-1.0), colour(0.0));
     }
 
     #[test]
