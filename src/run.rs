@@ -231,8 +231,10 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         Some(loader) => {
             let (r, reference) = loader.join().map_err(|_| anyhow::anyhow!("the thread reading the reference image panicked"))?;
             let reference = reference?;
-            let m = compare(&film, &reference).with_context(|| format!("comparing with {}", r.display()))?;
-            error_curve = measure_snapshots(world, &reference).with_context(|| format!("comparing intermediate images with {}", r.display()))?;
+            // On the run's own threads (the comparison sums in parallel).
+            let m = pool.install(|| compare(&film, &reference)).with_context(|| format!("comparing with {}", r.display()))?;
+            error_curve =
+                pool.install(|| measure_snapshots(world, &reference)).with_context(|| format!("comparing intermediate images with {}", r.display()))?;
             (
                 Some(ErrorReport {
                     reference: r.display().to_string(),

@@ -20,6 +20,9 @@ pub struct ErrorMetrics {
 /// Regulariser of the relative metrics.
 const EPS_REL: f64 = 0.01;
 
+/// Pixels per partial sum of [`compare`].
+const SUM_CHUNK: usize = 16384;
+
 /// Compares `img` with `reference`. A larger reference is box-filtered down to the
 /// image's size first (tests render small and compare with the 500×500 references).
 pub fn compare(img: &Film, reference: &Film) -> Result<ErrorMetrics> {
@@ -37,14 +40,33 @@ pub fn compare(img: &Film, reference: &Film) -> Result<ErrorMetrics> {
         );
     };
     let n = (img.pixels.len() * 3).max(1) as f64;
+    // Partial sums over fixed chunks in parallel, added in chunk order: the same figures
+    // for any thread count (a run's report must not depend on it).
+    use rayon::prelude::*;
+    let partial: Vec<(f64, f64, [f64; 3])> = img
+        .pixels
+        .par_chunks(SUM_CHUNK)
+        .zip(reference.pixels.par_chunks(SUM_CHUNK))
+        .map(|(a, r)| {
+            let (mut se, mut rel, mut ape) = (0.0f64, 0.0f64, [0.0f64; 3]);
+            for (a, r) in a.iter().zip(r) {
+                for c in 0..3 {
+                    let (x, y) = (a[c] as f64, r[c] as f64);
+                    let d = x - y;
+                    se += d * d;
+                    rel += d * d / (y * y + EPS_REL);
+                    ape[c] += d.abs() / (y.abs() + EPS_REL);
+                }
+            }
+            (se, rel, ape)
+        })
+        .collect();
     let (mut se, mut rel, mut ape) = (0.0f64, 0.0f64, [0.0f64; 3]);
-    for (a, r) in img.pixels.iter().zip(&reference.pixels) {
+    for (s, r, a) in partial {
+        se += s;
+        rel += r;
         for c in 0..3 {
-            let (x, y) = (a[c] as f64, r[c] as f64);
-            let d = x - y;
-            se += d * d;
-            rel += d * d / (y * y + EPS_REL);
-            ape[c] += d.abs() / (y.abs() + EPS_REL);
+            ape[c] += a[c];
         }
     }
     let per_channel = (img.pixels.len()).max(1) as f64;
