@@ -170,8 +170,8 @@ pub fn scatter_landings(grid: &VisiblePointGrid, vps: &[Option<VisiblePoint>], l
 
 /// The gather side ([`landing_grid`]): the weighted flux and count of the landings that
 /// count for `vp` within `radius`, summed in landing order (so equal, bit for bit, to
-/// what [`scatter_landings`] gives the same point). Adds the distance tests to
-/// `c.photons_tested`.
+/// what [`scatter_landings`] gives the same point). Counts the query in
+/// `c.gather_queries`.
 #[inline]
 pub fn gather_landings(
     grid: &LandingGrid,
