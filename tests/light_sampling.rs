@@ -160,23 +160,32 @@ fn ratio_estimator_in_a_wide_penumbra() {
     }
 }
 
+/// A grey 4x4 floor at y = 0 (material 0) under the emitting triangles `light` (material
+/// 1, emission `le`), seen from `eye` toward the origin with up vector `up`.
+fn floor_under_light(name: &str, light: Vec<photonlab::scene::TriangleDesc>, le: f32, (eye, up): (glam::Vec3, glam::Vec3)) -> photonlab::scene::SceneDesc {
+    use glam::Vec3;
+    use photonlab::scene::{CameraDesc, Projection, SceneDesc};
+    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+    let mut tris = quad_facing([c(-2., 0., -2.), c(2., 0., -2.), c(2., 0., 2.), c(-2., 0., 2.)], c(0., 1., 0.), 0);
+    tris.extend(light);
+    SceneDesc {
+        name: name.into(),
+        materials: vec![common::extreme::grey("floor", 0.5, 0.0), common::extreme::grey("light", 0.5, le)],
+        triangles: tris,
+        camera: CameraDesc { position: eye, look_at: Vec3::ZERO, up, projection: Projection::Perspective { fov_deg: 60.0 } },
+        ..Default::default()
+    }
+}
+
 /// `direct_light: ratio` on a light of more emitting triangles than its closed form
 /// takes (an 80-face sphere light) runs MIS and says so in the report; on the Cornell
 /// box (2 light triangles) it says nothing.
 #[test]
 fn ratio_estimator_reports_when_it_falls_back_to_mis() {
     use glam::Vec3;
-    use photonlab::scene::{CameraDesc, Projection, Scene, SceneDesc};
-    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
-    let mut tris = quad_facing([c(-2., 0., -2.), c(2., 0., -2.), c(2., 0., 2.), c(-2., 0., 2.)], c(0., 1., 0.), 0);
-    tris.extend(common::extreme::icosphere_outward(c(0.0, 1.0, 0.0), 0.3, 1, 1));
-    let desc = SceneDesc {
-        name: "sphere light".into(),
-        materials: vec![common::extreme::grey("floor", 0.5, 0.0), common::extreme::grey("light", 0.5, 3.0)],
-        triangles: tris,
-        camera: CameraDesc { position: c(0.0, 2.0, 3.0), look_at: c(0.0, 0.0, 0.0), up: Vec3::Y, projection: Projection::Perspective { fov_deg: 60.0 } },
-        ..Default::default()
-    };
+    use photonlab::scene::Scene;
+    let light = common::extreme::icosphere_outward(Vec3::new(0.0, 1.0, 0.0), 0.3, 1, 1);
+    let desc = floor_under_light("sphere light", light, 3.0, (Vec3::new(0.0, 2.0, 3.0), Vec3::Y));
     let exp = experiment("unused.obj", 8, 8, "shade: direct(spp: 1, shadow_samples: 1)", "direct_light: ratio");
     let out = render_scene(&exp, Scene::build(desc));
     assert!(out.report.notes.iter().any(|n| n.contains("direct_light: ratio needs at most 64") && n.contains("has 80")), "{:?}", out.report.notes);
@@ -238,18 +247,11 @@ fn ratio_filter_removes_visibility_noise_without_bias() {
 #[test]
 fn small_lights_are_sampled_by_light_samples_alone() {
     use glam::Vec3;
-    use photonlab::scene::{CameraDesc, Projection, Scene, SceneDesc};
+    use photonlab::scene::Scene;
     let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
-    let mut tris = quad_facing([c(-2., 0., -2.), c(2., 0., -2.), c(2., 0., 2.), c(-2., 0., 2.)], c(0., 1., 0.), 0);
-    tris.extend(quad_facing([c(-0.1, 2., -0.1), c(0.1, 2., -0.1), c(0.1, 2., 0.1), c(-0.1, 2., 0.1)], c(0., 0., 0.), 1));
-    let desc = SceneDesc {
-        name: "small light".into(),
-        materials: vec![common::extreme::grey("floor", 0.5, 0.0), common::extreme::grey("light", 0.5, 50.0)],
-        triangles: tris,
-        // Looking straight down from below the light: the floor fills the view.
-        camera: CameraDesc { position: c(0.0, 1.5, 0.0), look_at: c(0.0, 0.0, 0.0), up: Vec3::Z, projection: Projection::Perspective { fov_deg: 60.0 } },
-        ..Default::default()
-    };
+    let light = quad_facing([c(-0.1, 2., -0.1), c(0.1, 2., -0.1), c(0.1, 2., 0.1), c(-0.1, 2., 0.1)], c(0., 0., 0.), 1);
+    // Looking straight down from below the light: the floor fills the view.
+    let desc = floor_under_light("small light", light, 50.0, (c(0.0, 1.5, 0.0), Vec3::Z));
     let shade = "shade: direct(spp: 1, shadow_samples: 4)";
     let mis = render_scene(&experiment("unused.obj", 24, 24, shade, ""), Scene::build(desc.clone()));
     let exact = render_scene(&experiment("unused.obj", 24, 24, shade, "direct_light: ratio"), Scene::build(desc));
