@@ -212,8 +212,8 @@ fn degenerate_triangles_built_programmatically_are_dropped() {
         [Vec3::new(f32::NAN, 0.0, 0.0), Vec3::X, Vec3::Y],
         [Vec3::new(f32::INFINITY, 0.0, 0.0), Vec3::X, Vec3::Y],
     ] {
-        desc.triangles.push(TriangleDesc { p, uv: [z; 3], material: 0, two_sided: true });
-        desc.triangles.push(TriangleDesc { p, uv: [z; 3], material: 1, two_sided: false });
+        desc.triangles.push(TriangleDesc { p, uv: [z; 3], material: 0, two_sided: true, normals: None });
+        desc.triangles.push(TriangleDesc { p, uv: [z; 3], material: 1, two_sided: false, normals: None });
     }
     desc.spheres.push(SphereDesc { center: Vec3::new(0.5, -0.5, 0.0), radius: 0.0, material: 0 });
     desc.spheres.push(SphereDesc { center: Vec3::new(f32::NAN, 0.0, 0.0), radius: 0.2, material: 0 });

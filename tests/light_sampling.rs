@@ -115,6 +115,7 @@ fn ratio_estimator_in_a_wide_penumbra() {
         reflective: Vec3::ZERO,
         roughness: 0.0,
         emitted: Vec3::splat(le),
+        ..MaterialDesc::default()
     };
     let scene = |with_occluder: bool| {
         let mut tris = quad_facing([c(-2., 0., -2.), c(2., 0., -2.), c(2., 0., 2.), c(-2., 0., 2.)], c(0., 1., 0.), 0);

@@ -11,7 +11,7 @@ use photonlab::run::{RunOptions, run_to_dir};
 use photonlab::scene::{Albedo, CameraDesc, MaterialDesc, Projection, Scene, SceneDesc, SphereDesc};
 
 fn mat(name: &str, kd: f32, ks: f32, le: f32) -> MaterialDesc {
-    MaterialDesc { name: name.into(), diffuse: Albedo::Constant(Vec3::splat(kd)), reflective: Vec3::splat(ks), roughness: 0.0, emitted: Vec3::splat(le) }
+    MaterialDesc { name: name.into(), diffuse: Albedo::Constant(Vec3::splat(kd)), reflective: Vec3::splat(ks), roughness: 0.0, emitted: Vec3::splat(le), ..MaterialDesc::default() }
 }
 
 /// A floor (y = 0, facing up) under a light (y = 1, facing down, black diffuse), seen

@@ -7,6 +7,9 @@
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
+pub use super::light_desc::LightDesc;
+pub use super::surface::Surface;
+
 /// Where a material takes its Lambertian albedo from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Albedo {
@@ -29,11 +32,25 @@ pub struct MaterialDesc {
     pub roughness: f32,
     /// Emitted radiance, linear RGB, on the front side of faces only.
     pub emitted: Vec3,
+    /// The scattering added to the Lambertian base; [`Surface::Seed`] reads `reflective`
+    /// and `roughness`, the others ignore them.
+    pub surface: Surface,
+    /// The material scatters from its front side only and is black seen from behind
+    /// (Mitsuba 3's one-sided BSDFs); `false`: the same from both sides (the seed's).
+    pub front_only: bool,
 }
 
 impl Default for MaterialDesc {
     fn default() -> Self {
-        MaterialDesc { name: String::new(), diffuse: Albedo::Constant(Vec3::splat(0.5)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::ZERO }
+        MaterialDesc {
+            name: String::new(),
+            diffuse: Albedo::Constant(Vec3::splat(0.5)),
+            reflective: Vec3::ZERO,
+            roughness: 0.0,
+            emitted: Vec3::ZERO,
+            surface: Surface::Seed,
+            front_only: false,
+        }
     }
 }
 
@@ -73,6 +90,9 @@ pub struct TriangleDesc {
     /// Seed-dialect faces are one-sided for every ray: a ray meeting the face from behind
     /// passes through. RON scenes may ask for two-sided faces.
     pub two_sided: bool,
+    /// Per-vertex shading normals (unit), interpolated across the face; `None`: the face
+    /// is shaded with its geometric normal.
+    pub normals: Option<[Vec3; 3]>,
 }
 
 /// A sphere, two-sided, never emitting.
@@ -130,8 +150,10 @@ pub struct SceneDesc {
     pub rings: Vec<RingDesc>,
     pub camera: CameraDesc,
     /// Linear RGB backdrop seen by rays that miss, directly or via specular bounces. It
-    /// never lights diffuse surfaces.
+    /// never lights diffuse surfaces (an environment light in `lights` does).
     pub background: Vec3,
+    /// Point, spot, directional and environment lights, besides the emissive faces.
+    pub lights: Vec<LightDesc>,
     /// Non-fatal problems found while loading (skipped degenerate faces, clamped
     /// non-energy-conserving materials...), for the run report.
     pub warnings: Vec<String>,

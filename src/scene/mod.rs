@@ -3,11 +3,13 @@
 pub mod build;
 pub mod camera;
 pub mod desc;
+pub mod light_desc;
 pub mod load;
 pub mod needs;
 pub mod obj;
 pub mod ron_scene;
 pub mod seed;
+pub mod surface;
 pub mod texture_io;
 
 pub use build::{Scene, SceneFeatures};

@@ -155,7 +155,7 @@ pub fn load_obj_into(scene: &mut SceneDesc, path: &Path, opts: &ObjOptions) -> R
                 degenerate += 1;
                 continue;
             };
-            let tri = TriangleDesc { p: [a.0, b.0, c.0], uv: [a.1, b.1, c.1], material, two_sided: opts.two_sided };
+            let tri = TriangleDesc { p: [a.0, b.0, c.0], uv: [a.1, b.1, c.1], material, two_sided: opts.two_sided, normals: None };
             if tri.is_degenerate() {
                 degenerate += 1;
             } else {
@@ -187,7 +187,7 @@ fn add_mtl_material(scene: &mut SceneDesc, m: &tobj::Material, stem: &str, base_
         // goes the same way (it used to be capped at 1 silently, per channel).
         None => Albedo::Constant(rgb(m.diffuse)),
     };
-    let mut desc = MaterialDesc { name: format!("{stem}/{}", m.name), diffuse, reflective: rgb(m.specular), roughness: 0.0, emitted: rgb(m.emissive) };
+    let mut desc = MaterialDesc { name: format!("{stem}/{}", m.name), diffuse, reflective: rgb(m.specular), roughness: 0.0, emitted: rgb(m.emissive), ..MaterialDesc::default() };
     if let Some(w) = desc.conserve_energy(&scene.textures) {
         scene.warnings.push(w);
     }

@@ -260,7 +260,7 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
             }
             None => Albedo::Constant(spec.diffuse.unwrap_or(Vec3::ZERO)),
         };
-        let mut m = MaterialDesc { name: name.clone(), diffuse, reflective: spec.reflective, roughness: spec.roughness, emitted: spec.emitted };
+        let mut m = MaterialDesc { name: name.clone(), diffuse, reflective: spec.reflective, roughness: spec.roughness, emitted: spec.emitted, ..MaterialDesc::default() };
         if let Some(w) = m.conserve_energy(&scene.textures) {
             scene.warnings.push(format!("{}: {w}", file.display()));
         }
@@ -315,14 +315,14 @@ fn add_shape(
             // the order so the front side stays the front side.
             let tris = if xf.matrix3.determinant() < 0.0 { [[0, 2, 1], [0, 3, 2]] } else { [[0, 1, 2], [0, 2, 3]] };
             for t in tris {
-                let tri = TriangleDesc { p: t.map(|i| p[i]), uv: t.map(|i| uv[i]), material, two_sided };
+                let tri = TriangleDesc { p: t.map(|i| p[i]), uv: t.map(|i| uv[i]), material, two_sided, normals: None };
                 push_triangle(scene, tri, src, raw);
             }
         }
         ShapeSpec::Triangle { p, uv, material, two_sided } => {
             let material = lookup(raw, &material)?;
             let uv = uv.map_or([Vec2::ZERO; 3], |uv| [uv[0], uv[1], uv[2]]);
-            push_triangle(scene, TriangleDesc { p: [p[0], p[1], p[2]], uv, material, two_sided }, src, raw);
+            push_triangle(scene, TriangleDesc { p: [p[0], p[1], p[2]], uv, material, two_sided, normals: None }, src, raw);
         }
         ShapeSpec::Mesh { obj, material, transform, two_sided } => {
             let material_override = material.map(|m| lookup(raw, &m)).transpose()?;

@@ -351,7 +351,7 @@ impl<'a> Parser<'a> {
         let mut triangles = Vec::with_capacity(self.faces.len());
         let mut skipped = Vec::new();
         for f in &self.faces {
-            let tri = TriangleDesc { p: f.v.map(|i| self.positions[i]), uv: f.v.map(|i| self.uvs[i]), material: f.material, two_sided: false };
+            let tri = TriangleDesc { p: f.v.map(|i| self.positions[i]), uv: f.v.map(|i| self.uvs[i]), material: f.material, two_sided: false, normals: None };
             let repeated = f.v[0] == f.v[1] || f.v[1] == f.v[2] || f.v[0] == f.v[2];
             if repeated || tri.is_degenerate() {
                 skipped.push((f.line, repeated));

@@ -115,7 +115,7 @@ pub fn counter(out: &RunOutcome, name: &str) -> u64 {
 
 /// A grey Lambertian material that may emit.
 pub fn grey(name: &str, albedo: f32, le: f32) -> MaterialDesc {
-    MaterialDesc { name: name.into(), diffuse: Albedo::Constant(Vec3::splat(albedo)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::splat(le) }
+    MaterialDesc { name: name.into(), diffuse: Albedo::Constant(Vec3::splat(albedo)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::splat(le), ..MaterialDesc::default() }
 }
 
 /// A closed icosphere of radius `r` around `c` whose faces point **outward** (an
@@ -123,7 +123,7 @@ pub fn grey(name: &str, albedo: f32, le: f32) -> MaterialDesc {
 pub fn icosphere_outward(c: Vec3, r: f32, levels: u32, material: u32) -> Vec<TriangleDesc> {
     super::icosphere_inward(r, levels, material)
         .into_iter()
-        .map(|t| TriangleDesc { p: [t.p[0] + c, t.p[2] + c, t.p[1] + c], uv: [Vec2::ZERO; 3], material, two_sided: false })
+        .map(|t| TriangleDesc { p: [t.p[0] + c, t.p[2] + c, t.p[1] + c], uv: [Vec2::ZERO; 3], material, two_sided: false, normals: None })
         .collect()
 }
 

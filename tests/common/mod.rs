@@ -93,7 +93,7 @@ pub fn icosphere_inward(r: f32, levels: u32, material: u32) -> Vec<TriangleDesc>
     f.iter()
         .map(|&[a, b, c]| {
             // The outward winding reversed: normals point to the centre.
-            TriangleDesc { p: [v[a] * r, v[c] * r, v[b] * r], uv: [Vec2::ZERO; 3], material, two_sided: false }
+            TriangleDesc { p: [v[a] * r, v[c] * r, v[b] * r], uv: [Vec2::ZERO; 3], material, two_sided: false, normals: None }
         })
         .collect()
 }
@@ -108,6 +108,7 @@ pub fn furnace(rho: f32, le: f32) -> SceneDesc {
             reflective: Vec3::ZERO,
             roughness: 0.0,
             emitted: Vec3::splat(le),
+            ..MaterialDesc::default()
         }],
         triangles: icosphere_inward(1.0, 2, 0),
         camera: CameraDesc { position: Vec3::ZERO, look_at: Vec3::new(0.3, 0.2, 1.0), up: Vec3::Y, projection: Projection::Perspective { fov_deg: 90.0 } },
@@ -129,8 +130,8 @@ pub fn quad_facing(p: [Vec3; 4], inside: Vec3, material: u32) -> Vec<TriangleDes
     let n = (p[1] - p[0]).cross(p[2] - p[1]);
     let q = if n.dot(inside - p[0]) >= 0.0 { p } else { [p[0], p[3], p[2], p[1]] };
     vec![
-        TriangleDesc { p: [q[0], q[1], q[2]], uv: [Vec2::ZERO; 3], material, two_sided: false },
-        TriangleDesc { p: [q[0], q[2], q[3]], uv: [Vec2::ZERO; 3], material, two_sided: false },
+        TriangleDesc { p: [q[0], q[1], q[2]], uv: [Vec2::ZERO; 3], material, two_sided: false, normals: None },
+        TriangleDesc { p: [q[0], q[2], q[3]], uv: [Vec2::ZERO; 3], material, two_sided: false, normals: None },
     ]
 }
 
@@ -148,7 +149,7 @@ pub fn closed_box(albedo: f32, le: f32) -> SceneDesc {
     let mut tris: Vec<TriangleDesc> = faces.iter().flat_map(|f| quad_facing(*f, Vec3::ZERO, 0)).collect();
     tris.extend(quad_facing([c(-1., 1., -1.), c(1., 1., -1.), c(1., 1., 1.), c(-1., 1., 1.)], Vec3::ZERO, 1));
     let wall =
-        MaterialDesc { name: "wall".into(), diffuse: Albedo::Constant(Vec3::splat(albedo)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::ZERO };
+        MaterialDesc { name: "wall".into(), diffuse: Albedo::Constant(Vec3::splat(albedo)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::ZERO, ..MaterialDesc::default() };
     let light = MaterialDesc { emitted: Vec3::splat(le), name: "light".into(), ..wall.clone() };
     SceneDesc {
         name: "closed_box".into(),
