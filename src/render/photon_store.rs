@@ -18,7 +18,6 @@
 //! [`MapPhoton`] flags. The stages after casting (cache, tree build) read the store.
 
 use bevy_ecs::prelude::*;
-use bevy_ecs::query::QueryFilter;
 
 use crate::ecs::{Caustic, CausticPath, Direct, Global, LightId, MemoryUsage, Photon, ShadowPhoton};
 use crate::photon_map::MapPhoton;
@@ -71,9 +70,7 @@ pub fn collect_photon_entities(world: &mut World, despawn: bool) {
     let _span = tracing::info_span!("drain_photon_entities", despawn).entered();
     let mut store = world.remove_resource::<PhotonStore>().unwrap_or_default();
     let mut entities = Vec::new();
-    drain_into::<With<Global>>(world, 0, &mut store.global, &mut entities);
-    drain_into::<With<Caustic>>(world, flags::CAUSTIC, &mut store.caustic, &mut entities);
-    drain_into::<(With<Photon>, Without<Global>, Without<Caustic>)>(world, 0, &mut store.shadow_only, &mut entities);
+    drain_in_marker_order(world, &mut store, &mut entities);
     store.peak_entities = store.peak_entities.max(entities.len());
     // Last row first: each despawn then removes its table's (and archetype's) last row,
     // so bevy's swap-remove moves no other entity into the hole and updates no other
@@ -94,11 +91,25 @@ pub fn collect_photon_entities(world: &mut World, despawn: bool) {
     world.insert_resource(store);
 }
 
-fn drain_into<F: QueryFilter>(world: &mut World, extra: u8, out: &mut Vec<MapPhoton>, entities: &mut Vec<Entity>) {
-    let mut q = world.query_filtered::<(Entity, &Photon, Option<&LightId>, Has<Direct>, Has<ShadowPhoton>, Has<CausticPath>), F>();
-    for (e, p, l, direct, shadow, caustic_path) in q.iter(world) {
-        let mut f = extra;
-        if caustic_path {
+/// The marker sets a photon entity can carry, as a class number (bit per marker).
+fn marker_class(global: bool, caustic: bool, direct: bool, caustic_path: bool, shadow: bool) -> usize {
+    global as usize | (caustic as usize) << 1 | (direct as usize) << 2 | (caustic_path as usize) << 3 | (shadow as usize) << 4
+}
+
+/// Copies every photon entity into `store`, ordered by marker set and, within a set, in
+/// spawn order, and lists the entities in `entities`.
+///
+/// Why the explicit order: a query over several archetypes visits them in the order of a
+/// hash table keyed by archetype id, and every resource of bevy 0.20 is an entity with an
+/// archetype of its own, so inserting one more resource anywhere in a run reordered the
+/// photon arrays (and moved the last bits of every estimate). Ordered by marker set the
+/// store depends only on the photons cast.
+fn drain_in_marker_order(world: &mut World, store: &mut PhotonStore, entities: &mut Vec<Entity>) {
+    let mut q = world.query::<(Entity, &Photon, Option<&LightId>, Has<Global>, Has<Caustic>, Has<Direct>, Has<CausticPath>, Has<ShadowPhoton>)>();
+    let mut classes: Vec<Vec<(Entity, MapPhoton)>> = vec![Vec::new(); 32];
+    for (e, p, l, global, caustic, direct, caustic_path, shadow) in q.iter(world) {
+        let mut f = 0;
+        if caustic || caustic_path {
             f |= flags::CAUSTIC;
         }
         if direct {
@@ -110,8 +121,21 @@ fn drain_into<F: QueryFilter>(world: &mut World, extra: u8, out: &mut Vec<MapPho
         if p.power.min_element() < 0.0 {
             f |= flags::ANTI;
         }
-        out.push(MapPhoton::new(p.position, p.direction, p.normal, p.power, f, l.map_or(0, |l| l.0), p.bounce));
-        entities.push(e);
+        let photon = MapPhoton::new(p.position, p.direction, p.normal, p.power, f, l.map_or(0, |l| l.0), p.bounce);
+        classes[marker_class(global, caustic, direct, caustic_path, shadow)].push((e, photon));
+    }
+    for (class, photons) in classes.into_iter().enumerate() {
+        let out = if class & 1 != 0 {
+            &mut store.global
+        } else if class & 2 != 0 {
+            &mut store.caustic
+        } else {
+            &mut store.shadow_only
+        };
+        for (e, p) in photons {
+            out.push(p);
+            entities.push(e);
+        }
     }
 }
 
@@ -158,5 +182,41 @@ mod tests {
         let shadow: Vec<f32> = s.shadow_map(false).iter().map(|p| p.position().x).collect();
         assert_eq!(shadow.len(), 2);
         assert_eq!(s.shadow_map(true).len(), 4);
+    }
+
+    /// The store's order depends on the photons alone: the same spawns, after any number
+    /// of unrelated resources (each an archetype of its own in bevy 0.20, which reorders
+    /// a multi-archetype query), drain to the same arrays.
+    #[test]
+    fn store_order_does_not_depend_on_other_resources() {
+        #[derive(Resource)]
+        struct Unrelated<const N: usize>;
+        let drained = |extra: usize| {
+            let mut world = World::new();
+            world.insert_resource(MemoryUsage::default());
+            if extra > 0 {
+                world.insert_resource(Unrelated::<0>);
+            }
+            if extra > 1 {
+                world.insert_resource(Unrelated::<1>);
+                world.insert_resource(Unrelated::<2>);
+            }
+            for i in 0..40 {
+                let x = i as f32;
+                match i % 5 {
+                    0 => world.spawn((photon(x, 1.0), Global, Direct, LightId(0))),
+                    1 => world.spawn((photon(x, 1.0), Global, LightId(0))),
+                    2 => world.spawn((photon(x, 1.0), Global, CausticPath, LightId(0))),
+                    3 => world.spawn((photon(x, -1.0), Global, Direct, ShadowPhoton, LightId(0))),
+                    _ => world.spawn((photon(x, 1.0), Caustic, LightId(0))),
+                };
+            }
+            drain_photon_entities(&mut world);
+            let s = world.resource::<PhotonStore>();
+            (s.global.clone(), s.caustic.clone())
+        };
+        let want = drained(0);
+        assert_eq!(drained(1), want);
+        assert_eq!(drained(3), want);
     }
 }
