@@ -21,5 +21,5 @@ pub mod sweep;
 pub mod trace;
 pub mod viz;
 
-#[path = "../systems/mod.rs"]
+#[path = "../systems/registry.rs"]
 pub mod systems;

@@ -1,7 +1,9 @@
 //! Running an experiment: load the scene, plan the stages, run them on a rayon pool of the
 //! requested size, measure the image against the reference, write the run directory.
 use crate::ecs::builtin::{assemble_film, spawn_pixels};
-use crate::ecs::{Counters, DebugImages, DebugRequests, FilmRes, MemoryUsage, Notes, Pipeline, PlanContext, RunSettings, SceneRes, Stage};
+use crate::ecs::{
+    ChosenSlot, Counters, DebugImages, DebugRequests, FilmRes, MemoryUsage, Notes, Pipeline, PlanContext, RunSettings, SceneRes, ShaderReads, Stage,
+};
 use crate::experiment::{DirectLight, Experiment, LightSampling};
 use crate::film::{self, Film};
 use crate::metrics::compare;
@@ -9,7 +11,7 @@ use crate::metrics::report::{ErrorReport, ImageStats, PlannedSlot, Report};
 use crate::scene::Scene;
 use crate::trace::Tracer;
 use anyhow::{Context, Result, bail};
-use bevy_ecs::prelude::{IntoScheduleConfigs, World};
+use bevy_ecs::prelude::World;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -81,17 +83,15 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
     world.insert_resource(DebugRequests(exp.output.debug.clone()));
     world.resource_mut::<MemoryUsage>().set("bvh", scene.bvh.memory_bytes() as u64);
     let mut p = Pipeline::new(world);
-    p.schedule(Stage::Setup, "pixels").1.add_systems(spawn_pixels.in_set(Stage::Setup));
+    p.schedule(Stage::Setup, "pixels").1.add_systems(spawn_pixels);
     let slots = exp.stages.slots();
-    let chosen: Vec<(&'static str, &'static str)> = slots.iter().map(|s| (s.slot, s.variant)).collect();
+    // Each variant's answers about itself: the planner decides from these, not from names.
+    let chosen: Vec<ChosenSlot> = slots.iter().map(|s| ChosenSlot { slot: s.slot, variant: s.variant, capabilities: s.system.capabilities(&scene) }).collect();
+    let shade = chosen.iter().find(|s| s.slot == "shade").map(|s| s.capabilities).unwrap_or_default();
+    p.world.insert_resource(ShaderReads(shade.reads_maps));
     let mut skipped: Vec<&'static str> = Vec::new();
     for s in &slots {
         let ctx = PlanContext { scene: &scene, chosen: &chosen, skipped: &skipped };
-        if s.variant == "off" {
-            p.skip(s.slot, s.variant, "turned off in the experiment".into());
-            skipped.push(s.slot);
-            continue;
-        }
         if let Some(reason) = s.system.skip_reason(&ctx) {
             p.skip(s.slot, s.variant, reason);
             skipped.push(s.slot);
@@ -112,7 +112,7 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
     if let Some(note) = direct_light_note(exp, &scene) {
         p.world.resource_mut::<Notes>().0.push(note);
     }
-    p.schedule(Stage::Output, "film").1.add_systems(assemble_film.in_set(Stage::Output));
+    p.schedule(Stage::Output, "film").1.add_systems(assemble_film);
     crate::viz::install(&mut p, &exp.output.debug);
     p
 }

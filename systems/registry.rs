@@ -1,55 +1,61 @@
-//! The registry: every stage slot, its stage, its default and its variants. This is the
-//! only place that knows every variant; adding one is one line here.
-use crate::systems::*;
+//! The swappable algorithm systems and their registry: every stage slot, the stage it
+//! runs in, its default and its variants. This is the only place that knows every
+//! variant. A variant is one file, `systems/<slot>/<variant>.rs`, whose `Params` (its
+//! parameters, with serde defaults) implements [`StageSystem`](crate::ecs::StageSystem),
+//! and one line here; the macro declares the module, the experiment syntax, `--set`,
+//! `photonlab stages`, and the lists the shared test suites iterate.
 
 crate::define_stages! {
-    /// Photon casting into the global and caustic maps.
+    /// Photon casting from the lights into the global and caustic maps.
     photons: PhotonsVariant in Photons = standard {
-        standard => photons::standard::Params,
-        antiphoton => photons::antiphoton::Params,
-        off => crate::ecs::Off,
+        standard,
+        antiphoton,
+        off = crate::ecs::Off,
     },
     /// Shadow photons along the global pass's light rays (Jensen & Christensen 1995).
     shadow_photons: ShadowPhotonsVariant in ShadowPhotons = all_hits {
-        recursive => shadow_photons::recursive::Params,
-        all_hits => shadow_photons::all_hits::Params,
-        off => crate::ecs::Off,
+        recursive,
+        all_hits,
+        off = crate::ecs::Off,
     },
     /// Shadow-photon classification of shading points, per light, before shadow rays.
     shadow_test: ShadowTestVariant in Shade = off {
-        full => shadow_test::full::Params,
-        no_direct => shadow_test::no_direct::Params,
-        off => crate::ecs::Off,
+        full,
+        no_direct,
+        off = crate::ecs::Off,
     },
-    /// Merging photons of the global map, or precomputed radiance photons (issue 5).
+    /// Between casting and the tree: merging photons of the global map (the seed's §3.3,
+    /// Ward 1988), or precomputed radiance photons (Christensen 1999).
     cache: CacheVariant in Cache = off {
-        off => crate::ecs::Off,
-        merge_sum => cache::merge_sum::Params,
-        merge_average => cache::merge_average::Params,
-        radiance_photons => cache::radiance_photons::Params,
+        off = crate::ecs::Off,
+        merge_sum,
+        merge_average,
+        radiance_photons,
     },
-    /// The kd-tree each photon map is stored in for shading.
+    /// The tree each photon map is stored in for shading (each variant takes the photons
+    /// by value and stores them in its own order).
     photon_tree: PhotonTreeVariant in PhotonTree = median {
-        midpoint => photon_tree::midpoint::Params,
-        median => photon_tree::median::Params,
-        left_balanced => photon_tree::left_balanced::Params,
-        hash_grid => photon_tree::hash_grid::Params,
+        midpoint,
+        median,
+        left_balanced,
+        hash_grid,
     },
     /// How photons are selected for a density estimate.
     gather: GatherVariant in Shade = knn {
-        knn => gather::knn::Params,
-        radius_grow => gather::radius_grow::Params,
+        knn,
+        radius_grow,
+        fixed_radius,
     },
     /// Primary rays and their closest hits.
     camera_hits: CameraHitsVariant in CameraHits = pinhole {
-        pinhole => camera_hits::pinhole::Params,
+        pinhole,
     },
     /// How each pixel's radiance is estimated.
     shade: ShadeVariant in Shade = final_gather {
-        direct => shade::direct::Params,
-        path => shade::path::Params,
-        photon_direct_vis => shade::photon_direct_vis::Params,
-        final_gather => shade::final_gather::Params,
-        sppm => shade::sppm::Params,
+        direct,
+        path,
+        photon_direct_vis,
+        final_gather,
+        sppm,
     },
 }

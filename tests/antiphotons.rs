@@ -37,7 +37,7 @@ fn antiphotons_cancel_exactly_behind_occluders() {
 
 /// In expectation, antiphoton casting gives the same image as standard casting, and it
 /// converges toward the reference as photons grow: on both Cornell boxes and the ring
-/// (issue #6). The equality is checked on the part the two castings differ in, the photon
+/// (docs/antiphotons.md). The equality is checked on the part the two castings differ in, the photon
 /// (global) term alone (direct light comes from the same shadow rays in both), against a
 /// bound from the seed-to-seed spread of each casting's mean. `compare` box-downsamples
 /// the 500x500 references to 32x32.

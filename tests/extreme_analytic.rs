@@ -35,7 +35,7 @@ fn white_furnace_every_variant() {
     for v in camera_only(4) {
         let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), scene());
         assert_sane(&out, &v.name);
-        let want = if v.name == "direct" { (le * (1.0 + rho)) as f64 } else { want };
+        let want = if v.is("shade", "direct") { (le * (1.0 + rho)) as f64 } else { want };
         assert!(rel_err(&out, want) < 0.02, "furnace {}: mean {} want {want}", v.name, mean(&out));
     }
     for (n_small, n_large) in [(1_000u64, 16_000u64)] {
@@ -109,7 +109,7 @@ fn integrating_sphere_every_variant() {
     for v in camera_only(16) {
         let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(desc.clone()));
         assert_sane(&out, &v.name);
-        let want = if v.name == "direct" { want_direct } else { want };
+        let want = if v.is("shade", "direct") { want_direct } else { want };
         eprintln!("integrating sphere {:32}: {:.4} want {want:.4}", v.name, mean(&out));
         assert!(rel_err(&out, want) < 0.04, "integrating sphere {}: mean {} want {want}", v.name, mean(&out));
     }

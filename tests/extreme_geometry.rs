@@ -77,7 +77,7 @@ fn camera_inside_closed_box_without_light_is_black() {
         assert_eq!(max_pixel(&out), 0.0, "{}: a closed unlit box is not black", v.name);
         // The photon variants do not differ here for a reason the report must give: with
         // nothing emitting, the plan leaves photon casting out.
-        if v.stages.contains("photons:") || v.name == "sppm" {
+        if v.photon_based {
             let skipped = out.report.skipped.iter().find(|s| s.stage == "photons");
             assert!(skipped.is_some_and(|s| s.reason.contains("no emissive face")), "{}: {:?}", v.name, out.report.skipped);
         }

@@ -92,7 +92,7 @@ fn tiny_bright_and_huge_dim_light_of_equal_power() {
             let out = render_scene(&experiment("unused.obj", 12, 12, &v.stages, &v.extra), Scene::build(desc.clone()));
             let name = format!("{what} light, {}", v.name);
             assert_sane(&out, &name);
-            let want = if v.name == "direct" { want * (1.0 - rho as f64 * (1.0 - f)) } else { want };
+            let want = if v.is("shade", "direct") { want * (1.0 - rho as f64 * (1.0 - f)) } else { want };
             let err = (mean(&out) - want).abs() / want;
             eprintln!("{name:48} mean {:.5} want {want:.5} err {err:.4} max/want {:.3}", mean(&out), max_pixel(&out) as f64 / want);
             assert!(err < 0.06, "{name}: mean {} want {want}", mean(&out));

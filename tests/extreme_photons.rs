@@ -102,15 +102,12 @@ fn all_photons_at_one_point_through_the_pipeline() {
 fn zero_and_one_photon_every_variant() {
     let scene = seed_scene("cornell_box_reflective_sphere.obj");
     for (global, caustic) in [(0u64, 0u64), (1, 0), (0, 1), (1, 1)] {
-        for v in photon_variants(1, 1, 1.0) {
-            let stages = v
-                .stages
-                .replace("count: 1, caustic_count: 1", &format!("count: {global}, caustic_count: {caustic}"))
-                .replace("photons_per_pass: 1", &format!("photons_per_pass: {global}"));
-            let exp = experiment(&scene, 12, 12, &stages, "");
+        let budget = photonlab::ecs::SuiteBudget { photons: global, caustic_photons: caustic, spp: 1, scale: 1.0 };
+        for v in variants(&budget).into_iter().filter(|v| v.photon_based) {
+            let exp = experiment(&scene, 12, 12, &v.stages, &v.extra);
             let out = render(&exp);
             assert_sane(&out, &format!("{} with {global} + {caustic} photons", v.name));
-            if !v.name.starts_with("sppm") {
+            if !v.casts_own_photons {
                 assert_eq!(counter(&out, "photons_emitted_global"), global, "{}: {:?}", v.name, out.report.counters);
             } else if global == 0 {
                 // No photon per pass: no landing, and the image is the camera paths' direct

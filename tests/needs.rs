@@ -1,4 +1,4 @@
-//! "Leave out what a scene does not need" (issue 8): scenes built to need and not to need
+//! "Leave out what a scene does not need" (docs/needs.md): scenes built to need and not to need
 //! each stage, asserting on the report's `skipped` list and that the image does not
 //! change when the skipped work is forced back in (by overriding the scene's features:
 //! the forced work must find nothing — no caustic or shadow photons, zero indirect light).
@@ -11,7 +11,14 @@ use photonlab::run::{RunOptions, run_to_dir};
 use photonlab::scene::{Albedo, CameraDesc, MaterialDesc, Projection, Scene, SceneDesc, SphereDesc};
 
 fn mat(name: &str, kd: f32, ks: f32, le: f32) -> MaterialDesc {
-    MaterialDesc { name: name.into(), diffuse: Albedo::Constant(Vec3::splat(kd)), reflective: Vec3::splat(ks), roughness: 0.0, emitted: Vec3::splat(le), ..MaterialDesc::default() }
+    MaterialDesc {
+        name: name.into(),
+        diffuse: Albedo::Constant(Vec3::splat(kd)),
+        reflective: Vec3::splat(ks),
+        roughness: 0.0,
+        emitted: Vec3::splat(le),
+        ..MaterialDesc::default()
+    }
 }
 
 /// A floor (y = 0, facing up) under a light (y = 1, facing down, black diffuse), seen
@@ -60,10 +67,7 @@ fn a_plane_under_a_light_needs_no_photons_no_gather_no_shadow_photons() {
     let scene = Scene::build(plane_and_light(None));
     let out = render_scene(&exp, scene);
     let r = &out.report;
-    assert_eq!(
-        reason(r, "photons"),
-        Some("final_gather reads no photon map here: no diffuse interreflection, no specular surface lit by a light, shadow_test off")
-    );
+    assert_eq!(reason(r, "photons"), Some("shade variant `final_gather` reads no photon map for this scene and shadow_test `off` reads no shadow photons"));
     assert!(reason(r, "gather rays").is_some_and(|s| s.contains("indirect diffuse term is zero")), "{:?}", r.skipped);
     assert!(reason(r, "textures").is_some_and(|s| s.contains("no material is textured")), "{:?}", r.skipped);
     assert!(!r.counters.contains_key("photons_emitted_global"), "no photons cast: {:?}", r.counters);

@@ -8,8 +8,9 @@ use photonlab::film::read_exr;
 use photonlab::metrics::compare;
 use photonlab::render::photon_maps::{GatherRes, PhotonMaps};
 use photonlab::render::shadow_classify::{LightClass, MAX_CLASSIFIED_LIGHTS, ShadowClassifier, ShadowTest};
+use photonlab::render::shadow_photon_cast as shadow_photons;
 use photonlab::run::{load_scene, plan};
-use photonlab::systems::shadow_photons::{self, all_hits, recursive};
+use photonlab::systems::shadow_photons::{all_hits, recursive};
 
 /// Photon mapping with shadow rays at the first diffuse hit, `test` choosing the shadow
 /// test (`off`, `full`, `no_direct()`), everything else fixed.
@@ -30,7 +31,7 @@ fn no_occluder_is_never_shadowed_and_casts_almost_no_shadow_rays() {
     // light ray crosses a second surface, so there is nothing to cast a shadow.
     let scene = "../scenes/cornell_box.obj";
     let off = render(&experiment(scene, 32, 32, &stages("off()", 20_000), ""));
-    // The plan sees that nothing can occlude (issue 8, docs/needs.md) and leaves the
+    // The plan sees that nothing can occlude (docs/needs.md) and leaves the
     // shadow photons and the test out: the image is that of `off`, bit for bit.
     let exp = experiment(scene, 32, 32, &stages("full()", 20_000), "");
     let skipped = render(&exp);

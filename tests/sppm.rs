@@ -168,7 +168,7 @@ fn sppm_radius_picture() {
     assert!(r_max < 40.0 && r_max > 40.0 * (2.0f32 / 3.0).powi(6).sqrt() * 0.99, "{note}");
 }
 
-/// The time budget (`seconds`, issue 9): passes stop once it is spent (checked after each
+/// The time budget (`seconds`): passes stop once it is spent (checked after each
 /// pass, so at least one pass runs), `passes` caps them, and the passes a budget reached
 /// give bit for bit the image of that many fixed passes (the same per-pass streams).
 #[test]

@@ -16,4 +16,4 @@ pub use components::*;
 pub use pipeline::{Pipeline, PipelineOutput};
 pub use resources::*;
 pub use rows::{RayCounters, is_row_major, par_row_iter, par_rows, progress_bar};
-pub use stage::{Off, PlanContext, Stage, StageSystem};
+pub use stage::{Capabilities, ChosenSlot, MapReads, Off, PlanContext, Stage, StageSystem, Suite, SuiteBudget};

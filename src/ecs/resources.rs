@@ -71,3 +71,18 @@ pub struct StageErrors(pub Vec<String>);
 /// Messages for the run report (what a stage noticed: clamping, fallbacks, ...).
 #[derive(Resource, Debug, Default)]
 pub struct Notes(pub Vec<String>);
+
+/// The global photon pass a `photons` variant casts, for stages that follow its light
+/// rays (shadow photons re-emit the same photons from the same random streams).
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct GlobalPass {
+    /// Photons emitted for the global map.
+    pub count: u64,
+    /// The global map keeps the photons arriving straight from a light.
+    pub store_direct: bool,
+}
+
+/// What the chosen shader reads from the photon maps, for the stages that prepare them
+/// (a radiance-photon cache computes only what is read).
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct ShaderReads(pub crate::ecs::MapReads);

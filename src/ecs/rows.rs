@@ -5,47 +5,48 @@ use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::ops::{Add, AddAssign};
 
-/// Per-worker counts of the work a parallel loop did.
-#[derive(Default, Clone, Copy, Debug, PartialEq, Eq)]
-pub struct RayCounters {
-    pub camera_rays: u64,
-    pub shadow_rays: u64,
-    /// Rays after the first bounce (path continuation, mirror recursion, gather rays).
-    pub secondary_rays: u64,
-    pub bvh_nodes_visited: u64,
-    pub prim_tests: u64,
-    pub gather_queries: u64,
-    pub tree_nodes_visited: u64,
-    pub photons_tested: u64,
-    /// Radiance estimates that came out negative (signed photons) and were clamped to 0.
-    pub clamped_estimates: u64,
-    /// Camera samples whose radiance came out NaN or infinite and were dropped.
-    pub nonfinite_samples: u64,
-    /// Shadow-photon classes of (shading point, light) pairs (`shadow_test`).
-    pub points_lit_by_photons: u64,
-    pub points_shadowed_by_photons: u64,
-    pub points_in_penumbra: u64,
+/// Declares [`RayCounters`] from one list of `field => "report name"` lines: the struct,
+/// its sum, and [`RayCounters::record`]. A new counter is one line here.
+macro_rules! ray_counters {
+    ( $( $(#[$doc:meta])* $field:ident => $name:literal ),+ $(,)? ) => {
+        /// Per-worker counts of the work a parallel loop did.
+        #[derive(Default, Clone, Copy, Debug, PartialEq, Eq)]
+        pub struct RayCounters { $( $(#[$doc])* pub $field: u64, )+ }
+
+        impl Add for RayCounters {
+            type Output = RayCounters;
+            fn add(self, o: RayCounters) -> RayCounters {
+                RayCounters { $( $field: self.$field + o.$field, )+ }
+            }
+        }
+
+        impl RayCounters {
+            /// Every counter with its name in the report.
+            pub fn named(&self) -> [(&'static str, u64); [$($name),+].len()] {
+                [ $( ($name, self.$field), )+ ]
+            }
+        }
+    };
 }
 
-impl Add for RayCounters {
-    type Output = RayCounters;
-    fn add(self, o: RayCounters) -> RayCounters {
-        RayCounters {
-            camera_rays: self.camera_rays + o.camera_rays,
-            shadow_rays: self.shadow_rays + o.shadow_rays,
-            secondary_rays: self.secondary_rays + o.secondary_rays,
-            bvh_nodes_visited: self.bvh_nodes_visited + o.bvh_nodes_visited,
-            prim_tests: self.prim_tests + o.prim_tests,
-            gather_queries: self.gather_queries + o.gather_queries,
-            tree_nodes_visited: self.tree_nodes_visited + o.tree_nodes_visited,
-            photons_tested: self.photons_tested + o.photons_tested,
-            clamped_estimates: self.clamped_estimates + o.clamped_estimates,
-            nonfinite_samples: self.nonfinite_samples + o.nonfinite_samples,
-            points_lit_by_photons: self.points_lit_by_photons + o.points_lit_by_photons,
-            points_shadowed_by_photons: self.points_shadowed_by_photons + o.points_shadowed_by_photons,
-            points_in_penumbra: self.points_in_penumbra + o.points_in_penumbra,
-        }
-    }
+ray_counters! {
+    camera_rays => "camera_rays",
+    shadow_rays => "shadow_rays",
+    /// Rays after the first bounce (path continuation, mirror recursion, gather rays).
+    secondary_rays => "secondary_rays",
+    bvh_nodes_visited => "bvh_nodes_visited",
+    prim_tests => "bvh_prim_tests",
+    gather_queries => "gather_queries",
+    tree_nodes_visited => "tree_nodes_visited",
+    photons_tested => "photons_tested",
+    /// Radiance estimates that came out negative (signed photons) and were clamped to 0.
+    clamped_estimates => "clamped_estimates",
+    /// Camera samples whose radiance came out NaN or infinite and were dropped.
+    nonfinite_samples => "nonfinite_samples",
+    /// Shadow-photon classes of (shading point, light) pairs (`shadow_test`).
+    points_lit_by_photons => "points_lit_by_photons",
+    points_shadowed_by_photons => "points_shadowed_by_photons",
+    points_in_penumbra => "points_in_penumbra",
 }
 
 impl AddAssign for RayCounters {
@@ -55,23 +56,10 @@ impl AddAssign for RayCounters {
 }
 
 impl RayCounters {
-    /// Adds every non-zero count to the run's named counters.
+    /// Adds every non-zero count to the run's named counters (the ray counts always,
+    /// so that a report says "0 shadow rays" rather than nothing).
     pub fn record(&self, c: &mut Counters) {
-        for (name, v) in [
-            ("camera_rays", self.camera_rays),
-            ("shadow_rays", self.shadow_rays),
-            ("secondary_rays", self.secondary_rays),
-            ("bvh_nodes_visited", self.bvh_nodes_visited),
-            ("bvh_prim_tests", self.prim_tests),
-            ("gather_queries", self.gather_queries),
-            ("tree_nodes_visited", self.tree_nodes_visited),
-            ("photons_tested", self.photons_tested),
-            ("clamped_estimates", self.clamped_estimates),
-            ("nonfinite_samples", self.nonfinite_samples),
-            ("points_lit_by_photons", self.points_lit_by_photons),
-            ("points_shadowed_by_photons", self.points_shadowed_by_photons),
-            ("points_in_penumbra", self.points_in_penumbra),
-        ] {
+        for (name, v) in self.named() {
             if v > 0 || name == "camera_rays" || name == "shadow_rays" {
                 c.add(name, v);
             }

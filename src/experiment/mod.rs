@@ -14,7 +14,7 @@
 pub mod overrides;
 pub mod stages_macro;
 
-pub use crate::systems::registry::Stages;
+pub use crate::systems::Stages;
 
 use crate::ecs::{Stage, StageSystem};
 use crate::error::ParseError;

@@ -1,25 +1,36 @@
-//! `define_stages!`: turns the registry's list of slots and variants into the typed
-//! `Stages` struct of an experiment.
+//! `define_stages!`: turns the registry's list of slots and variants into the modules of
+//! `systems/`, the typed `Stages` struct of an experiment, and the lists the shared test
+//! suites and `photonlab stages` iterate.
 //!
-//! For each slot it generates an enum with one newtype variant per system, named as in
-//! the experiment file (`shade: path(spp: 64)`), so that serde + ron report unknown names
-//! with the valid choices and the line and column, and `--set` can switch variants or set
-//! a parameter by name.
+//! For each slot it declares the module `systems::<slot>` with one file per variant
+//! (`systems/<slot>/<variant>.rs`, whose `Params` type is the variant's parameters and
+//! implements [`StageSystem`](crate::ecs::StageSystem)), and generates an enum with one
+//! newtype variant per system, named as in the experiment file (`shade: path(spp: 64)`),
+//! so that serde + ron report unknown names with the valid choices and the line and
+//! column, and `--set` can switch variants or set a parameter by name. A variant written
+//! `name = Type` uses `Type` and has no file of its own (the `off` variants).
 
 /// See the module docs. Syntax:
-/// `slot: Enum in Stage = default_variant { variant => ParamsType, ... }, ...`
+/// `slot: Enum in Stage = default_variant { variant, other = path::Type, ... }, ...`
 #[macro_export]
 macro_rules! define_stages {
-    ( $( $(#[$sdoc:meta])* $slot:ident : $Enum:ident in $stage:ident = $default:ident { $( $var:ident => $Params:ty ),+ $(,)? } ),+ $(,)? ) => {
+    (@module $var:ident) => { pub mod $var; };
+    (@module $var:ident = $Params:ty) => {};
+    (@params $slot:ident $var:ident) => { $slot::$var::Params };
+    (@params $slot:ident $var:ident = $Params:ty) => { $Params };
+    ( $( $(#[$sdoc:meta])* $slot:ident : $Enum:ident in $stage:ident = $default:ident { $( $var:ident $(= $Params:ty)? ),+ $(,)? } ),+ $(,)? ) => {
         $(
+            $(#[$sdoc])*
+            pub mod $slot { $( $crate::define_stages!(@module $var $(= $Params)?); )+ }
+
             $(#[$sdoc])*
             #[allow(non_camel_case_types)]
             #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-            pub enum $Enum { $( $var($Params), )+ }
+            pub enum $Enum { $( $var($crate::define_stages!(@params $slot $var $(= $Params)?)), )+ }
 
             impl Default for $Enum {
                 fn default() -> Self {
-                    $( if stringify!($var) == stringify!($default) { return $Enum::$var(<$Params>::default()); } )+
+                    $( if stringify!($var) == stringify!($default) { return $Enum::$var(Default::default()); } )+
                     unreachable!("the registry names a default variant that is not in its list")
                 }
             }
@@ -28,8 +39,9 @@ macro_rules! define_stages {
                 pub const NAMES: &'static [&'static str] = &[$(stringify!($var)),+];
                 pub fn name(&self) -> &'static str { match self { $( $Enum::$var(_) => stringify!($var), )+ } }
                 pub fn system(&self) -> &dyn $crate::ecs::StageSystem { match self { $( $Enum::$var(p) => p, )+ } }
+                pub fn system_mut(&mut self) -> &mut dyn $crate::ecs::StageSystem { match self { $( $Enum::$var(p) => p, )+ } }
                 pub fn with_name(name: &str) -> Option<Self> {
-                    match name { $( stringify!($var) => Some($Enum::$var(<$Params>::default())), )+ _ => None }
+                    match name { $( stringify!($var) => Some($Enum::$var(Default::default())), )+ _ => None }
                 }
                 /// The variant's parameters as RON text (for reports).
                 pub fn params_ron(&self) -> String {
@@ -64,6 +76,16 @@ macro_rules! define_stages {
             /// The valid variant names of a slot.
             pub fn variants_of(slot: &str) -> Option<&'static [&'static str]> {
                 match slot { $( stringify!($slot) => Some($Enum::NAMES), )+ _ => None }
+            }
+
+            /// The default variant's name of a slot.
+            pub fn default_of(slot: &str) -> Option<&'static str> {
+                match slot { $( stringify!($slot) => Some(stringify!($default)), )+ _ => None }
+            }
+
+            /// The chosen system of a slot, to change its parameters in place.
+            pub fn system_mut(&mut self, slot: &str) -> Option<&mut dyn $crate::ecs::StageSystem> {
+                match slot { $( stringify!($slot) => Some(self.$slot.system_mut()), )+ _ => None }
             }
 
             /// `--set slot=variant`, `--set slot=variant(params...)` or

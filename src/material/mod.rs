@@ -1,6 +1,6 @@
 //! Materials and lights.
 //!
-//! The seed's material (FORMAT.md) is BRDF = kd/π + ks·δ(mirror): a Lambertian lobe plus a
+//! The seed's material (docs/seed_format.md) is BRDF = kd/π + ks·δ(mirror): a Lambertian lobe plus a
 //! mirror lobe, the mirror made glossy by `roughness`. [`Bsdf`] is that BRDF evaluated at
 //! one surface point (texture looked up).
 pub mod bsdf;

@@ -28,3 +28,50 @@ pub fn knn_dist2(photons: &PhotonArray, q: Vec3, k: usize, max_r2: f32, filter: 
     d.truncate(k);
     d
 }
+
+/// A "tree" that scans every photon: the reference a gather method is checked on, so that
+/// its check does not depend on any tree variant.
+pub struct BruteTree {
+    photons: PhotonArray,
+}
+
+impl BruteTree {
+    pub fn new(photons: &[super::MapPhoton]) -> BruteTree {
+        BruteTree { photons: PhotonArray::from_photons(photons) }
+    }
+}
+
+impl super::PhotonTree for BruteTree {
+    fn name(&self) -> &'static str {
+        "brute force"
+    }
+    fn photons(&self) -> &PhotonArray {
+        &self.photons
+    }
+    fn memory_bytes(&self) -> usize {
+        self.photons.memory_bytes()
+    }
+    fn depth(&self) -> usize {
+        1
+    }
+    fn for_each_within(&self, q: Vec3, r2: f32, stats: &mut super::QueryStats, f: &mut dyn FnMut(u32, f32)) {
+        stats.photons_tested += self.photons.len() as u64;
+        for (i, d2) in within(&self.photons, q, r2) {
+            f(i, d2);
+        }
+    }
+    fn knn(&self, q: Vec3, k: usize, max_r2: f32, filter: &PhotonFilter, heap: &mut super::KnnHeap, stats: &mut super::QueryStats) {
+        heap.reset(k, max_r2);
+        stats.photons_tested += self.photons.len() as u64;
+        let qa = q.to_array();
+        for (i, p) in self.photons.iter().enumerate() {
+            let d2 = dist2(&p.pos, &qa);
+            if d2 <= heap.bound() && filter.accepts(&p) {
+                heap.push(d2, i as u32);
+            }
+        }
+    }
+    fn leaf_boxes(&self) -> Vec<super::Bounds> {
+        Vec::new()
+    }
+}

@@ -1,5 +1,8 @@
-//! Test-only checks every [`PhotonTree`] variant must pass: its queries agree with
-//! brute force on the distributions of [`synthetic`](super::synthetic).
+//! The checks every `photon_tree` and `gather` variant must pass (the enrolled suite in
+//! `tests/conformance.rs` runs them on every registered variant): a tree's queries agree
+//! with brute force on the distributions of [`synthetic`](super::synthetic), and prune;
+//! a gather's photons are exactly those inside the disc its estimate divides by, and its
+//! density estimate of uniformly lit photons is the irradiance they carry.
 use glam::Vec3;
 
 use super::synthetic::{self, Rng};
@@ -99,4 +102,71 @@ pub fn check_prunes(tree: &dyn PhotonTree) {
     let mut stats = QueryStats::default();
     tree.for_each_within(Vec3::splat(0.5), 1e-4, &mut stats, &mut |_, _| {});
     assert!(stats.photons_tested * 20 < n, "{}: tested {} of {n}", tree.name(), stats.photons_tested);
+}
+
+/// A gather method against brute force and against a known density, on a [`BruteTree`]
+/// (so that no tree variant is involved):
+/// - *the disc is honest*: every photon the gather returns passes the filter and lies
+///   within the returned radius, and every accepted photon strictly inside that radius is
+///   returned (the estimate Σ Φ / (π r²) counts what lies in its disc);
+/// - *the density is right*: photons of equal power on a unit square, Φ = 1/n each
+///   (irradiance E = 1), estimate E within 5 % on average over interior query points, so
+///   a gather that returns nothing, or divides by the wrong disc, fails. (The k-nearest
+///   estimate k / (π r_k²) is biased up by k / (k − 1), Silverman 1986 §5.2: k ≥ 21
+///   passes.)
+///
+/// [`BruteTree`]: super::brute::BruteTree
+pub fn check_gatherer(gatherer: &dyn crate::render::photon_maps::Gatherer, name: &str) {
+    use super::GatherScratch;
+    let n = 20_000usize;
+    let mut rng = Rng::new(21);
+    let photons: Vec<MapPhoton> = (0..n)
+        .map(|i| {
+            let p = Vec3::new(rng.f32(), rng.f32(), 0.0);
+            MapPhoton::new(p, -Vec3::Z, Vec3::Z, Vec3::splat(1.0 / n as f32), if i % 7 == 0 { MapPhoton::FLAG_DIRECT } else { 0 }, (i % 3) as u16, 1)
+        })
+        .collect();
+    let tree = super::brute::BruteTree::new(&photons);
+    let density = n as f64; // photons per unit area
+    let gatherer = gatherer.resolved(density);
+    let mut scratch = GatherScratch::new();
+    let mut stats = QueryStats::default();
+    let filters = [PhotonFilter::ALL, PhotonFilter::ALL.with_normal(Vec3::Z, 0.7).with_flags(MapPhoton::FLAG_DIRECT, 0)];
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for _ in 0..400 {
+        let q = Vec3::new(0.2 + 0.6 * rng.f32(), 0.2 + 0.6 * rng.f32(), 0.0);
+        for (fi, filter) in filters.iter().enumerate() {
+            let g = gatherer.gather(&tree, q, filter, &mut scratch, &mut stats);
+            let arr = tree.photons();
+            for nb in g.photons {
+                let p = arr.photon(nb.index as usize);
+                assert!(filter.accepts(&p), "gather `{name}`: returned a photon its filter rejects at {q}");
+                assert!(nb.dist2 <= g.r2, "gather `{name}`: returned a photon at d² {} outside its disc r² {} at {q}", nb.dist2, g.r2);
+            }
+            let mut got: Vec<u32> = g.photons.iter().filter(|nb| nb.dist2 < g.r2).map(|nb| nb.index).collect();
+            got.sort_unstable();
+            let want: Vec<u32> =
+                brute::within(arr, q, g.r2).into_iter().filter(|&(j, d2)| d2 < g.r2 && filter.accepts(&arr.photon(j as usize))).map(|(j, _)| j).collect();
+            assert_eq!(
+                got.len(),
+                want.len(),
+                "gather `{name}`: {} photons strictly inside its disc r² {} at {q}, brute force finds {}",
+                got.len(),
+                g.r2,
+                want.len()
+            );
+            assert_eq!(got, want, "gather `{name}`: not the photons inside its disc at {q}");
+            if fi == 0 {
+                let e = if g.r2 > 0.0 {
+                    g.photons.iter().map(|nb| arr.photon(nb.index as usize).power().x as f64).sum::<f64>() / (std::f64::consts::PI * g.r2 as f64)
+                } else {
+                    0.0
+                };
+                sum += e;
+                count += 1;
+            }
+        }
+    }
+    let mean = sum / count.max(1) as f64;
+    assert!((mean - 1.0).abs() < 0.05, "gather `{name}`: mean density estimate of irradiance 1 is {mean:.4}");
 }

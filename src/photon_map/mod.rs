@@ -17,8 +17,9 @@ pub mod photon_array;
 pub mod synthetic;
 pub mod tree;
 
-#[cfg(test)]
-pub(crate) mod conformance;
+/// The checks every tree and gather variant must pass, public so that a variant kept in
+/// another crate can be held to them too.
+pub mod conformance;
 
 pub use bounds::Bounds;
 pub use bucket_tree::{BucketKdTree, KdNode};

@@ -3,6 +3,9 @@
 pub mod antiphoton_trace;
 pub mod direct_light;
 pub mod direct_light_ratio;
+pub mod merge_grid;
+pub mod merge_pass;
+pub mod photon_casting;
 pub mod photon_lookup;
 pub mod photon_maps;
 pub mod photon_pool;
@@ -14,6 +17,7 @@ pub mod projection_map;
 pub mod radiance_cache;
 pub mod ratio_filter;
 pub mod shadow_classify;
+pub mod shadow_photon_cast;
 pub mod shadow_rays_image;
 pub mod specular;
 pub mod sppm;

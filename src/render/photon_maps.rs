@@ -33,6 +33,48 @@ pub fn k_radius(k: usize, density: f64) -> f32 {
 #[derive(Resource, Clone)]
 pub struct GatherRes(pub Arc<dyn Gatherer>);
 
+/// A `photon_tree` variant: builds the tree a map is stored in. Implementing this is all a
+/// tree variant does; its [`StageSystem`](crate::ecs::StageSystem) (install the builder and
+/// the build system, leave itself out when no photons are cast) is shared, below.
+pub trait TreeVariant: Send + Sync + 'static {
+    /// The tree over `photons`, which it may reorder; photons with non-finite positions
+    /// are dropped.
+    fn build_tree(&self, photons: Vec<MapPhoton>) -> Box<dyn PhotonTree>;
+}
+
+impl<T: TreeVariant + Clone> crate::ecs::StageSystem for T {
+    fn skip_reason(&self, ctx: &crate::ecs::PlanContext) -> Option<String> {
+        photon_consumer_skip_reason(ctx)
+    }
+    fn install(&self, world: &mut World, schedule: &mut Schedule) {
+        let variant = self.clone();
+        install_tree_builder(world, schedule, TreeBuilder(Arc::new(move |photons| variant.build_tree(photons))));
+    }
+    fn as_tree(&self) -> Option<&dyn TreeVariant> {
+        Some(self)
+    }
+}
+
+/// The shared [`StageSystem`](crate::ecs::StageSystem) of a `gather` variant, whose
+/// `Params` implements [`Gatherer`]: install it as the run's gather method, leave it out
+/// when no photons are cast.
+#[macro_export]
+macro_rules! gather_variant {
+    ($Params:ty) => {
+        impl $crate::ecs::StageSystem for $Params {
+            fn skip_reason(&self, ctx: &$crate::ecs::PlanContext) -> Option<String> {
+                $crate::render::photon_maps::photon_consumer_skip_reason(ctx)
+            }
+            fn install(&self, world: &mut bevy_ecs::world::World, _schedule: &mut bevy_ecs::schedule::Schedule) {
+                world.insert_resource($crate::render::photon_maps::GatherRes(std::sync::Arc::new(self.clone())));
+            }
+            fn as_gatherer(&self) -> Option<&dyn $crate::render::photon_maps::Gatherer> {
+                Some(self)
+            }
+        }
+    };
+}
+
 /// Builds a tree from a map's photons (the `photon_tree` slot's variants provide it).
 #[derive(Resource, Clone)]
 pub struct TreeBuilder(pub Arc<dyn Fn(Vec<MapPhoton>) -> Box<dyn PhotonTree> + Send + Sync>);
@@ -267,9 +309,9 @@ pub fn photon_consumer_skip_reason(ctx: &crate::ecs::PlanContext) -> Option<Stri
 /// What every `photon_tree` variant installs: its builder and the build system.
 pub fn install_tree_builder(world: &mut World, schedule: &mut Schedule, builder: TreeBuilder) {
     world.insert_resource(builder);
-    schedule.add_systems(build_photon_maps.in_set(crate::ecs::Stage::PhotonTree));
+    schedule.add_systems(build_photon_maps);
     // Radiance photons need the global tree; the system does nothing unless asked for.
-    schedule.add_systems(super::radiance_cache::build_radiance_cache.after(build_photon_maps).in_set(crate::ecs::Stage::PhotonTree));
+    schedule.add_systems(super::radiance_cache::build_radiance_cache.after(build_photon_maps));
 }
 
 #[cfg(test)]

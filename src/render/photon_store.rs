@@ -1,7 +1,7 @@
 //! Where photons go between casting and the kd-tree build: photon entities are drained,
 //! batch by batch, into contiguous compact arrays, one per map.
 //!
-//! Why photons do not stay entities until the tree build (issue #3, peak memory per
+//! Why photons do not stay entities until the tree build (to keep peak memory per
 //! photon ≤ 128 B): a bevy 0.20 entity costs about 105 B beyond its component (entity
 //! meta, archetype row, table row, two change ticks per component), measured as 159 B per
 //! stored photon for the 54-B `Photon` + `LightId` entities at 8.4 M photons; and bevy never

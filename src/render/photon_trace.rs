@@ -296,7 +296,7 @@ const CHUNKS_PER_BATCH: u64 = 8;
 /// [`cast_pass`] that hands the landings to `sink` batch by batch, in photon order, instead
 /// of returning them all: the caller can move each batch into its own storage (the ECS
 /// world) and the full landing array never exists. This is what keeps peak memory per
-/// photon near the ECS's own cost (issue #3). A batch is its chunks' landing lists, in
+/// photon near the ECS's own cost (≤ 128 B per stored photon). A batch is its chunks' landing lists, in
 /// chunk order: joining them into one array first was a serial copy per batch into
 /// ~3 MB of fresh memory (a big block is its own mapping, returned to the kernel when
 /// freed), which held the Cornell box's 2-thread casting at ~1.8x.

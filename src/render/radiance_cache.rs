@@ -45,19 +45,11 @@ pub struct RadianceCacheRequest {
     pub indirect_entries: bool,
 }
 
-/// Which global-map values a shading variant reads (it inserts this at install):
-/// `full` = the whole estimate, as a final-gather ray's hit sees it. Absent: assume both
-/// kinds are read. Lets the radiance-photon precompute skip estimates no one reads.
-#[derive(Resource, Clone, Copy, Debug)]
-pub struct GlobalMapReads {
-    pub full: bool,
-}
-
 /// The precomputed entries, ready for shading.
 pub struct RadianceCache {
     /// Entries whose irradiance counts every global photon (direct ones included).
     /// `None` when the shading variant never reads the full value and the indirect-only
-    /// entries are made (see [`GlobalMapReads`]).
+    /// entries are made (see [`ShaderReads`](crate::ecs::ShaderReads)).
     pub all: Option<Arc<dyn PhotonTree>>,
     /// Entries whose irradiance counts indirect photons only; `None` when not asked for,
     /// or when the global map holds no direct photons (then it would equal `all`).
@@ -209,7 +201,7 @@ pub fn build_radiance_cache(world: &mut World) {
     // With indirect-only entries made, the full ones are needed only if the shading
     // variant reads full global-map values (final-gather hits); `photon_direct_vis`
     // reads first-hit values alone, so half the precompute would be thrown away.
-    let full_too = !indirect_too || world.get_resource::<GlobalMapReads>().is_none_or(|r| r.full);
+    let full_too = !indirect_too || world.get_resource::<crate::ecs::ShaderReads>().is_none_or(|r| !r.0.global_first_hit_only);
     let density = world.get_resource::<PhotonMaps>().map_or(0.0, |m| m.global_density);
     let gather = GatherRes(gather.0.resolved(density));
     let kernel = req.kernel;

@@ -219,3 +219,16 @@ fn gather<'s>(
 /// the `shadow` map (possibly empty) in [`PhotonMaps`].
 #[derive(Resource, Clone, Copy, Debug, Default)]
 pub struct ShadowPhotonsCast;
+
+/// Why a `shadow_test` variant has nothing to classify with, or nobody to ask it, if so:
+/// asked of the chosen photon and shading variants' capabilities.
+pub fn shadow_test_skip_reason(ctx: &crate::ecs::PlanContext) -> Option<String> {
+    let deposits = ctx.caps("photons").stores_shadow_photons && !ctx.is_skipped("photons");
+    if ctx.is_skipped("shadow_photons") && !deposits {
+        return Some("no shadow photons are cast (the shadow_photons stage is left out): shadow rays everywhere".into());
+    }
+    if !ctx.caps("shade").consults_shadow_test {
+        return Some(format!("shade variant `{}` does not consult the shadow test", ctx.name_of("shade")));
+    }
+    None
+}

@@ -81,7 +81,7 @@ impl Scene {
         }
         for (i, m) in desc.materials.iter().enumerate() {
             if m.emitted.max_element() > 0.0 && prims.iter().any(|p| p.material == i as u32 && !matches!(p.shape, Shape::Triangle { .. })) {
-                warnings.push(format!("material {i} is emissive but used by a sphere or ring: only faces emit (FORMAT.md)"));
+                warnings.push(format!("material {i} is emissive but used by a sphere or ring: only faces emit (docs/seed_format.md)"));
             }
         }
         let bvh = Bvh::build(prims);

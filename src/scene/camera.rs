@@ -18,7 +18,7 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// `angle` / `size` span the **smaller** image dimension (FORMAT.md).
+    /// `angle` / `size` span the **smaller** image dimension (docs/seed_format.md).
     pub fn new(desc: &CameraDesc, width: u32, height: u32) -> Camera {
         let mut forward = (desc.look_at - desc.position).normalize_or(-Vec3::Z);
         if !forward.is_finite() {

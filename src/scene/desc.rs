@@ -19,7 +19,7 @@ pub enum Albedo {
     Texture(u32),
 }
 
-/// One material, as in the seed dialect's `material` block (FORMAT.md): BRDF =
+/// One material, as in the seed dialect's `material` block (docs/seed_format.md): BRDF =
 /// diffuse/π + reflective·δ(mirror), the mirror lobe made glossy when `roughness > 0`,
 /// plus one-sided emission.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,7 +66,7 @@ pub struct Texture {
 }
 
 impl Texture {
-    /// Nearest-neighbour lookup with wrap (FORMAT.md): column `floor(s*W) mod W`, row
+    /// Nearest-neighbour lookup with wrap (docs/seed_format.md): column `floor(s*W) mod W`, row
     /// `floor(t*H) mod H` counted from the bottom.
     pub fn lookup(&self, uv: Vec2) -> Vec3 {
         let w = self.width.max(1) as i64;
@@ -173,7 +173,7 @@ impl TriangleDesc {
 }
 
 impl MaterialDesc {
-    /// Enforces energy conservation, diffuse + reflective ≤ 1 per channel (FORMAT.md: "If
+    /// Enforces energy conservation, diffuse + reflective ≤ 1 per channel (docs/seed_format.md: "If
     /// diffuse + reflective exceeds 1 in a channel, the scene is not energy-conserving: warn,
     /// and clamp"). A constant albedo is scaled together with the mirror part so their sum
     /// is 1 (the ratio of the two lobes is kept); for a textured albedo, whose texels cannot

@@ -1,6 +1,6 @@
 //! What light transport a scene can have, decided from its geometry once at build time,
-//! so the schedule builder can leave out stages that would compute nothing (issue 8,
-//! "Leave out what a scene does not need"). Every test here is **conservative**: it may
+//! so the schedule builder can leave out stages that would compute nothing
+//! (docs/needs.md). Every test here is **conservative**: it may
 //! answer "possible" for a scene that turns out not to need a stage, never "impossible"
 //! for one that does, so leaving a stage out never changes the image beyond noise.
 //!

@@ -60,7 +60,7 @@ struct SceneFile<'a> {
     /// See [`CameraSpec`]. Absent: [`CameraDesc::default`], with a warning.
     #[serde(borrow, default)]
     camera: Option<&'a RawValue>,
-    /// Linear RGB backdrop (FORMAT.md's `background_color`, but linear). Default white,
+    /// Linear RGB backdrop (docs/seed_format.md's `background_color`, but linear). Default white,
     /// like the seed.
     #[serde(default)]
     background: Option<Vec3>,
@@ -260,7 +260,14 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
             }
             None => Albedo::Constant(spec.diffuse.unwrap_or(Vec3::ZERO)),
         };
-        let mut m = MaterialDesc { name: name.clone(), diffuse, reflective: spec.reflective, roughness: spec.roughness, emitted: spec.emitted, ..MaterialDesc::default() };
+        let mut m = MaterialDesc {
+            name: name.clone(),
+            diffuse,
+            reflective: spec.reflective,
+            roughness: spec.roughness,
+            emitted: spec.emitted,
+            ..MaterialDesc::default()
+        };
         if let Some(w) = m.conserve_energy(&scene.textures) {
             scene.warnings.push(format!("{}: {w}", file.display()));
         }

@@ -1,6 +1,6 @@
 //! The seed project's scene dialect: Wavefront-OBJ-like text with material blocks,
 //! spheres, rings and a camera block. Every keyword and its physical meaning is specified
-//! in `shared/seed/FORMAT.md`; this parser follows that page line by line.
+//! in docs/seed_format.md; this parser follows it line by line.
 //!
 //! Design choices the page leaves open, made here on purpose:
 //! - Faces are stored as vertex indices and turned into triangles at the end of the file,

@@ -110,9 +110,7 @@ impl Surface {
 /// The conductor presets, as RGB (η, κ): the values Mitsuba 3's RGB variants use for its
 /// named materials (its tabulated spectra reduced to linear sRGB), so that a metal named
 /// in a scene looks the same in both renderers.
-pub const CONDUCTOR_PRESETS: &[(&str, [f32; 3], [f32; 3])] = &[
-    ("none", [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]),
-];
+pub const CONDUCTOR_PRESETS: &[(&str, [f32; 3], [f32; 3])] = &[("none", [0.0, 0.0, 0.0], [1.0, 1.0, 1.0])];
 
 /// The (η, κ) of a named conductor preset, or `None` with the list of names.
 pub fn conductor_preset(name: &str) -> Option<(Vec3, Vec3)> {

@@ -1,7 +1,7 @@
 //! Reading albedo textures into linear RGB [`Texture`]s.
 //!
 //! The seed's textures are binary PPM (P6) files holding **sRGB-encoded** 8-bit values
-//! (FORMAT.md, "Materials"). Rendering works in linear RGB, so every texel goes through the
+//! (docs/seed_format.md, "Materials"). Rendering works in linear RGB, so every texel goes through the
 //! exact sRGB electro-optical transfer function (IEC 61966-2-1) once, at load time, rather
 //! than on every lookup. Rows are flipped so that row 0 is the bottom of the image (t = 0),
 //! which is what [`Texture::lookup`] expects.

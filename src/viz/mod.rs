@@ -43,7 +43,7 @@ pub struct RadiusMap {
 /// Adds the picture system to the output stage if the experiment asks for a picture.
 pub fn install(p: &mut Pipeline, debug: &[String]) {
     if debug.iter().any(|d| PICTURES.contains(&d.as_str())) {
-        p.schedule(Stage::Output, "debug_pictures").1.add_systems(debug_pictures.in_set(Stage::Output).after(assemble_film));
+        p.schedule(Stage::Output, "debug_pictures").1.add_systems(debug_pictures.after(assemble_film));
     }
 }
 

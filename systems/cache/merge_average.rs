@@ -15,8 +15,8 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::merge_grid::MergeGrid;
-use super::merge_pass::{MergeStats, Similarity, WorkPhoton, install_rule};
+use crate::render::merge_grid::MergeGrid;
+use crate::render::merge_pass::{MergeStats, Similarity, WorkPhoton, install_rule};
 use crate::ecs::{PlanContext, StageSystem};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
@@ -94,6 +94,10 @@ pub fn merge(work: &mut [WorkPhoton], sim: &Similarity) -> MergeStats {
 }
 
 impl StageSystem for Params {
+    /// The merge radius is in scene units: it scales with the scene.
+    fn set_budget(&mut self, budget: &crate::ecs::SuiteBudget) {
+        self.radius = Params::default().radius * budget.scale;
+    }
     fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
         crate::render::photon_maps::photon_consumer_skip_reason(ctx)
     }
@@ -105,8 +109,8 @@ impl StageSystem for Params {
 
 #[cfg(test)]
 mod tests {
-    use super::super::merge_pass::test_util::*;
-    use super::super::merge_pass::{Similarity, power_by_class};
+    use crate::render::merge_pass::test_util::*;
+    use crate::render::merge_pass::{Similarity, power_by_class};
     use super::*;
     use glam::{DVec3, Vec3};
 

@@ -17,7 +17,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{CacheEntry, PlanContext, Stage, StageSystem};
+use crate::ecs::{CacheEntry, PlanContext, StageSystem};
 use crate::photon_map::MapPhoton;
 use crate::render::photon_maps::Kernel;
 use crate::render::radiance_cache::RadianceCacheRequest;
@@ -103,7 +103,7 @@ impl StageSystem for Params {
             min_cos: self.max_normal_angle_deg.clamp(0.0, 180.0).to_radians().cos(),
             indirect_entries: self.indirect_entries,
         });
-        schedule.add_systems(select.in_set(Stage::Cache));
+        schedule.add_systems(select);
     }
 }
 

@@ -3,7 +3,7 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Counters, Hit, Pixel, RayCounters, RunSettings, SceneRes, Stage, StageSystem, is_row_major, par_row_iter, par_rows};
+use crate::ecs::{Counters, Hit, Pixel, RayCounters, RunSettings, SceneRes, StageSystem, is_row_major, par_row_iter, par_rows};
 use crate::geometry::TraversalStats;
 use crate::render::camera_sample;
 use crate::scene::Camera;
@@ -15,7 +15,7 @@ pub struct Params {}
 
 impl StageSystem for Params {
     fn install(&self, _world: &mut World, schedule: &mut Schedule) {
-        schedule.add_systems(trace_camera_rays.in_set(Stage::CameraHits));
+        schedule.add_systems(trace_camera_rays);
     }
 }
 

@@ -93,11 +93,4 @@ impl crate::render::photon_maps::Gatherer for Params {
     }
 }
 
-impl crate::ecs::StageSystem for Params {
-    fn skip_reason(&self, ctx: &crate::ecs::PlanContext) -> Option<String> {
-        crate::render::photon_maps::photon_consumer_skip_reason(ctx)
-    }
-    fn install(&self, world: &mut bevy_ecs::world::World, _schedule: &mut bevy_ecs::schedule::Schedule) {
-        world.insert_resource(crate::render::photon_maps::GatherRes(std::sync::Arc::new(self.clone())));
-    }
-}
+crate::gather_variant!(Params);

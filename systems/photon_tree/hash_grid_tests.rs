@@ -6,7 +6,7 @@ use crate::systems::photon_tree::median;
 
 #[test]
 fn automatic_grid_stays_within_40_bytes_per_photon() {
-    // Issue #3's shading-time budget. With the automatic cell size a cell holds ≥ 8
+    // The shading-time budget of 40 B per photon. With the automatic cell size a cell holds ≥ 8
     // photons on average and the table ≤ 4/3 slot per cell: ≤ 36 + 16·(4/3)/8 B.
     for (what, photons) in [
         ("surfaces 20k", synthetic::on_surfaces(20_000, 2)),

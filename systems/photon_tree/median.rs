@@ -245,13 +245,8 @@ mod tests {
     }
 }
 
-impl crate::ecs::StageSystem for Params {
-    fn skip_reason(&self, ctx: &crate::ecs::PlanContext) -> Option<String> {
-        crate::render::photon_maps::photon_consumer_skip_reason(ctx)
-    }
-    fn install(&self, world: &mut bevy_ecs::world::World, schedule: &mut bevy_ecs::schedule::Schedule) {
-        let p = self.clone();
-        let builder = crate::render::photon_maps::TreeBuilder(std::sync::Arc::new(move |photons| Box::new(build(photons, &p))));
-        crate::render::photon_maps::install_tree_builder(world, schedule, builder);
+impl crate::render::photon_maps::TreeVariant for Params {
+    fn build_tree(&self, photons: Vec<MapPhoton>) -> Box<dyn crate::photon_map::PhotonTree> {
+        Box::new(build(photons, self))
     }
 }

@@ -9,12 +9,12 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::standard;
 use crate::ecs::{
-    Caustic, CausticPath, Counters, Direct, Global, LightId, Photon, PlanContext, RunSettings, SceneRes, ShadowPhoton, Stage, StageErrors, StageSystem,
+    Capabilities, Caustic, CausticPath, Counters, Direct, Global, LightId, Photon, PlanContext, RunSettings, SceneRes, ShadowPhoton, StageErrors, StageSystem, SuiteBudget,
 };
+use crate::render::photon_casting;
 use crate::render::antiphoton_trace::{Deposit, cast_antiphoton_pass};
-use crate::render::photon_trace::cast_pass;
+use crate::render::photon_trace::{PassKind, cast_pass};
 
 #[derive(Clone, Debug, Serialize, Deserialize, Resource)]
 #[serde(deny_unknown_fields, default)]
@@ -25,39 +25,42 @@ pub struct Params {
     pub caustic_count: u64,
     pub max_bounces: u32,
     pub store_direct: bool,
-    /// Caustic photons toward the specular objects only (see `standard`).
+    /// Caustic photons toward the specular objects only (projection maps,
+    /// `render::projection_map`).
     pub caustic_projection: bool,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        let s = standard::Params::default();
         Params {
-            count: s.count,
-            caustic_count: s.caustic_count,
-            max_bounces: s.max_bounces,
-            store_direct: s.store_direct,
-            caustic_projection: s.caustic_projection,
+            count: photon_casting::DEFAULT_GLOBAL_PHOTONS,
+            caustic_count: photon_casting::DEFAULT_CAUSTIC_PHOTONS,
+            max_bounces: photon_casting::DEFAULT_MAX_BOUNCES,
+            store_direct: true,
+            caustic_projection: true,
         }
     }
 }
 
 impl Params {
-    /// The same light paths as standard casting with these parameters.
-    fn standard(&self) -> standard::Params {
-        standard::Params {
-            count: self.count,
-            caustic_count: self.caustic_count,
-            max_bounces: self.max_bounces,
-            store_direct: self.store_direct,
-            caustic_projection: self.caustic_projection,
-        }
+    /// The caustic pass these parameters ask for (cast the standard way).
+    fn caustic_pass(&self) -> PassKind {
+        if self.caustic_projection { PassKind::CausticProjected } else { PassKind::Caustic }
     }
 }
 
 impl StageSystem for Params {
+    fn capabilities(&self, _scene: &crate::scene::Scene) -> Capabilities {
+        Capabilities { stores_shadow_photons: true, ..Default::default() }
+    }
     fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
-        self.standard().skip_reason(ctx)
+        photon_casting::skip_reason(ctx)
+    }
+    fn partial_skips(&self, ctx: &PlanContext) -> Vec<(String, String)> {
+        photon_casting::partial_skips(self.caustic_count, ctx)
+    }
+    fn set_budget(&mut self, budget: &SuiteBudget) {
+        (self.count, self.caustic_count) = (budget.photons, budget.caustic_photons);
     }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         let mut p = self.clone();
@@ -65,7 +68,7 @@ impl StageSystem for Params {
             p.caustic_count = 0;
         }
         world.insert_resource(p);
-        schedule.add_systems(cast_antiphotons.in_set(Stage::Photons));
+        schedule.add_systems(cast_antiphotons);
     }
 }
 
@@ -74,7 +77,7 @@ pub fn cast_antiphotons(world: &mut World) {
     let settings = world.resource::<RunSettings>().clone();
     let p = world.resource::<Params>().clone();
     // Up to ~3 deposits per stored standard photon (a ray crossing two surfaces).
-    let estimate = ((3 * p.count + p.caustic_count) as f64 * 2.5 * standard::BYTES_PER_STORED_PHOTON as f64) as u64;
+    let estimate = ((3 * p.count + p.caustic_count) as f64 * 2.5 * photon_casting::BYTES_PER_STORED_PHOTON as f64) as u64;
     if estimate > settings.memory_budget_bytes {
         world.resource_mut::<StageErrors>().0.push(format!(
             "{} antiphoton light rays would need about {:.1} MiB, over the memory budget of {:.1} MiB",
@@ -86,7 +89,7 @@ pub fn cast_antiphotons(world: &mut World) {
     }
     let (deposits, cg) = cast_antiphoton_pass(&scene, settings.seed, p.count, p.store_direct, p.max_bounces);
     let (caustic, cc) = if p.caustic_count > 0 {
-        cast_pass(&scene, settings.seed, 1, p.caustic_count, p.standard().caustic_pass(), p.max_bounces)
+        cast_pass(&scene, settings.seed, 1, p.caustic_count, p.caustic_pass(), p.max_bounces)
     } else {
         (Vec::new(), Default::default())
     };

@@ -6,7 +6,10 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Caustic, CausticPath, Counters, Direct, Global, LightId, Notes, Photon, PlanContext, RunSettings, SceneRes, Stage, StageErrors, StageSystem};
+use crate::ecs::{
+    Capabilities, Caustic, CausticPath, Counters, Direct, Global, GlobalPass, LightId, Notes, Photon, PlanContext, RunSettings, SceneRes, StageErrors, StageSystem, SuiteBudget,
+};
+use crate::render::photon_casting;
 use crate::render::photon_pool::PhotonPool;
 use crate::render::photon_store::collect_photon_entities;
 use crate::render::photon_trace::{Landing, PassKind, cast_pass_batched};
@@ -33,7 +36,13 @@ pub struct Params {
 
 impl Default for Params {
     fn default() -> Self {
-        Params { count: 200_000, caustic_count: 100_000, max_bounces: 16, store_direct: true, caustic_projection: true }
+        Params {
+            count: photon_casting::DEFAULT_GLOBAL_PHOTONS,
+            caustic_count: photon_casting::DEFAULT_CAUSTIC_PHOTONS,
+            max_bounces: photon_casting::DEFAULT_MAX_BOUNCES,
+            store_direct: true,
+            caustic_projection: true,
+        }
     }
 }
 
@@ -44,15 +53,6 @@ impl Params {
     }
 }
 
-/// Why the caustic map is left out of a scene whose mirrors no light can reach.
-pub const CAUSTIC_UNREACHABLE: &str =
-    "no specular surface can be lit straight from a light (every mirror/glossy primitive lies behind all one-sided lights): no caustic paths";
-
-/// Peak bytes per stored photon, for the memory budget: the 36-B store photon, the
-/// trees' nodes, and (amortised) one batch of photon entities and two of landings
-/// (measured 79–96 B per stored photon at 4–42 M photons, `peak_bytes_per_photon`).
-pub const BYTES_PER_STORED_PHOTON: u64 = 96;
-
 impl Params {
     /// `caustic_reachable`: some specular surface can be lit straight from a light
     /// ([`crate::scene::needs`]); otherwise no L S+ D path exists.
@@ -62,35 +62,17 @@ impl Params {
 }
 
 impl StageSystem for Params {
-    fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
-        if ctx.scene.lights.is_empty() {
-            return Some("the scene has no emissive face: no photons to cast".into());
-        }
-        if !ctx.scene.features.has_diffuse {
-            return Some("the scene has no diffuse surface: photons would never be stored".into());
-        }
-        match ctx.variant_of("shade") {
-            Some("path") | Some("direct") => Some(format!("shade variant `{}` reads no photon map", ctx.variant_of("shade").unwrap_or(""))),
-            Some("sppm") => Some("shade variant `sppm` casts its own photons in every pass and reads no photon map".into()),
-            Some("final_gather")
-                if !ctx.scene.features.diffuse_interreflection
-                    && !ctx.scene.features.caustic_reachable
-                    && ctx.variant_of("shadow_test").is_none_or(|v| v == "off") =>
-            {
-                Some("final_gather reads no photon map here: no diffuse interreflection, no specular surface lit by a light, shadow_test off".into())
-            }
-            _ => None,
-        }
+    fn capabilities(&self, _scene: &crate::scene::Scene) -> Capabilities {
+        Capabilities { global_light_rays: true, ..Default::default() }
     }
-
+    fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
+        photon_casting::skip_reason(ctx)
+    }
     fn partial_skips(&self, ctx: &PlanContext) -> Vec<(String, String)> {
-        if self.caustic_count > 0 && !ctx.scene.features.has_specular {
-            vec![("caustic map".into(), "no specular surface in the scene: no caustic paths".into())]
-        } else if self.caustic_count > 0 && !ctx.scene.features.caustic_reachable {
-            vec![("caustic map".into(), CAUSTIC_UNREACHABLE.into())]
-        } else {
-            Vec::new()
-        }
+        photon_casting::partial_skips(self.caustic_count, ctx)
+    }
+    fn set_budget(&mut self, budget: &SuiteBudget) {
+        (self.count, self.caustic_count) = (budget.photons, budget.caustic_photons);
     }
 
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
@@ -99,23 +81,17 @@ impl StageSystem for Params {
         if !p.caustic_enabled(reachable) {
             p.caustic_count = 0;
         }
+        world.insert_resource(GlobalPass { count: p.count, store_direct: p.store_direct });
         world.insert_resource(p);
-        schedule.add_systems(cast_photons.in_set(Stage::Photons));
+        schedule.add_systems(cast_photons);
     }
-}
-
-/// Expected stored photons per emitted photon: about 1/(1 − ρ) for a closed scene of
-/// mean reflectance ρ, capped by the bounce limit.
-pub fn expected_stores(scene: &crate::scene::Scene, max_bounces: u32) -> f64 {
-    let rho = scene.materials.iter().map(|m| (m.reflective.element_sum() / 3.0) as f64 + 0.5).fold(0.5f64, f64::max).min(0.95);
-    (1.0 / (1.0 - rho)).min(max_bounces as f64 + 1.0)
 }
 
 pub fn cast_photons(world: &mut World) {
     let scene = world.resource::<SceneRes>().0.clone();
     let settings = world.resource::<RunSettings>().clone();
     let p = world.resource::<Params>().clone();
-    let estimate = ((p.count + p.caustic_count) as f64 * expected_stores(&scene, p.max_bounces) * BYTES_PER_STORED_PHOTON as f64) as u64;
+    let estimate = ((p.count + p.caustic_count) as f64 * photon_casting::expected_stores(&scene, p.max_bounces) * photon_casting::BYTES_PER_STORED_PHOTON as f64) as u64;
     if estimate > settings.memory_budget_bytes {
         world.resource_mut::<StageErrors>().0.push(format!(
             "{} + {} photons would need about {:.1} MiB, over the memory budget of {:.1} MiB (raise memory_budget_mib or cast fewer)",

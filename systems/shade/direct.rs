@@ -6,7 +6,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, StageSystem, progress_bar};
 use crate::geometry::Ray;
 use crate::render::{direct_light, shade_pixels};
 use crate::sampling::Rng;
@@ -30,9 +30,15 @@ impl Default for Params {
 }
 
 impl StageSystem for Params {
+    fn set_budget(&mut self, budget: &crate::ecs::SuiteBudget) {
+        (self.spp, self.shadow_samples) = (budget.spp, 2);
+    }
+    fn sits_out(&self, suite: crate::ecs::Suite) -> Option<&'static str> {
+        (suite == crate::ecs::Suite::Furnace).then_some("emission and direct light only: it has no answer for interreflection")
+    }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         world.insert_resource(self.clone());
-        schedule.add_systems(shade_direct.in_set(Stage::Shade));
+        schedule.add_systems(shade_direct);
     }
 }
 

@@ -7,7 +7,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::ecs::{Counters, Hit, Pixel, Radiance, RayCounters, RunSettings, SceneRes, StageSystem, progress_bar};
 use crate::geometry::{Ray, offset_ray_origin};
 use crate::photon_map::GatherScratch;
 use crate::render::photon_lookup::PhotonLookup;
@@ -51,6 +51,18 @@ impl Default for Params {
 }
 
 impl StageSystem for Params {
+    /// Gather rays read the global map's full estimate wherever they land, which holds
+    /// light only where diffuse surfaces light each other or specular surfaces are lit
+    /// (caustic paths); the first hit reads the caustic map; the shadow rays of the first
+    /// hit consult the shadow test.
+    fn capabilities(&self, scene: &crate::scene::Scene) -> crate::ecs::Capabilities {
+        let f = &scene.features;
+        let reads_maps = crate::ecs::MapReads { global: f.diffuse_interreflection || f.caustic_reachable, global_first_hit_only: false, caustic: f.caustic_reachable };
+        crate::ecs::Capabilities { reads_maps, consults_shadow_test: true, ..Default::default() }
+    }
+    fn set_budget(&mut self, budget: &crate::ecs::SuiteBudget) {
+        (self.spp, self.shadow_samples, self.gather_rays) = (budget.spp, 2, 16);
+    }
     fn partial_skips(&self, ctx: &crate::ecs::PlanContext) -> Vec<(String, String)> {
         if ctx.scene.features.diffuse_interreflection {
             return Vec::new();
@@ -62,7 +74,7 @@ impl StageSystem for Params {
         let mut p = self.clone();
         p.skip_indirect = !world.resource::<SceneRes>().0.features.diffuse_interreflection;
         world.insert_resource(p);
-        schedule.add_systems(shade.in_set(Stage::Shade));
+        schedule.add_systems(shade);
     }
 }
 

@@ -7,7 +7,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Counters, Hit, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, par_rows, progress_bar};
+use crate::ecs::{Counters, Hit, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, StageSystem, par_rows, progress_bar};
 use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
 use crate::material::Lobe;
 use crate::render::{camera_sample, direct_light_mis, shade_pixels};
@@ -36,9 +36,12 @@ impl Default for Params {
 }
 
 impl StageSystem for Params {
+    fn set_budget(&mut self, budget: &crate::ecs::SuiteBudget) {
+        self.spp = budget.spp;
+    }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         world.insert_resource(self.clone());
-        schedule.add_systems(shade_path.in_set(Stage::Shade));
+        schedule.add_systems(shade_path);
     }
 }
 

@@ -7,7 +7,7 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{Counters, Hit, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageSystem, progress_bar};
+use crate::ecs::{Counters, Hit, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, StageSystem, progress_bar};
 use crate::geometry::Ray;
 use crate::photon_map::GatherScratch;
 use crate::render::direct_light_ratio::direct_light_ratio_parts;
@@ -72,11 +72,18 @@ impl Default for Params {
 }
 
 impl StageSystem for Params {
+    /// The global map at the first diffuse hit only (direct light comes by shadow rays),
+    /// the caustic map there too, and the shadow test before the shadow rays.
+    fn capabilities(&self, _scene: &crate::scene::Scene) -> crate::ecs::Capabilities {
+        let reads_maps = crate::ecs::MapReads { global: true, global_first_hit_only: true, caustic: true };
+        crate::ecs::Capabilities { reads_maps, consults_shadow_test: true, ..Default::default() }
+    }
+    fn set_budget(&mut self, budget: &crate::ecs::SuiteBudget) {
+        (self.spp, self.shadow_samples) = (budget.spp, 2);
+    }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         world.insert_resource(self.clone());
-        // Only first-hit global-map values are read (direct light comes by shadow rays).
-        world.insert_resource(crate::render::radiance_cache::GlobalMapReads { full: false });
-        schedule.add_systems(shade.in_set(Stage::Shade));
+        schedule.add_systems(shade);
     }
 }
 

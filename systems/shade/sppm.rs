@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use crate::ecs::{
-    Counters, DebugImages, Hit, MemoryUsage, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, Stage, StageErrors, StageSystem, is_row_major,
+    Counters, DebugImages, Hit, MemoryUsage, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, StageErrors, StageSystem, is_row_major,
     par_row_iter,
 };
 use crate::film::Film;
@@ -96,9 +96,16 @@ impl Default for Params {
 }
 
 impl StageSystem for Params {
+    fn capabilities(&self, _scene: &crate::scene::Scene) -> crate::ecs::Capabilities {
+        crate::ecs::Capabilities { casts_own_photons: true, ..Default::default() }
+    }
+    /// The suite's photons over 4 passes.
+    fn set_budget(&mut self, budget: &crate::ecs::SuiteBudget) {
+        (self.passes, self.photons_per_pass, self.shadow_samples) = (4, budget.photons.div_ceil(4), 2);
+    }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         world.insert_resource(self.clone());
-        schedule.add_systems(shade.in_set(Stage::Shade));
+        schedule.add_systems(shade);
     }
 }
 
@@ -140,7 +147,7 @@ fn shade(
     // beside them) and a grid entry per landing: refuse before tracing a pass that would
     // not fit. Landings per photon as the photon stage estimates its stores.
     let estimate =
-        (params.photons_per_pass as f64 * crate::systems::photons::standard::expected_stores(scene, params.max_bounces) * BYTES_PER_LANDING as f64) as u64;
+        (params.photons_per_pass as f64 * crate::render::photon_casting::expected_stores(scene, params.max_bounces) * BYTES_PER_LANDING as f64) as u64;
     if estimate > settings.memory_budget_bytes {
         errors.0.push(format!(
             "sppm: {} photons per pass would need about {:.1} MiB for their landings, over the memory budget of {:.1} MiB (raise memory_budget_mib or cast fewer per pass)",

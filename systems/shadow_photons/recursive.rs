@@ -5,8 +5,8 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{HitsAlongRay, MAX_HITS_PER_RAY};
-use crate::ecs::{PlanContext, RayCounters, Stage, StageSystem};
+use crate::render::shadow_photon_cast::{HitsAlongRay, MAX_HITS_PER_RAY};
+use crate::ecs::{PlanContext, RayCounters, StageSystem};
 use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
 use crate::scene::Scene;
 
@@ -34,15 +34,15 @@ impl HitsAlongRay for Params {
 
 impl StageSystem for Params {
     fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
-        super::skip_reason(ctx)
+        crate::render::shadow_photon_cast::skip_reason(ctx)
     }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         world.insert_resource(self.clone());
-        schedule.add_systems(spawn.in_set(Stage::ShadowPhotons));
+        schedule.add_systems(spawn);
     }
 }
 
 fn spawn(world: &mut World) {
     let p = world.resource::<Params>().clone();
-    super::run(world, &p);
+    crate::render::shadow_photon_cast::run(world, &p);
 }

@@ -6,7 +6,7 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{PlanContext, StageSystem};
+use crate::ecs::{Capabilities, PlanContext, StageSystem};
 use crate::render::shadow_classify::{ShadowTest, ShadowTestMode};
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -14,8 +14,11 @@ use crate::render::shadow_classify::{ShadowTest, ShadowTestMode};
 pub struct Params {}
 
 impl StageSystem for Params {
+    fn capabilities(&self, _scene: &crate::scene::Scene) -> Capabilities {
+        Capabilities { reads_shadow_photons: true, ..Default::default() }
+    }
     fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
-        super::skip_reason(ctx)
+        crate::render::shadow_classify::shadow_test_skip_reason(ctx)
     }
     fn install(&self, world: &mut World, _schedule: &mut Schedule) {
         world.insert_resource(ShadowTest { mode: ShadowTestMode::Full, threshold: 0.0 });

@@ -7,7 +7,7 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::ecs::{PlanContext, StageSystem};
+use crate::ecs::{Capabilities, PlanContext, StageSystem};
 use crate::render::shadow_classify::{ShadowTest, ShadowTestMode};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -19,7 +19,7 @@ pub struct Params {
 
 /// Why 0.1 and not the seed's 1/4: the fraction of shadow photons among the photons
 /// gathered depends on how many indirect photons the global map holds, i.e. on the
-/// photon Russian roulette. The seed's roulette (and ours until session 4) used the
+/// photon Russian roulette. The seed's roulette (and an earlier one of ours) used the
 /// mean reflectance; the power-weighted roulette of Jensen 2001 Eqs. 5.9–5.10 (which
 /// fixed colour blotches, `render::photon_trace::roulette_probabilities`) keeps more
 /// indirect photons, which dilutes the shadow photons, and at 1/4 the test then called
@@ -37,11 +37,14 @@ impl Default for Params {
 }
 
 impl StageSystem for Params {
+    fn capabilities(&self, _scene: &crate::scene::Scene) -> Capabilities {
+        Capabilities { reads_shadow_photons: true, ..Default::default() }
+    }
     fn skip_reason(&self, ctx: &PlanContext) -> Option<String> {
         if !(self.threshold.is_finite() && (0.0..=1.0).contains(&self.threshold)) {
             return Some(format!("threshold {} is outside 0..=1: shadow rays everywhere", self.threshold));
         }
-        super::skip_reason(ctx)
+        crate::render::shadow_classify::shadow_test_skip_reason(ctx)
     }
     fn install(&self, world: &mut World, _schedule: &mut Schedule) {
         world.insert_resource(ShadowTest { mode: ShadowTestMode::NoDirect, threshold: self.threshold });

@@ -3,80 +3,146 @@
 //! the checks every render must pass (no NaN/Inf pixel, no negative radiance).
 #![allow(dead_code)]
 use glam::{Vec2, Vec3};
+use photonlab::ecs::SuiteBudget;
+use photonlab::experiment::Stages;
 use photonlab::run::RunOutcome;
-use photonlab::scene::{Albedo, CameraDesc, MaterialDesc, Projection, SceneDesc, TriangleDesc};
+use photonlab::scene::{Albedo, CameraDesc, MaterialDesc, Projection, Scene, SceneDesc, TriangleDesc};
 
 /// One pipeline configuration: a short name for failure messages, its `stages` RON and
-/// any other experiment fields (`extra`, e.g. `direct_light: ratio`).
+/// any other experiment fields (`extra`, e.g. `direct_light: ratio`), the slot and
+/// variant it was made for, and what that variant's shader does with photons.
 #[derive(Clone, Debug)]
 pub struct Variant {
     pub name: String,
     pub stages: String,
     pub extra: String,
+    pub slot: &'static str,
+    pub variant: &'static str,
+    /// The configuration estimates with photons (reads a map or casts its own).
+    pub photon_based: bool,
+    /// Its shader casts its own photons (the photon stages are left out).
+    pub casts_own_photons: bool,
+    /// The stages themselves.
+    pub config: Stages,
 }
 
-fn v(name: impl Into<String>, stages: impl Into<String>) -> Variant {
-    Variant { name: name.into(), stages: stages.into(), extra: String::new() }
+impl Variant {
+    /// Is this the configuration made for `variant` of `slot`?
+    pub fn is(&self, slot: &str, variant: &str) -> bool {
+        self.slot == slot && self.variant == variant
+    }
+    /// Why the variant this configuration was made for sits out of `suite`, if it does.
+    pub fn sits_out(&self, suite: photonlab::ecs::Suite) -> Option<&'static str> {
+        self.config.slots().iter().find(|s| s.slot == self.slot).and_then(|s| s.system.sits_out(suite))
+    }
 }
 
-/// The shaders that read no photon map: `direct` (emission + direct light only, so it
-/// has no answer for interreflection) and the path tracer.
-pub fn camera_only(spp: u32) -> Vec<Variant> {
-    vec![v("direct", format!("shade: direct(spp: {spp}, shadow_samples: 2)")), v("path", format!("shade: path(spp: {spp})"))]
+/// The other slots' settings under which each slot's variants are tested: a slot's work
+/// must show in the image (a shadow test needs shadow photons and a shader that asks it;
+/// a tree, a gather or a cache needs a shader that reads the maps). Each entry is
+/// (label, `--set` overrides); one configuration per entry per variant.
+fn contexts(slot: &str) -> Vec<(&'static str, Vec<&'static str>)> {
+    let pdv = ("photon_direct_vis", vec!["shade=photon_direct_vis"]);
+    let fg = ("final_gather", vec!["shade=final_gather"]);
+    match slot {
+        "photons" | "cache" => vec![pdv, fg],
+        "shadow_photons" => vec![("full", vec!["shadow_test=full", "shade=photon_direct_vis"])],
+        "shadow_test" => {
+            vec![("", vec!["shadow_photons=all_hits", "shade=photon_direct_vis"]), ("antiphoton", vec!["photons=antiphoton", "shade=photon_direct_vis"])]
+        }
+        "shade" => vec![("", vec![])],
+        _ => vec![pdv],
+    }
 }
 
-/// Every photon-mapping configuration with `photons` global photons (and as many caustic
-/// photons, left out by the plan where the scene has no mirror): both casting variants
-/// under both map shaders, sppm (the same photon total over 4 passes), every cache
-/// variant, every tree variant, `radius_grow` gathering and both shadow tests.
-/// `radius` scales the caches' fixed radii (scene units) for scaled scenes.
-pub fn photon_variants(photons: u64, spp: u32, radius: f32) -> Vec<Variant> {
-    let cast = |kind: &str| format!("photons: {kind}(count: {photons}, caustic_count: {photons})");
-    let pdv = format!("shade: photon_direct_vis(spp: {spp}, shadow_samples: 2)");
-    let fg = format!("shade: final_gather(spp: {spp}, shadow_samples: 2, gather_rays: 16)");
-    let mut out = Vec::new();
-    for kind in ["standard", "antiphoton"] {
-        out.push(v(format!("{kind}/photon_direct_vis"), format!("{}, {pdv}", cast(kind))));
-        out.push(v(format!("{kind}/final_gather"), format!("{}, {fg}", cast(kind))));
-    }
-    out.push(v("sppm", format!("shade: sppm(passes: 4, photons_per_pass: {}, shadow_samples: 2)", photons.div_ceil(4).max(1))));
-    for cache in [
-        format!("merge_sum(radius: {})", 0.02 * radius),
-        format!("merge_average(radius: {})", 0.02 * radius),
-        // Automatic lookup radius: it follows the scale and the photon count.
-        "radiance_photons(indirect_entries: true)".to_string(),
-    ] {
-        let name = cache.split('(').next().unwrap_or("cache").to_string();
-        out.push(v(format!("cache {name}/final_gather"), format!("{}, cache: {cache}, {fg}", cast("standard"))));
-        out.push(v(format!("cache {name}/photon_direct_vis"), format!("{}, cache: {cache}, {pdv}", cast("standard"))));
-    }
-    for tree in ["midpoint", "left_balanced", "hash_grid"] {
-        out.push(v(format!("tree {tree}"), format!("{}, photon_tree: {tree}(), {pdv}", cast("standard"))));
-    }
-    out.push(v("gather radius_grow", format!("{}, gather: radius_grow(), {pdv}", cast("standard"))));
-    for test in ["full", "no_direct"] {
-        out.push(v(format!("shadow_test {test}"), format!("{}, shadow_photons: all_hits(), shadow_test: {test}(), {pdv}", cast("standard"))));
-        out.push(v(format!("antiphoton shadow_test {test}"), format!("{}, shadow_test: {test}(), {pdv}", cast("antiphoton"))));
+/// Every registered variant of every slot (from the registry, so a new variant is in the
+/// suites the moment it is registered), each in its slot's [`contexts`], at `budget`,
+/// plus a few configurations that are not a slot's variant (the ratio estimator, radiance
+/// photons with indirect entries). Identical configurations appear once. The `off`
+/// variants are the absence of their slot's work, covered by the plan's own tests.
+pub fn variants(budget: &SuiteBudget) -> Vec<Variant> {
+    let probe = Scene::build(super::furnace(0.5, 1.0));
+    let mut out: Vec<Variant> = Vec::new();
+    let mut push = |v: Variant| {
+        if !out.iter().any(|o| o.stages == v.stages && o.extra == v.extra) {
+            out.push(v);
+        }
+    };
+    let make = |slot: &'static str, variant: &'static str, label: &str, sets: &[&'static str], extra: &str| -> Variant {
+        // Variants first, then the budget on every slot, then single parameters.
+        let mut stages = Stages::default();
+        let split = |s: &'static str| {
+            let (k, v) = s.split_once('=').unwrap_or((s, ""));
+            match k.split_once('.') {
+                Some((k, f)) => (k, Some(f), v),
+                None => (k, None, v),
+            }
+        };
+        for &(k, field, v) in sets.iter().map(|s| split(s)).filter(|s| s.1.is_none()).collect::<Vec<_>>().iter() {
+            stages.set(k, field, v).unwrap_or_else(|e| panic!("context `{k}={v}`: {e:#}"));
+        }
+        stages.set(slot, None, variant).unwrap_or_else(|e| panic!("{slot}={variant}: {e:#}"));
+        for s in Stages::SLOTS {
+            if let Some(sys) = stages.system_mut(s) {
+                sys.set_budget(budget);
+            }
+        }
+        for &(k, field, v) in sets.iter().map(|s| split(s)).filter(|s| s.1.is_some()).collect::<Vec<_>>().iter() {
+            stages.set(k, field, v).unwrap_or_else(|e| panic!("context `{k}.{field:?}={v}`: {e:#}"));
+        }
+        let text = stages.slots().iter().map(|s| format!("{}: {}{}", s.slot, s.variant, s.params)).collect::<Vec<_>>().join(", ");
+        let shade = stages.shade.system().capabilities(&probe);
+        let name = if label.is_empty() { format!("{slot}={variant}") } else { format!("{slot}={variant}/{label}") };
+        let (photon_based, casts_own_photons) = (shade.reads_maps.any() || shade.casts_own_photons, shade.casts_own_photons);
+        Variant { name, stages: text, extra: extra.into(), slot, variant, photon_based, casts_own_photons, config: stages }
+    };
+    for &slot in Stages::SLOTS {
+        for &variant in Stages::variants_of(slot).unwrap_or(&[]) {
+            if variant == "off" {
+                continue;
+            }
+            for (label, sets) in contexts(slot) {
+                push(make(slot, variant, label, &sets, ""));
+            }
+        }
     }
     // The ratio estimator's closed form (Lambert's formula, horizon clipping) alone, with
-    // a shadow test that skips the rays of lit points, and with its filter.
-    let ratio = |mut x: Variant| {
-        x.extra = "direct_light: ratio".into();
-        x
-    };
-    out.push(ratio(v("ratio/photon_direct_vis", format!("{}, {pdv}", cast("standard")))));
-    out.push(ratio(v("ratio shadow_test full", format!("{}, shadow_photons: all_hits(), shadow_test: full(), {pdv}", cast("standard")))));
-    // With its visible fraction filtered over neighbouring pixels (Heitz et al. §5).
-    let filtered = format!("shade: photon_direct_vis(spp: {spp}, shadow_samples: 1, ratio_filter: 2)");
-    out.push(ratio(v("ratio_filter/photon_direct_vis", format!("{}, {filtered}", cast("standard")))));
+    // a shadow test that skips the rays of lit points, and with its visible fraction
+    // filtered over neighbouring pixels (Heitz et al. §5).
+    let ratio = "direct_light: ratio";
+    push(make("shade", "photon_direct_vis", "ratio", &[], ratio));
+    push(make("shadow_test", "full", "ratio", &["shadow_photons=all_hits", "shade=photon_direct_vis"], ratio));
+    push(make("shade", "photon_direct_vis", "ratio_filter", &["shade.shadow_samples=1", "shade.ratio_filter=2"], ratio));
+    // Radiance photons holding indirect light only (the default experiment's cache).
+    for shade in ["photon_direct_vis", "final_gather"] {
+        let set: &'static str = if shade == "final_gather" { "shade=final_gather" } else { "shade=photon_direct_vis" };
+        let v = make("cache", "radiance_photons", "", &[set, "cache.indirect_entries=true"], "");
+        push(Variant { name: format!("cache=radiance_photons(indirect_entries)/{shade}"), ..v });
+    }
     out
+}
+
+/// A budget of `photons` per map and `spp` camera samples, radii scaled by `scale`.
+pub fn budget(photons: u64, spp: u32, scale: f32) -> SuiteBudget {
+    SuiteBudget { photons, caustic_photons: photons, spp, scale }
+}
+
+/// The configurations whose shader reads no photon map: emission and direct light only
+/// (`direct`) and the path tracer.
+pub fn camera_only(spp: u32) -> Vec<Variant> {
+    variants(&budget(1, spp, 1.0)).into_iter().filter(|v| !v.photon_based).collect()
+}
+
+/// Every photon-mapping configuration with `photons` photons per map (left out by the
+/// plan where the scene has no use for a map). `radius` scales fixed radii in scene units
+/// for scaled scenes.
+pub fn photon_variants(photons: u64, spp: u32, radius: f32) -> Vec<Variant> {
+    variants(&budget(photons, spp, radius)).into_iter().filter(|v| v.photon_based).collect()
 }
 
 /// Every configuration: the camera-only shaders and every photon-mapping one.
 pub fn all_variants(photons: u64, spp: u32, radius: f32) -> Vec<Variant> {
-    let mut all = camera_only(spp);
-    all.extend(photon_variants(photons, spp, radius));
-    all
+    variants(&budget(photons, spp, radius))
 }
 
 /// No NaN or infinite pixel and no negative channel (radiance is never negative; the
@@ -115,7 +181,14 @@ pub fn counter(out: &RunOutcome, name: &str) -> u64 {
 
 /// A grey Lambertian material that may emit.
 pub fn grey(name: &str, albedo: f32, le: f32) -> MaterialDesc {
-    MaterialDesc { name: name.into(), diffuse: Albedo::Constant(Vec3::splat(albedo)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::splat(le), ..MaterialDesc::default() }
+    MaterialDesc {
+        name: name.into(),
+        diffuse: Albedo::Constant(Vec3::splat(albedo)),
+        reflective: Vec3::ZERO,
+        roughness: 0.0,
+        emitted: Vec3::splat(le),
+        ..MaterialDesc::default()
+    }
 }
 
 /// A closed icosphere of radius `r` around `c` whose faces point **outward** (an

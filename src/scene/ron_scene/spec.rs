@@ -28,7 +28,7 @@ fn unit_y() -> Vec3 {
 }
 
 /// One entry of `materials: { "name": (...) }`. BRDF = diffuse/π + reflective·δ(mirror)
-/// (glossy when `roughness > 0`), plus one-sided emission (FORMAT.md, "Materials").
+/// (glossy when `roughness > 0`), plus one-sided emission (docs/seed_format.md, "Materials").
 /// Omitted colours are black; if `diffuse + reflective > 1` in a channel the material is
 /// clamped with a warning.
 #[derive(Clone, Debug, Default, Deserialize)]

@@ -1,4 +1,4 @@
-//! The seed dialect's camera blocks (FORMAT.md, "Scene"):
+//! The seed dialect's camera blocks (docs/seed_format.md, "Scene"):
 //! ```text
 //! PerspectiveCamera {
 //!   camera_position   < X, Y, Z >

@@ -1,4 +1,4 @@
-//! Lines of the seed dialect as tokens with positions (FORMAT.md: fields are separated by
+//! Lines of the seed dialect as tokens with positions (docs/seed_format.md: fields are separated by
 //! spaces or tabs; `#` starts a comment; inside camera blocks commas and angle brackets
 //! are separators too). Columns count characters, 1-based, like editors.
 use std::path::Path;

@@ -1,5 +1,5 @@
 //! Tests of the seed-dialect parser: the shipped scenes, the keyword semantics of
-//! FORMAT.md, and that every malformed input is an error at the right line and column.
+//! docs/seed_format.md, and that every malformed input is an error at the right line and column.
 use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};

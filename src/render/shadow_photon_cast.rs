@@ -5,16 +5,16 @@
 //! does not keep them (`photons.store_direct = false`) they are stored here, for the
 //! shadow test's map only.
 //!
-//! Both variants re-emit photon `i` from its own random stream (the stream of the global
-//! pass, `StreamKey::Photon { map: 0, .. }`), so they follow exactly the light rays whose
-//! first hits are the global map's direct photons, whatever the thread count.
-pub mod all_hits;
-pub mod recursive;
+//! The `shadow_photons` variants differ only in how they find the surfaces along a light
+//! ray ([`HitsAlongRay`]); this module casts and stores. Every variant re-emits photon `i`
+//! from its own random stream (the stream of the global pass, `StreamKey::Photon { map:
+//! 0, .. }`), so they follow exactly the light rays whose first hits are the global
+//! map's direct photons, whatever the thread count.
 
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
-use crate::ecs::{Counters, Direct, LightId, MemoryUsage, Photon, PlanContext, RayCounters, RunSettings, SceneRes, ShadowPhoton, StageErrors};
+use crate::ecs::{Counters, Direct, GlobalPass, LightId, MemoryUsage, Photon, PlanContext, RayCounters, RunSettings, SceneRes, ShadowPhoton, StageErrors};
 use crate::geometry::{Hit, Ray};
 use crate::render::photon_trace::emit;
 use crate::render::shadow_classify::{ShadowPhotonsCast, ShadowTest};
@@ -41,25 +41,27 @@ pub struct Stored {
     pub direct: bool,
 }
 
-/// Why the stage has nothing to do, if it has not.
+/// Why a `shadow_photons` variant has nothing to do, if it has not: asked of the chosen
+/// photon, shadow-test and shading variants' capabilities.
 pub fn skip_reason(ctx: &PlanContext) -> Option<String> {
     if ctx.is_skipped("photons") {
         return Some("no photons are cast (the photons stage is left out)".into());
     }
-    if ctx.variant_of("photons") == Some("antiphoton") {
-        return Some("antiphoton casting already stores shadow photons (the deposits behind first hits)".into());
+    let photons = ctx.caps("photons");
+    if photons.stores_shadow_photons {
+        return Some(format!("photons variant `{}` already stores shadow photons while it casts", ctx.name_of("photons")));
     }
-    if ctx.variant_of("photons") != Some("standard") {
-        return Some("shadow photons follow the `standard` photon pass's light rays".into());
+    if !photons.global_light_rays {
+        return Some(format!("photons variant `{}` casts no global pass whose light rays shadow photons could follow", ctx.name_of("photons")));
     }
-    if ctx.variant_of("shadow_test").is_none_or(|v| v == "off") {
-        return Some("`shadow_test` is off: nothing reads shadow photons".into());
+    if !ctx.caps("shadow_test").reads_shadow_photons {
+        return Some(format!("shadow_test `{}` reads no shadow photons", ctx.name_of("shadow_test")));
     }
     if !ctx.scene.features.has_occluder {
         return Some("no surface can shadow another (every face bounds the scene's convex hull): no shadow photons to cast".into());
     }
-    if let Some(reason) = crate::systems::shadow_test::shade_reason(ctx) {
-        return Some(reason);
+    if !ctx.caps("shade").consults_shadow_test {
+        return Some(format!("shade variant `{}` does not consult the shadow test", ctx.name_of("shade")));
     }
     None
 }
@@ -103,8 +105,8 @@ pub fn cast(scene: &Scene, seed: u64, n: u64, keep_direct: bool, method: &dyn Hi
 pub fn run(world: &mut World, method: &dyn HitsAlongRay) {
     let scene = world.resource::<SceneRes>().0.clone();
     let settings = world.resource::<RunSettings>().clone();
-    let Some(photons) = world.get_resource::<crate::systems::photons::standard::Params>().cloned() else {
-        world.resource_mut::<StageErrors>().0.push("shadow photons need the `standard` photons stage's parameters".into());
+    let Some(photons) = world.get_resource::<GlobalPass>().copied() else {
+        world.resource_mut::<StageErrors>().0.push("shadow photons need a photons stage that casts a global pass".into());
         return;
     };
     let full = world.get_resource::<ShadowTest>().is_some_and(|t| t.needs_direct_photons());

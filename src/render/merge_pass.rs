@@ -148,7 +148,7 @@ pub fn run_merge(world: &mut World, sim: Similarity, rule: MergeRule, name: &'st
 /// Installs `rule` as the cache stage's system with the similarity `sim` (what every
 /// merge variant's `StageSystem::install` does).
 pub fn install_rule(schedule: &mut Schedule, sim: Similarity, rule: MergeRule, name: &'static str) {
-    schedule.add_systems((move |world: &mut World| run_merge(world, sim, rule, name)).in_set(crate::ecs::Stage::Cache));
+    schedule.add_systems(move |world: &mut World| run_merge(world, sim, rule, name));
 }
 
 /// Total power per class, in f64 (what merging must conserve).

@@ -1,2 +1,0 @@
-//! Camera-hits stage: primary rays and their closest hits.
-pub mod pinhole;
