@@ -20,6 +20,7 @@ pub mod scene;
 pub mod sweep;
 pub mod trace;
 pub mod viz;
+pub mod warnings;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;

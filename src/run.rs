@@ -8,6 +8,7 @@ use crate::metrics::compare;
 use crate::metrics::report::{ErrorReport, ImageStats, PlannedSlot, Report};
 use crate::scene::Scene;
 use crate::trace::Tracer;
+use crate::warnings::Warnings;
 use anyhow::{Context, Result, bail};
 use bevy_ecs::prelude::{IntoScheduleConfigs, World};
 use std::path::{Path, PathBuf};
@@ -36,13 +37,16 @@ pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
     let desc = if path.exists() {
         crate::scene::load::load_scene(path)?
     } else if let Some((_, text)) = EMBEDDED_SCENES.iter().find(|(n, _)| path == Path::new(n)) {
-        let mut d = crate::scene::seed::parse_seed(text, path, Path::new("."))?;
+        let mut d = crate::scene::load::load_scene_bytes(text.as_bytes(), path)?;
         d.warnings.push(format!("scene file {} not found: rendered the copy built into the binary", path.display()));
         d
     } else {
         bail!("scene file {} not found", path.display());
     };
     let mut scene = Scene::build(desc);
+    if let Some(w) = crate::scene::load::camera_sees_nothing(&scene, exp.resolution.0, exp.resolution.1, path) {
+        scene.warnings.push(w);
+    }
     light_options(exp).apply(&mut scene.lights);
     Ok((Arc::new(scene), t0.elapsed().as_secs_f64()))
 }
@@ -52,6 +56,10 @@ pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
 pub struct RunOptions {
     /// Show progress bars.
     pub progress: bool,
+    /// Warnings found before the run (a command-line override a sweep replaced, ...);
+    /// the scene's own are added, and all go to `report.json` `warnings`. Under
+    /// `--strict` any of them stops the run before it starts.
+    pub warnings: Warnings,
 }
 
 /// What a run produced.
@@ -196,6 +204,9 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         Err(shared) if options.matches(&shared.lights) => shared,
         Err(_) => bail!("the shared scene was built for another light_sampling or direct_light; load it with this experiment (run::load_scene)"),
     };
+    let mut warnings = opts.warnings.fresh();
+    warnings.extend(scene.warnings.iter().chain(opts.warnings.items()).cloned());
+    warnings.check()?;
     let threads = resolve_threads(exp.threads);
     let settings = RunSettings {
         width: exp.resolution.0,
@@ -268,7 +279,7 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         total_seconds: load_seconds + stage_seconds,
         image: ImageStats { mean_rgb: [mean.x as f64, mean.y as f64, mean.z as f64], nan_pixels: nan, inf_pixels: inf },
         error,
-        warnings: scene.warnings.clone(),
+        warnings: warnings.items().to_vec(),
         notes: std::mem::take(&mut world.resource_mut::<Notes>().0),
         error_curve,
     };
@@ -360,19 +371,33 @@ fn utc_stamp() -> String {
 /// experiment.ron, report.json, trace.json and any debug pictures.
 pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Option<&Tracer>, opts: &RunOptions) -> Result<(PathBuf, RunOutcome)> {
     check_reference_size(exp)?;
+    let (scene, load_seconds) = load_scene(exp)?;
+    run_loaded_to_dir(exp, scene, load_seconds, root, name, tracer, opts)
+}
+
+/// [`run_to_dir`] with the scene already loaded. The scene is loaded before the run
+/// directory exists, so a file that is not a scene, and under `--strict` any warning
+/// (printed here otherwise), writes nothing; `trace.json` starts with the stages.
+pub fn run_loaded_to_dir(
+    exp: &Experiment,
+    scene: Arc<Scene>,
+    load_seconds: f64,
+    root: &Path,
+    name: Option<&str>,
+    tracer: Option<&Tracer>,
+    opts: &RunOptions,
+) -> Result<(PathBuf, RunOutcome)> {
+    check_reference_size(exp)?;
+    let mut warnings = opts.warnings.clone();
+    warnings.extend(scene.warnings.iter().cloned());
+    warnings.checkpoint()?;
     let root_existed = root.exists();
     let dir = create_run_dir(root, name, exp.name())?;
     let tracing_on = exp.output.trace && tracer.is_some();
     if let (true, Some(t)) = (tracing_on, tracer) {
         t.start_run(&dir.join("trace.json"))?;
     }
-    let result = (|| {
-        let (scene, load_seconds) = {
-            let _s = tracing::info_span!("stage", name = "load").entered();
-            load_scene(exp)?
-        };
-        execute(exp, scene, load_seconds, opts)
-    })();
+    let result = execute(exp, scene, load_seconds, opts);
     let trace_done = match (tracing_on, tracer) {
         (true, Some(t)) => t.finish_run(),
         _ => Ok(()),

@@ -1,4 +1,4 @@
-//! Outputs (issue 8): a run never overwrites an earlier run's directory, and every file
+//! Outputs: a run never overwrites an earlier run's directory, and every file
 //! is written under a temporary name and renamed, so a failure mid-write leaves no file
 //! under the final name (and no stray temporary).
 mod common;

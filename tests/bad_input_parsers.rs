@@ -1,4 +1,4 @@
-//! Bad input (issue 8): every parser, fed real files of the repository mutated at random
+//! Bad input: every parser, fed real files of the repository mutated at random
 //! (bytes flipped, inserted, deleted; tokens swapped; numbers replaced by extreme or
 //! malformed values; lines duplicated or dropped; truncation), must never panic and
 //! must either load or fail with a [`ParseError`] naming the file and a line:column that

@@ -211,7 +211,7 @@ fn assert_trace_well_formed(events: &[serde_json::Value]) {
     assert!(open.values().all(Vec::is_empty), "spans left open: {open:?}");
 }
 
-/// Issue 2's determinism, as a user sees it: the same experiment and seed give the same
+/// Determinism, as a user sees it: the same experiment and seed give the same
 /// `image.exr`, byte for byte, with 1 and 2 threads, for the shipped photon-mapping
 /// experiment (photons, radiance photons, final gathering) and for SPPM.
 #[test]

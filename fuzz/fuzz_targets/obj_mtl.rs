@@ -1,4 +1,5 @@
-//! Plain OBJ + MTL through tobj (`scene::obj::load_obj_scene`). The input is split at
+//! Plain OBJ + MTL through the scene dispatch (`scene::load_scene` on a `.obj` file: tobj
+//! unless a seed-only keyword makes it the seed dialect). The input is split at
 //! its first NUL byte: the OBJ text before it, the MTL text (file `m.mtl`, which the
 //! OBJ may name with `mtllib m.mtl`) after it. Files go to a per-process directory.
 #![no_main]
@@ -22,7 +23,7 @@ fuzz_target!(|data: &[u8]| {
     if std::fs::write(&obj_path, obj).is_err() || std::fs::write(&mtl_path, mtl).is_err() {
         return;
     }
-    let result = photonlab::scene::obj::load_obj_scene(&obj_path);
+    let result = photonlab::scene::load_scene(&obj_path);
     let names_mtl = result.as_ref().err().is_some_and(|e| format!("{e:#}").contains(&*mtl_path.to_string_lossy()));
     let (file, input) = if names_mtl { (mtl_path, mtl) } else { (obj_path, obj) };
     if let Some(desc) = common::check(result, &file, input) {

@@ -1,8 +1,10 @@
 //! What each command does.
 use super::{Cli, Command, Common};
 use crate::experiment::{Experiment, Stages};
-use crate::run::{RunOptions, default_experiment, run_to_dir};
+use crate::run::{RunOptions, check_reference_size, default_experiment, load_scene, run_loaded_to_dir};
+use crate::sweep::overridden::CommandLineOverride;
 use crate::trace::Tracer;
+use crate::warnings::Warnings;
 use anyhow::{Result, bail};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -41,6 +43,36 @@ pub fn apply_common(exp: &mut Experiment, c: &Common) -> Result<()> {
     Ok(())
 }
 
+/// The overrides the flags make, as typed and as `--set` assignments, in the order
+/// [`apply_common`] applies them (to tell which ones a sweep's runs replace).
+pub fn command_line_overrides(c: &Common) -> Vec<CommandLineOverride> {
+    let o = |flag: String, assignment: String| CommandLineOverride { flag, assignment };
+    let mut out = Vec::new();
+    if let Some(v) = &c.shade {
+        out.push(o(format!("--shade {v}"), format!("shade={v}")));
+    }
+    out.extend(c.set.iter().map(|s| o(format!("--set {s}"), s.clone())));
+    if let Some(n) = c.spp {
+        out.push(o(format!("--spp {n}"), format!("shade.spp={n}")));
+    }
+    if let Some(t) = c.threads {
+        out.push(o(format!("--threads {t}"), format!("threads={t}")));
+    }
+    if let Some(s) = c.seed {
+        out.push(o(format!("--seed {s}"), format!("seed={s}")));
+    }
+    if let Some([w, h]) = c.size.as_deref().and_then(|s| <[u32; 2]>::try_from(s).ok()) {
+        out.push(o(format!("--size {w} {h}"), format!("resolution=({w},{h})")));
+    }
+    if let Some(r) = &c.reference {
+        out.push(o(format!("--reference {}", r.display()), format!("reference={}", r.display())));
+    }
+    if c.no_trace {
+        out.push(o("--no-trace".into(), "output.trace=false".into()));
+    }
+    out
+}
+
 fn merged(a: &Common, b: &Common) -> Common {
     // clap's global flags land on the subcommand's copy; keep whichever was given.
     let mut m = b.clone();
@@ -55,6 +87,7 @@ fn merged(a: &Common, b: &Common) -> Common {
     m.spp = b.spp.or(a.spp);
     m.no_trace = a.no_trace || b.no_trace;
     m.quiet = a.quiet || b.quiet;
+    m.strict = a.strict || b.strict;
     m
 }
 
@@ -87,8 +120,8 @@ pub fn main_with(cli: Cli) -> Result<()> {
         }
         Some(Command::Compare { a, b, out, name, exposure }) => return super::sweep_cmds::compare(a, b, out.as_deref(), name.as_deref(), *exposure),
         Some(Command::Report { dir }) => return super::sweep_cmds::report(dir),
-        Some(Command::Slurm { experiment, script, common }) => {
-            return super::sweep_cmds::slurm(experiment, script.as_deref(), &merged(&cli.common, common));
+        Some(Command::Slurm { experiment, script, cpus_per_task, common }) => {
+            return super::sweep_cmds::slurm(experiment, script.as_deref(), *cpus_per_task, &merged(&cli.common, common));
         }
     };
     apply_common(&mut exp, &common)?;
@@ -108,10 +141,21 @@ pub fn main_with(cli: Cli) -> Result<()> {
             bail!("--task and --resume are for sweeps, and {} has no `sweep`", experiment.display());
         }
     }
+    // The scene is loaded before the run directory exists: one that is not a scene, and
+    // under --strict any warning, writes nothing. A load error also names the place the
+    // experiment file gave the scene.
+    check_reference_size(&exp)?;
+    let (scene, load_seconds) = match &cli.command {
+        Some(Command::Run { experiment, .. }) => {
+            load_scene(&exp).map_err(|e| crate::sweep::origin::scene_error(e, &exp.scene, experiment, &[], &command_line_overrides(&common)))?
+        }
+        _ => load_scene(&exp)?,
+    };
     let tracer = if exp.output.trace { Tracer::init() } else { None };
     let progress = !common.quiet && std::io::stderr().is_terminal();
     let root = common.out.clone().unwrap_or_else(|| PathBuf::from("runs"));
-    let (dir, outcome) = run_to_dir(&exp, &root, common.name.as_deref(), tracer.as_ref(), &RunOptions { progress })?;
+    let opts = RunOptions { progress, warnings: Warnings::new(common.strict, true) };
+    let (dir, outcome) = run_loaded_to_dir(&exp, scene, load_seconds, &root, common.name.as_deref(), tracer.as_ref(), &opts)?;
     if !common.quiet {
         print!("{}", outcome.report.summary());
     }

@@ -42,7 +42,7 @@ pub enum Command {
     /// Render one scene file (seed dialect .obj, RON scene or plain OBJ) with the default
     /// stages, overridden by flags.
     Render {
-        /// The scene file.
+        /// The scene file: `.obj` (the seed dialect or Wavefront OBJ + MTL) or `.ron`.
         scene: PathBuf,
         #[command(flatten)]
         common: Common,
@@ -78,13 +78,22 @@ pub enum Command {
     /// (Re)build a sweep's results.csv, table.md, plots and report.html from the finished
     /// runs in DIR (merging runs that several tasks wrote there).
     Report { dir: PathBuf },
-    /// Write a Slurm job-array script that runs a sweep, one run per array task.
+    /// Write a Slurm job-array script that runs a sweep, one run per array task, and
+    /// print the line that submits it with a job that merges the runs. Runs already
+    /// finished in OUT/NAME are left out of the submit line (re-run this after a failure).
     Slurm {
         /// The sweep experiment file.
         experiment: PathBuf,
         /// Where to write the script (default OUT/NAME.sbatch).
         #[arg(long, value_name = "FILE")]
         script: Option<PathBuf>,
+        /// CPUs every task asks for, in one array. Default: one array per thread count
+        /// among the runs, each task asking for its run's `threads` (a 1-thread run does not
+        /// hold a core it leaves idle, and a 2-thread run gets its two), and runs with
+        /// `threads: 0` ("every core": the cores Slurm lets the task use) asking for the
+        /// site's default.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        cpus_per_task: Option<u32>,
         #[command(flatten)]
         common: Common,
     },
@@ -127,6 +136,10 @@ pub struct Common {
     /// No progress bars or summary table.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Every warning is an error (a file's skipped lines, a scene without a light source,
+    /// a --set that a sweep replaces, ...), raised before any output directory is made.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 impl Common {
@@ -143,6 +156,7 @@ impl Common {
             ("--shade", self.shade.is_some()),
             ("--spp", self.spp.is_some()),
             ("--no-trace", self.no_trace),
+            ("--strict", self.strict),
         ];
         flags.into_iter().filter(|f| f.1).map(|f| f.0).collect()
     }

@@ -1,13 +1,16 @@
 //! The research commands: sweeps (`run` of a file with a `sweep`, `--task`, `--resume`),
 //! `report`, `slurm`, `reference` and `compare`.
 use super::Common;
-use super::commands::apply_common;
+use super::commands::{apply_common, command_line_overrides};
 use crate::experiment::Experiment;
 use crate::run::create_run_dir;
+use crate::sweep::origin::scene_error;
+use crate::sweep::overridden::replaced_overrides;
 use crate::sweep::reference::{Budget, make_reference};
-use crate::sweep::runner::plan_runs;
-use crate::sweep::{SweepOptions, build_report};
+use crate::sweep::runner::{check_same_run, plan_runs};
+use crate::sweep::{SweepOptions, build_report, prepare_sweep};
 use crate::trace::Tracer;
+use crate::warnings::Warnings;
 use anyhow::{Context, Result, bail};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -21,19 +24,28 @@ pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<us
     if task.is_some() && resume.is_some() {
         bail!("--task and --resume do not go together (a task always skips a finished run)");
     }
+    if let Some(d) = resume.filter(|d| !d.is_dir()) {
+        bail!("--resume {}: no such sweep directory", d.display());
+    }
+    if let (Some(_), Some(n)) = (task, &common.name) {
+        crate::run::check_run_name(n)?;
+    }
+    let opts = SweepOptions {
+        task,
+        resume: resume.is_some(),
+        progress: !common.quiet && std::io::stderr().is_terminal(),
+        verbose: !common.quiet,
+        command_line: command_line_overrides(common),
+        warnings: Warnings::new(common.strict, true),
+    };
+    // Every scene is loaded, and every warning found (under --strict: refused), before
+    // the sweep's directory is made.
+    let prepared = prepare_sweep(exp, file, &opts)?;
     let root_existed = root_of(common).exists();
     let dir = match (resume, task) {
-        (Some(d), _) => {
-            if !d.is_dir() {
-                bail!("--resume {}: no such sweep directory", d.display());
-            }
-            d.to_path_buf()
-        }
+        (Some(d), _) => d.to_path_buf(),
         (None, Some(_)) => {
             // Every task of a job array must agree on the directory: no time stamp.
-            if let Some(n) = &common.name {
-                crate::run::check_run_name(n)?;
-            }
             let d = root_of(common).join(common.name.as_deref().unwrap_or(exp.name()));
             std::fs::create_dir_all(&d).with_context(|| format!("creating the shared sweep directory {}", d.display()))?;
             d
@@ -41,12 +53,10 @@ pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<us
         (None, None) => create_run_dir(&root_of(common), common.name.as_deref(), exp.name())?,
     };
     let tracer = if exp.output.trace { Tracer::init() } else { None };
-    let opts = SweepOptions { task, resume: resume.is_some(), progress: !common.quiet && std::io::stderr().is_terminal(), verbose: !common.quiet };
-    let out = match crate::sweep::run_sweep(exp, file, &dir, &opts, tracer.as_ref()) {
+    let out = match prepared.run(&dir, tracer.as_ref()) {
         Ok(out) => out,
         Err(e) => {
-            // A sweep refused before any run finished (a bad `set` or `grid`, a scene that
-            // does not load) leaves no directory of its own behind.
+            // A sweep refused before any run finished leaves no directory of its own behind.
             if resume.is_none() && task.is_none() && !holds_a_finished_run(&dir) {
                 let _ = std::fs::remove_dir_all(&dir);
                 if !root_existed {
@@ -85,6 +95,9 @@ pub fn report(dir: &Path) -> Result<()> {
     println!("{} finished run(s) in {}", s.runs, dir.display());
     if !s.missing.is_empty() {
         println!("not finished ({}): {}", s.missing.len(), s.missing.join(", "));
+        // Run names start with their index, which is the run's array index.
+        let indices: Vec<usize> = s.missing.iter().filter_map(|n| n.split('-').next()?.parse().ok()).collect();
+        println!("their array indices: {} (photonlab slurm with the same arguments submits only these)", crate::sweep::slurm::index_list(&indices));
     }
     for f in &s.files {
         println!("wrote {}", f.display());
@@ -120,6 +133,9 @@ fn forwarded_flags(c: &Common) -> Vec<String> {
     if c.no_trace {
         a.push("--no-trace".into());
     }
+    if c.strict {
+        a.push("--strict".into());
+    }
     a
 }
 
@@ -128,15 +144,40 @@ fn absolute(p: &Path) -> PathBuf {
 }
 
 /// `photonlab slurm SWEEP.ron`.
-pub fn slurm(file: &Path, script: Option<&Path>, common: &Common) -> Result<()> {
+pub fn slurm(file: &Path, script: Option<&Path>, cpus_per_task: Option<u32>, common: &Common) -> Result<()> {
     let mut exp = Experiment::load(file)?;
     apply_common(&mut exp, common)?;
     let runs = plan_runs(&exp, file)?;
+    let command_line = command_line_overrides(common);
+    let mut warnings = Warnings::new(common.strict, true);
+    for r in replaced_overrides(&command_line, &runs) {
+        warnings.push(r.summary(runs.len()));
+    }
+    // Every scene is read here, once: a path that is not a scene fails now, not in each
+    // task after the queue.
+    let mut seen = std::collections::HashSet::new();
+    for (run, e) in runs.iter().filter(|(_, e)| seen.insert(e.scene.clone())) {
+        let desc = crate::scene::load_scene(&e.scene).map_err(|err| scene_error(err, &e.scene, file, &run.set, &command_line))?;
+        warnings.extend(desc.warnings);
+    }
+    warnings.checkpoint()?;
     let out = absolute(&root_of(common));
     let name = common.name.clone().unwrap_or_else(|| exp.name().to_string());
-    let threads: Vec<usize> = runs.iter().map(|(_, e)| e.threads).collect();
-    let cpus = if threads.iter().all(|&t| t > 0) { threads.iter().copied().max() } else { None };
-    std::fs::create_dir_all(out.join(&name)).with_context(|| format!("creating {}", out.join(&name).display()))?;
+    crate::run::check_run_name(&name)?;
+    let dir = out.join(&name);
+    // A run finished in the sweep directory (an earlier submission) is left out, if it
+    // ran these settings.
+    let mut todo: Vec<(usize, usize)> = Vec::new();
+    for (r, e) in &runs {
+        let d = dir.join(&r.name);
+        if d.join("report.json").is_file() {
+            check_same_run(&d, r)?;
+        } else {
+            todo.push((r.index, e.threads));
+        }
+    }
+    let groups = crate::sweep::slurm::array_groups(&todo, cpus_per_task.map(|c| c as usize));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let script_path = script.map_or_else(|| out.join(format!("{name}.sbatch")), absolute);
     let exe = std::env::current_exe().context("finding the photonlab binary")?;
     let cwd = std::env::current_dir().context("the working directory")?;
@@ -149,18 +190,19 @@ pub fn slurm(file: &Path, script: Option<&Path>, common: &Common) -> Result<()> 
         out: &out,
         name: &name,
         runs: runs.len(),
-        cpus,
+        groups: &groups,
         extra_args: &extra,
         script_path: &script_path,
     };
     crate::film::io::write_atomically(&script_path, |p| Ok(std::fs::write(p, crate::sweep::slurm::script(&job))?))?;
-    println!("wrote {} ({} tasks into {})", script_path.display(), runs.len(), out.join(&name).display());
-    println!(
-        "submit: jid=$(sbatch --parsable {}) && sbatch --dependency=afterany:$jid --wrap '{} report {}'",
-        script_path.display(),
-        exe.display(),
-        out.join(&name).display()
-    );
+    println!("wrote {} ({} tasks into {})", script_path.display(), runs.len(), dir.display());
+    if todo.len() < runs.len() {
+        println!("{} of {} runs are finished in {}: the submit line covers the {} others", runs.len() - todo.len(), runs.len(), dir.display(), todo.len());
+    }
+    match crate::sweep::slurm::submit_line(&job) {
+        Some(line) => println!("submit: {line}"),
+        None => println!("every run is finished; merge them with: {} report {}", exe.display(), dir.display()),
+    }
     Ok(())
 }
 
@@ -175,6 +217,12 @@ pub fn reference(mut exp: Experiment, seconds: Option<f64>, common: &Common) -> 
         (None, Some(n)) => Budget::Spp(n),
         (None, None) => bail!("photonlab reference needs a budget: --spp N (total samples per pixel) or --seconds S"),
     };
+    // The scene's warnings (under --strict: refused) before hours of path tracing.
+    let (scene, _) = crate::run::load_scene(&exp)?;
+    let mut warnings = Warnings::new(common.strict, true);
+    warnings.extend(scene.warnings.iter().cloned());
+    warnings.checkpoint()?;
+    drop(scene);
     let out = common.out.clone().unwrap_or_else(|| PathBuf::from("refs/cache"));
     let r = make_reference(&exp, budget, &out, common.name.as_deref())?;
     let m = &r.meta;

@@ -313,7 +313,7 @@ pub const MAX_MEMORY_BUDGET_MIB: u64 = 1 << 30;
 
 /// 1-based (line, column) of the first `name:` in `text` that starts an identifier (a
 /// field of the experiment), for errors found after parsing.
-fn field_position(text: &str, name: &str) -> Option<(usize, usize)> {
+pub(crate) fn field_position(text: &str, name: &str) -> Option<(usize, usize)> {
     let ident = |c: char| c.is_alphanumeric() || c == '_';
     let at = text
         .match_indices(name)
@@ -323,7 +323,7 @@ fn field_position(text: &str, name: &str) -> Option<(usize, usize)> {
 }
 
 /// 1-based (line, column in characters) of byte offset `at` in `text`.
-fn line_col(text: &str, at: usize) -> (usize, usize) {
+pub(crate) fn line_col(text: &str, at: usize) -> (usize, usize) {
     let before = text.get(..at).unwrap_or(text);
     (before.matches('\n').count() + 1, before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1)
 }

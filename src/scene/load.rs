@@ -1,57 +1,163 @@
-//! One entry point for every scene format: [`load_scene`] looks at the file and hands it
-//! to the right loader.
+//! One entry point for every scene format: [`load_scene`] picks the loader from the file's
+//! extension and, for `.obj`, from its content, and refuses a file that is not a scene.
 //!
-//! Dispatch:
-//! - `.ron`, or a file whose first significant character is `(`: the native RON format
-//!   ([`super::ron_scene`]).
-//! - otherwise (normally `.obj`), if any line starts with a keyword only the seed dialect
-//!   has (`material`, `diffuse`, `texture_file`, `reflective`, `roughness`, `emitted`, `m`,
-//!   `f3`, `r`, `background_color`, a camera block, or `s` with four fields, which an OBJ
-//!   smoothing group `s 1` / `s off` never has): the seed dialect ([`super::seed`]).
-//! - else a plain Wavefront OBJ (+MTL) through `tobj` ([`super::obj::load_obj_scene`]):
-//!   two-sided faces, a default camera framing the mesh. A plain OBJ without an emitting
-//!   (`Ke`) material still loads, with a warning, because meshes are also loaded for
-//!   geometry-only work (BVH benchmarks, visibility tests); to light one, wrap it in a
-//!   RON scene with a `mesh(...)` shape and an emitter.
+//! | extension | format | loader |
+//! |---|---|---|
+//! | `.obj` with a line only the seed dialect has | seed dialect | [`super::seed`] |
+//! | any other `.obj` | Wavefront OBJ + MTL | [`super::obj`] (tobj) |
+//! | `.ron` | photonlab's RON scenes | [`super::ron_scene`] |
+//! | `.xml` | Mitsuba 3 scenes | none yet: refused |
+//! | `.ply` | PLY meshes | none yet: refused |
+//!
+//! Seed-only lines: `material`, `diffuse`, `texture_file`, `reflective`, `roughness`,
+//! `emitted`, `m`, `f3`, `r`, `background_color`, a camera block, or `s` with four fields
+//! (an OBJ smoothing group `s 1` / `s off` never has four). Any other extension is an
+//! error that names these formats; a file is never handed to a loader of another format
+//! (tobj skips what it does not know, so an XML scene read as OBJ used to load as an empty
+//! scene and render the white backdrop). A loader plugs in as one arm of
+//! [`SceneFormat::loader`].
+//!
+//! Two checks follow every loader:
+//! - **Nothing recognised is an error.** A file that yields no shape (face, sphere, ring)
+//!   is refused at its first line the loader did not understand (1:1 if none):
+//!   `junk.obj:1:1: not a scene: no vertex, face or shape found`. Lines a loader skipped are
+//!   a warning that counts them and gives the first few line numbers (the OBJ loader; the
+//!   seed dialect and RON scenes skip nothing: an unknown keyword or field is an error).
+//! - **No light source is a warning.** With no emitting face and no light in
+//!   [`SceneDesc::lights`]: "the image will be black" over a black background, "only the
+//!   backdrop will be visible" over any other. [`camera_sees_nothing`] is the third case,
+//!   checked once the scene is built: no camera ray meets a surface.
 use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::desc::SceneDesc;
+use super::desc::{LightDesc, SceneDesc};
 use crate::error::ParseError;
 
-/// The formats [`load_scene`] recognises.
+/// The scene formats by what the files hold (see the module doc for how one is chosen).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SceneFormat {
+    /// The seed project's dialect: `.obj` with material blocks, spheres, rings, a camera.
     Seed,
-    Ron,
+    /// Wavefront OBJ with its MTL materials (`.obj`).
     Obj,
+    /// photonlab's RON scenes (`.ron`).
+    Ron,
+    /// Mitsuba 3 XML scenes (`.xml`).
+    Mitsuba,
+    /// PLY meshes (`.ply`).
+    Ply,
 }
 
-/// Loads any supported scene file into a [`SceneDesc`] (see the module doc for how the
-/// format is chosen). Errors wrap a [`ParseError`] with file, line and column where the
-/// problem has a place in a file.
+/// A loader: the file's bytes and path (for errors, and the directory its textures and
+/// meshes are found in) to a scene description.
+pub type Loader = fn(&[u8], &Path) -> Result<SceneDesc>;
+
+impl SceneFormat {
+    /// Every format, in the order error messages list them.
+    pub const ALL: [SceneFormat; 5] = [SceneFormat::Seed, SceneFormat::Obj, SceneFormat::Ron, SceneFormat::Mitsuba, SceneFormat::Ply];
+
+    /// The loader of the format, `None` while photonlab has none (the file is refused,
+    /// never read as another format). A new loader is one arm here.
+    pub fn loader(self) -> Option<Loader> {
+        match self {
+            SceneFormat::Seed => Some(|bytes, path| super::seed::parse_seed(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
+            SceneFormat::Obj => Some(|bytes, path| super::obj::parse_obj_scene(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
+            SceneFormat::Ron => Some(|bytes, path| super::ron_scene::parse_ron_scene(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
+            SceneFormat::Mitsuba | SceneFormat::Ply => None,
+        }
+    }
+
+    /// The file extension (lower case, no dot).
+    pub fn extension(self) -> &'static str {
+        match self {
+            SceneFormat::Seed | SceneFormat::Obj => "obj",
+            SceneFormat::Ron => "ron",
+            SceneFormat::Mitsuba => "xml",
+            SceneFormat::Ply => "ply",
+        }
+    }
+
+    /// What the files hold, for messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            SceneFormat::Seed => "seed-dialect scenes",
+            SceneFormat::Obj => "Wavefront OBJ + MTL",
+            SceneFormat::Ron => "photonlab RON scenes",
+            SceneFormat::Mitsuba => "Mitsuba 3 XML scenes",
+            SceneFormat::Ply => "PLY meshes",
+        }
+    }
+}
+
+/// The formats photonlab reads and those it knows but cannot read yet, for messages that
+/// follow "photonlab reads": "`.obj` (...) and `.ron` (...); `.xml` (...) and `.ply` (...)
+/// are not supported yet".
+pub fn formats_read() -> String {
+    let list = |supported: bool| {
+        let mut out: Vec<String> = Vec::new();
+        for f in SceneFormat::ALL.into_iter().filter(|f| f.loader().is_some() == supported) {
+            let ext = format!("`.{}`", f.extension());
+            match out.iter_mut().find(|s| s.starts_with(&ext)) {
+                // `.obj` holds two formats: "`.obj` (seed-dialect scenes or Wavefront OBJ + MTL)".
+                Some(s) => *s = format!("{} or {})", s.trim_end_matches(')'), f.describe()),
+                None => out.push(format!("{ext} ({})", f.describe())),
+            }
+        }
+        match out.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+            _ => out.join(""),
+        }
+    };
+    let (read, not_yet) = (list(true), list(false));
+    if not_yet.is_empty() { read } else { format!("{read}; {not_yet} are not supported yet") }
+}
+
+/// Loads any scene file into a [`SceneDesc`] (see the module doc for how the format is
+/// chosen and what is refused). Errors wrap a [`ParseError`] with file, line and column
+/// where the problem has a place in a file.
 pub fn load_scene(path: &Path) -> Result<SceneDesc> {
-    let text = read_scene_text(path)?;
-    let base_dir = path.parent().unwrap_or(Path::new("."));
-    match detect_format(path, &text) {
-        SceneFormat::Ron => super::ron_scene::parse_ron_scene(&text, path, base_dir),
-        SceneFormat::Seed => super::seed::parse_seed(&text, path, base_dir),
-        SceneFormat::Obj => super::obj::load_obj_scene(path),
-    }
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
+    load_scene_bytes(&bytes, path)
 }
 
-/// Chooses the loader for `text` read from `path`.
-pub fn detect_format(path: &Path, text: &str) -> SceneFormat {
+/// [`load_scene`] on a file's contents already read (`path` names it and gives the
+/// directory its textures and meshes are found in).
+pub fn load_scene_bytes(bytes: &[u8], path: &Path) -> Result<SceneDesc> {
+    let format = detect_format(path, bytes)?;
+    let Some(loader) = format.loader() else {
+        let msg = format!("{} are not supported yet; photonlab reads {}", format.describe(), formats_read());
+        return Err(ParseError::new(path, 1, 1, msg).into());
+    };
+    let mut desc = loader(bytes, path)?;
+    if desc.triangles.is_empty() && desc.spheres.is_empty() && desc.rings.is_empty() {
+        // The OBJ loader refuses an empty mesh itself, at its first skipped line.
+        let text = String::from_utf8_lossy(bytes);
+        let (line, col) = match format {
+            SceneFormat::Ron => field_line_col(&text, "shapes").unwrap_or((1, 1)),
+            _ => (1, 1),
+        };
+        return Err(ParseError::new(path, line, col, "not a scene: no face, sphere or ring found").into());
+    }
+    if let Some(w) = no_light_warning(&desc, path) {
+        desc.warnings.push(w);
+    }
+    Ok(desc)
+}
+
+/// Chooses the format of the file at `path` from its extension, and for `.obj` from its
+/// `bytes`. An extension photonlab does not know is a [`ParseError`] at 1:1 naming the
+/// formats it reads.
+pub fn detect_format(path: &Path, bytes: &[u8]) -> Result<SceneFormat, ParseError> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    if ext.as_deref() == Some("ron") {
-        return SceneFormat::Ron;
+    match ext.as_deref() {
+        Some("obj") => Ok(if String::from_utf8_lossy(bytes).lines().any(is_seed_line) { SceneFormat::Seed } else { SceneFormat::Obj }),
+        Some(e) => SceneFormat::ALL
+            .into_iter()
+            .find(|f| f.extension() == e)
+            .ok_or_else(|| ParseError::new(path, 1, 1, format!("not a scene: photonlab does not read `.{e}` files; it reads {}", formats_read()))),
+        None => Err(ParseError::new(path, 1, 1, format!("not a scene: the file name has no extension; photonlab reads {}", formats_read()))),
     }
-    let first_significant = text.lines().map(str::trim_start).find(|l| !l.is_empty() && !l.starts_with('#') && !l.starts_with("//"));
-    if first_significant.is_some_and(|l| l.starts_with('(')) {
-        return SceneFormat::Ron;
-    }
-    if text.lines().any(is_seed_line) { SceneFormat::Seed } else { SceneFormat::Obj }
 }
 
 /// Whether a line can only come from the seed dialect.
@@ -65,6 +171,69 @@ fn is_seed_line(line: &str) -> bool {
     }
 }
 
+/// (line, column) of the first `name:` in RON `text` outside comments, if any.
+fn field_line_col(text: &str, name: &str) -> Option<(usize, usize)> {
+    text.lines().enumerate().find_map(|(i, l)| {
+        let code = l.split("//").next().unwrap_or("");
+        let at = code.find(name)?;
+        code[at + name.len()..].trim_start().starts_with(':').then(|| (i + 1, code[..at].chars().count() + 1))
+    })
+}
+
+/// The warning for a scene without any light source: no emitting face and no light of
+/// [`SceneDesc::lights`] with positive power. `None` when it has one.
+pub fn no_light_warning(desc: &SceneDesc, path: &Path) -> Option<String> {
+    let emitting_faces = desc.triangles.iter().any(|t| desc.materials.get(t.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0));
+    if emitting_faces || desc.lights.iter().any(emits) {
+        return None;
+    }
+    Some(if desc.background.max_element() > 0.0 {
+        format!(
+            "{}: only the backdrop will be visible: the scene has no light source (no emitting face, no light), so every surface renders black against the background",
+            path.display()
+        )
+    } else {
+        format!("{}: the image will be black: the scene has no light source (no emitting face, no light, and a black background)", path.display())
+    })
+}
+
+/// Whether a light sends out any power.
+fn emits(light: &LightDesc) -> bool {
+    match light {
+        LightDesc::Point { intensity, .. } | LightDesc::Spot { intensity, .. } => intensity.max_element() > 0.0,
+        LightDesc::Directional { irradiance, .. } => irradiance.max_element() > 0.0,
+        LightDesc::Environment { radiance } => radiance.max_element() > 0.0,
+        LightDesc::EnvironmentMap { image, scale, .. } => *scale > 0.0 && image.texels.iter().any(|t| t.max_element() > 0.0),
+    }
+}
+
+/// Probe rays per side of the image in [`camera_sees_nothing`]: 32 x 32 pixel centres
+/// (~1,000 rays, well under a millisecond), so an object a thirtieth of the image wide is
+/// still met.
+const PROBE: u32 = 32;
+
+/// The warning for the built scene of the file at `path` when its camera sees no surface
+/// at `width` x `height`: no ray through a grid of [`PROBE`] pixel centres across (as many
+/// down as the aspect ratio gives) meets a primitive, so only the backdrop will be visible
+/// (a camera looking away from the scene, or at the back of one-sided faces).
+pub fn camera_sees_nothing(scene: &super::Scene, width: u32, height: u32, path: &Path) -> Option<String> {
+    let rows = (PROBE as u64 * height as u64 / width.max(1) as u64).clamp(1, 4 * PROBE as u64) as u32;
+    let camera = super::Camera::new(&scene.camera, PROBE, rows);
+    let mut stats = crate::geometry::TraversalStats::default();
+    let mut rays = (0..rows).flat_map(|y| (0..PROBE).map(move |x| (x, y)));
+    let hit = rays.any(|(x, y)| scene.bvh.closest_hit(&camera.generate_ray(x, y, glam::Vec2::splat(0.5)), f32::INFINITY, &mut stats).is_some());
+    (!hit).then(|| {
+        format!(
+            "{}: only the backdrop will be visible: no camera ray meets a surface ({PROBE} x {rows} rays across the image); check the camera's position and look_at",
+            path.display()
+        )
+    })
+}
+
+fn base_dir(path: &Path) -> &Path {
+    path.parent().unwrap_or(Path::new("."))
+}
+
 /// Reads a scene file as UTF-8 text; invalid UTF-8 is a [`ParseError`] at the first bad
 /// byte.
 pub fn read_scene_text(path: &Path) -> Result<String> {
@@ -74,14 +243,17 @@ pub fn read_scene_text(path: &Path) -> Result<String> {
 /// Reads a text input (`what`: "scene file", "experiment file", ...) as UTF-8; invalid
 /// UTF-8 is a [`ParseError`] at the first bad byte.
 pub fn read_text_file(path: &Path, what: &str) -> Result<String> {
-    let mut bytes = std::fs::read(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    decode_text(path, &bytes, what)
+}
+
+/// `bytes` of the file at `path` as UTF-8 text (see [`read_text_file`]).
+pub fn decode_text(path: &Path, bytes: &[u8], what: &str) -> Result<String> {
     // A UTF-8 byte-order mark (what some Windows editors write first) is not text: left
     // in, it made the first keyword `\u{feff}material`, an unknown keyword that prints
     // exactly like a known one.
-    if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
-        bytes.drain(..3);
-    }
-    String::from_utf8(bytes).map_err(|e| {
+    let bytes = bytes.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(bytes);
+    String::from_utf8(bytes.to_vec()).map_err(|e| {
         let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         // The prefix is valid UTF-8 by construction.
         let prefix = std::str::from_utf8(valid).unwrap_or("");
@@ -92,67 +264,4 @@ pub fn read_text_file(path: &Path, what: &str) -> Result<String> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use std::path::PathBuf;
-
-    fn scenes_dir() -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
-    }
-
-    #[test]
-    fn formats_are_detected() {
-        let p = Path::new("x.obj");
-        assert_eq!(detect_format(p, "v 0 0 0\nf3 1 1 1\n"), SceneFormat::Seed);
-        assert_eq!(detect_format(p, "mtllib a.mtl\nv 0 0 0\ns off\ns 1\nf 1 2 3\n"), SceneFormat::Obj);
-        assert_eq!(detect_format(p, "s 0 0 0 1\n"), SceneFormat::Seed);
-        assert_eq!(detect_format(p, "PerspectiveCamera {\n}\n"), SceneFormat::Seed);
-        assert_eq!(detect_format(Path::new("x.RON"), ""), SceneFormat::Ron);
-        assert_eq!(detect_format(Path::new("x.scene"), "// c\n(\n shapes: [])"), SceneFormat::Ron);
-    }
-
-    #[test]
-    fn every_shipped_scene_loads() {
-        let mut n = 0;
-        for entry in std::fs::read_dir(scenes_dir()).unwrap() {
-            let path = entry.unwrap().path();
-            let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-            if ext == "obj" || ext == "ron" {
-                let scene = load_scene(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
-                assert!(!scene.triangles.is_empty(), "{}", path.display());
-                n += 1;
-            }
-        }
-        assert!(n >= 6, "expected the five seed scenes and the RON Cornell box, found {n}");
-    }
-
-    #[test]
-    fn invalid_utf8_names_the_line() {
-        let dir = std::env::temp_dir().join(format!("photonlab-load-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("bad.obj");
-        std::fs::write(&path, b"material\ndiffuse 1 1 1\nv 0 \xff 0\n").unwrap();
-        let err = load_scene(&path).unwrap_err();
-        let pe = err.downcast_ref::<ParseError>().unwrap();
-        assert_eq!((pe.line, pe.column), (3, 5));
-        assert!(load_scene(&dir.join("missing.obj")).is_err());
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    /// A shipped scene saved with a UTF-8 byte-order mark and CRLF line ends (a Windows
-    /// editor) loads as the original does.
-    #[test]
-    fn byte_order_mark_and_crlf_are_accepted() {
-        let dir = std::env::temp_dir().join(format!("photonlab-bom-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let original = scenes_dir().join("cornell_box.obj");
-        let text = std::fs::read_to_string(&original).unwrap();
-        let mut bytes = vec![0xEF, 0xBB, 0xBF];
-        bytes.extend(text.replace('\n', "\r\n").into_bytes());
-        let path = dir.join("cornell_box.obj");
-        std::fs::write(&path, bytes).unwrap();
-        let (a, b) = (load_scene(&original).unwrap(), load_scene(&path).unwrap_or_else(|e| panic!("{e:#}")));
-        assert_eq!((a.triangles, a.materials), (b.triangles, b.materials));
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-}
+mod tests;

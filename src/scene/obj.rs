@@ -13,6 +13,9 @@
 //!
 //! `tobj` reports errors without positions and lets some malformed input through, so
 //! [`find_obj_problem`] checks the text first and names the offending line and column.
+//! tobj also skips every keyword it does not know: those lines (and `l` polylines, which
+//! tobj would read as faces) are counted in a warning, and a mesh that yields no triangle
+//! is an error at its first skipped line (see [`super::load`]).
 use std::path::Path;
 
 use anyhow::Result;
@@ -40,20 +43,22 @@ impl Default for ObjOptions {
     }
 }
 
-/// Loads a plain OBJ as a whole scene: the mesh, its MTL materials, a camera on +z looking
-/// at the centre of the mesh's bounds with a 30° field of view that fits its bounding
-/// sphere, and the seed's white backdrop. A mesh without emitters gets a warning (see
-/// [`super::load`]).
+/// Loads a plain OBJ as a whole scene (see [`parse_obj_scene`]).
 pub fn load_obj_scene(path: &Path) -> Result<SceneDesc> {
+    let text = super::load::read_scene_text(path)?;
+    parse_obj_scene(&text, path, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// A plain OBJ `text` (read from `path`; its MTL files and textures are found in
+/// `base_dir`) as a whole scene: the mesh, its MTL materials, a camera on +z looking at the
+/// centre of the mesh's bounds with a 30° field of view that fits its bounding sphere, and
+/// the seed's white backdrop.
+pub fn parse_obj_scene(text: &str, path: &Path, base_dir: &Path) -> Result<SceneDesc> {
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let mut scene = SceneDesc { name, background: Vec3::ONE, ..SceneDesc::default() };
-    load_obj_into(&mut scene, path, &ObjOptions::default())?;
+    add_obj_text(&mut scene, text, path, base_dir, &ObjOptions::default())?;
     scene.camera = framing_camera(&scene.triangles);
     scene.warnings.push(format!("{}: plain OBJ: camera placed to frame the mesh", path.display()));
-    let lit = scene.triangles.iter().any(|t| scene.materials.get(t.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0));
-    if !lit {
-        scene.warnings.push(format!("{}: no material has `Ke` emission: the scene is unlit", path.display()));
-    }
     Ok(scene)
 }
 
@@ -75,12 +80,23 @@ fn framing_camera(tris: &[TriangleDesc]) -> CameraDesc {
 /// materials and textures) to `scene`. Returns the number of triangles added.
 pub fn load_obj_into(scene: &mut SceneDesc, path: &Path, opts: &ObjOptions) -> Result<usize> {
     let text = super::load::read_scene_text(path)?;
+    add_obj_text(scene, &text, path, path.parent().unwrap_or(Path::new(".")), opts)
+}
+
+/// [`load_obj_into`] on the file's text. Lines tobj or photonlab do not read are a warning
+/// (see [`skipped_lines`]); a mesh that adds no triangle is an error at its first skipped
+/// line (1:1 if none).
+fn add_obj_text(scene: &mut SceneDesc, text: &str, path: &Path, base_dir: &Path, opts: &ObjOptions) -> Result<usize> {
     // tobj accepts some malformed input (two-vertex faces, NaN) and reports the rest
     // without a position: validate first so every problem is named by line.
-    if let Some((line, col, msg)) = find_obj_problem(&text) {
+    if let Some((line, col, msg)) = find_obj_problem(text) {
         return Err(ParseError::new(path, line, col, msg).into());
     }
-    let base_dir = path.parent().unwrap_or(Path::new("."));
+    let skipped = skipped_lines(text);
+    // tobj reads `l` as a face of its vertices: a polyline of three points became a
+    // triangle. Polylines are not surfaces, so their lines become blank for tobj (the
+    // other lines keep their numbers) and count as skipped.
+    let text: String = text.lines().map(|l| if keyword(l) == Some("l") { "" } else { l }).collect::<Vec<_>>().join("\n");
     let load_opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
     // tobj splits `mtllib` and `usemtl` from their argument on a space only: with a tab
     // the MTL was never read (its emission lost) and the material not found. OBJ allows
@@ -164,10 +180,68 @@ pub fn load_obj_into(scene: &mut SceneDesc, path: &Path, opts: &ObjOptions) -> R
             }
         }
     }
+    if added == 0 {
+        // Nothing this mesh adds to a scene: refused at its first skipped line.
+        let (line, col) = skipped.first().map_or((1, 1), |s| (s.line, s.col));
+        let faces = text.lines().filter(|l| keyword(l) == Some("f")).count();
+        let vertices = text.lines().filter(|l| keyword(l) == Some("v")).count();
+        let what = match (vertices, faces) {
+            (0, 0) => "no vertex, face or shape found".to_string(),
+            (v, 0) => format!("{v} vertices but no face (`f`)"),
+            (_, f) => format!("every face is degenerate ({f} `f` line(s), no triangle with an area)"),
+        };
+        let skipped_note = if skipped.is_empty() { String::new() } else { format!("; {}", describe_skipped(&skipped)) };
+        return Err(ParseError::new(path, line, col, format!("not a scene: {what}{skipped_note}")).into());
+    }
+    if !skipped.is_empty() {
+        scene.warnings.push(format!("{}: {}", path.display(), describe_skipped(&skipped)));
+    }
     if degenerate > 0 {
         scene.warnings.push(format!("{}: skipped {degenerate} degenerate triangle(s)", path.display()));
     }
     Ok(added)
+}
+
+/// The keywords of OBJ statements that photonlab reads (through tobj); `s` (smoothing
+/// groups) is read and has no effect: shading uses the geometric normal.
+const READ_KEYWORDS: [&str; 9] = ["v", "vt", "vn", "f", "o", "g", "s", "mtllib", "usemtl"];
+
+/// A line of an OBJ that no loader reads: tobj ignores keywords it does not know
+/// (free-form curves and surfaces, `p` points, any misspelling), and `l` polylines are
+/// not surfaces.
+#[derive(Clone, Debug, PartialEq)]
+struct SkippedLine {
+    line: usize,
+    col: usize,
+    keyword: String,
+}
+
+/// The first word of a line without its `#` comment.
+fn keyword(line: &str) -> Option<&str> {
+    line.split('#').next().unwrap_or("").split_whitespace().next()
+}
+
+/// Every line of `text` whose keyword is not one photonlab reads (comments and blank
+/// lines are read: they say nothing).
+fn skipped_lines(text: &str) -> Vec<SkippedLine> {
+    text.lines()
+        .enumerate()
+        .filter_map(|(i, l)| {
+            let kw = keyword(l)?;
+            (!READ_KEYWORDS.contains(&kw)).then(|| {
+                let col = l[..l.find(kw).unwrap_or(0)].chars().count() + 1;
+                SkippedLine { line: i + 1, col, keyword: kw.chars().take(24).collect() }
+            })
+        })
+        .collect()
+}
+
+/// How many lines were skipped, with the first few line numbers and their keywords.
+fn describe_skipped(skipped: &[SkippedLine]) -> String {
+    const SHOWN: usize = 5;
+    let first: Vec<String> = skipped.iter().take(SHOWN).map(|s| format!("{} `{}`", s.line, s.keyword)).collect();
+    let more = if skipped.len() > SHOWN { format!(" and {} more", skipped.len() - SHOWN) } else { String::new() };
+    format!("skipped {} line(s) photonlab does not read (line {}{more})", skipped.len(), first.join(", line "))
 }
 
 /// Converts one MTL material, loading its `map_Kd` texture, and appends it to `scene`.
@@ -187,7 +261,14 @@ fn add_mtl_material(scene: &mut SceneDesc, m: &tobj::Material, stem: &str, base_
         // goes the same way (it used to be capped at 1 silently, per channel).
         None => Albedo::Constant(rgb(m.diffuse)),
     };
-    let mut desc = MaterialDesc { name: format!("{stem}/{}", m.name), diffuse, reflective: rgb(m.specular), roughness: 0.0, emitted: rgb(m.emissive), ..MaterialDesc::default() };
+    let mut desc = MaterialDesc {
+        name: format!("{stem}/{}", m.name),
+        diffuse,
+        reflective: rgb(m.specular),
+        roughness: 0.0,
+        emitted: rgb(m.emissive),
+        ..MaterialDesc::default()
+    };
     if let Some(w) = desc.conserve_energy(&scene.textures) {
         scene.warnings.push(w);
     }

@@ -282,10 +282,6 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
         add_shape(&mut scene, shape, r, base_dir, &src, &lookup)?;
     }
 
-    let lit = scene.triangles.iter().any(|t| scene.materials.get(t.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0));
-    if !lit {
-        scene.warnings.push(format!("{}: no face uses an emitting material: the scene is unlit", file.display()));
-    }
     Ok(scene)
 }
 

@@ -368,10 +368,6 @@ impl<'a> Parser<'a> {
             let c = CameraDesc::default();
             self.scene.warnings.push(format!("{}: no camera block: using the default camera {c:?}", self.file.display()));
         }
-        let emits = self.scene.triangles.iter().any(|t| self.scene.materials.get(t.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0));
-        if !emits {
-            self.scene.warnings.push(format!("{}: no face uses an emitting material: the scene is unlit", self.file.display()));
-        }
         self.scene
     }
 }

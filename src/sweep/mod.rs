@@ -6,6 +6,8 @@
 pub mod compare;
 pub mod csv;
 pub mod html;
+pub mod origin;
+pub mod overridden;
 pub mod plan;
 pub mod plots;
 pub mod range;
@@ -18,4 +20,4 @@ pub mod table;
 
 pub use plan::{PlannedRun, expand};
 pub use report::build_report;
-pub use runner::{SweepOptions, SweepOutcome, run_sweep};
+pub use runner::{PreparedSweep, SweepOptions, SweepOutcome, prepare_sweep, run_sweep};

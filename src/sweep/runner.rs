@@ -1,17 +1,21 @@
 //! Running a sweep: every run one after another in this process, each into its own
 //! sub-directory of the sweep directory with the normal run outputs and its own Chrome
-//! trace. Each distinct scene is loaded (and its BVH built) once and shared.
+//! trace. Each distinct scene is loaded (and its BVH built) once, all of them before the
+//! first run starts ([`prepare_sweep`]), and shared.
 //!
 //! A run is finished when its `report.json` exists (it is written last, atomically), so
 //! an interrupted sweep keeps its finished runs and `--resume` redoes only the rest; a
 //! half-written run directory is removed and run again. `--task I` runs only run `I`
 //! into a shared directory, which is how a batch system (Slurm job arrays) spreads a
 //! sweep over nodes; `photonlab report DIR` then merges what the tasks wrote.
+use super::origin::scene_error;
+use super::overridden::{CommandLineOverride, replaced_overrides};
 use super::plan::{PlannedRun, expand, run_experiment};
 use crate::experiment::{DirectLight, Experiment, LightSampling};
 use crate::run::{RunOptions, execute, load_scene, write_outputs};
 use crate::scene::Scene;
 use crate::trace::Tracer;
+use crate::warnings::Warnings;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -28,6 +32,11 @@ pub struct SweepOptions {
     pub progress: bool,
     /// Print one line per run.
     pub verbose: bool,
+    /// The command line's overrides, already applied to the base experiment: a run whose
+    /// own override replaces one gets a warning (see [`super::overridden`]).
+    pub command_line: Vec<CommandLineOverride>,
+    /// Where the sweep's warnings go (`--strict`, the terminal).
+    pub warnings: Warnings,
 }
 
 /// `sweep.json` in the sweep directory: what the sweep is, so a report can say how
@@ -47,22 +56,37 @@ pub struct SweepOutcome {
     pub failed: Vec<(String, String)>,
 }
 
-/// Loads each distinct scene once (keyed by its canonical path).
+/// Loads each distinct scene once (keyed by its canonical path and the experiment's
+/// light options).
 #[derive(Default)]
 pub struct SceneCache {
-    scenes: HashMap<(PathBuf, LightSampling, DirectLight), Arc<Scene>>,
+    /// The scene, the seconds its load took, and whether a run has used it yet.
+    scenes: HashMap<(PathBuf, LightSampling, DirectLight), (Arc<Scene>, f64, bool)>,
 }
 
 impl SceneCache {
-    /// The scene of `exp` and the seconds spent loading it now (0 when cached).
-    pub fn get(&mut self, exp: &Experiment) -> Result<(Arc<Scene>, f64, bool)> {
-        let key = (exp.scene.canonicalize().unwrap_or_else(|_| exp.scene.clone()), exp.light_sampling, exp.direct_light);
-        if let Some(s) = self.scenes.get(&key) {
-            return Ok((s.clone(), 0.0, true));
+    fn key(exp: &Experiment) -> (PathBuf, LightSampling, DirectLight) {
+        (exp.scene.canonicalize().unwrap_or_else(|_| exp.scene.clone()), exp.light_sampling, exp.direct_light)
+    }
+
+    /// Loads the scene of `exp` unless it is loaded; returns it.
+    pub fn preload(&mut self, exp: &Experiment) -> Result<Arc<Scene>> {
+        let key = Self::key(exp);
+        if let Some((s, _, _)) = self.scenes.get(&key) {
+            return Ok(s.clone());
         }
         let (scene, secs) = load_scene(exp)?;
-        self.scenes.insert(key, scene.clone());
-        Ok((scene, secs, false))
+        self.scenes.insert(key, (scene.clone(), secs, false));
+        Ok(scene)
+    }
+
+    /// The scene of `exp`, the seconds its load took (0 after the first run that used
+    /// it), and whether an earlier run used it.
+    pub fn get(&mut self, exp: &Experiment) -> Result<(Arc<Scene>, f64, bool)> {
+        self.preload(exp)?;
+        let entry = self.scenes.get_mut(&Self::key(exp)).context("the scene just loaded is missing from the cache")?;
+        let used = std::mem::replace(&mut entry.2, true);
+        Ok((entry.0.clone(), if used { 0.0 } else { entry.1 }, used))
     }
     pub fn len(&self) -> usize {
         self.scenes.len()
@@ -99,64 +123,113 @@ pub fn write_shared(path: &Path, text: &str) -> Result<()> {
     std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
-/// Runs the sweep of `base` into `sweep_dir` (which exists).
-pub fn run_sweep(base: &Experiment, experiment_file: &Path, sweep_dir: &Path, opts: &SweepOptions, tracer: Option<&Tracer>) -> Result<SweepOutcome> {
+/// A sweep ready to run: its runs planned and checked, the scenes of the runs it will run
+/// loaded, its warnings found (and under `--strict` refused), all before any directory of
+/// the sweep is written.
+pub struct PreparedSweep<'a> {
+    base: &'a Experiment,
+    experiment_file: &'a Path,
+    opts: &'a SweepOptions,
+    runs: Vec<(PlannedRun, Experiment)>,
+    /// Per run (by index): the warnings its report records besides the scene's.
+    run_warnings: Vec<Vec<String>>,
+    cache: SceneCache,
+}
+
+/// Plans the sweep of `base`, warns about command-line overrides its runs replace, and
+/// loads the scene of every run it will run (only run `task` with `--task`): a scene that
+/// does not load fails here, at the place its path was written
+/// ([`super::origin::scene_error`]), before any run starts.
+pub fn prepare_sweep<'a>(base: &'a Experiment, experiment_file: &'a Path, opts: &'a SweepOptions) -> Result<PreparedSweep<'a>> {
     let runs = plan_runs(base, experiment_file)?;
     if let Some(t) = opts.task {
         if t >= runs.len() {
             bail!("--task {t}: the sweep has {} runs (tasks 0..={})", runs.len(), runs.len().saturating_sub(1));
         }
     }
-    let manifest = Manifest {
-        experiment: base.name().to_string(),
-        experiment_file: experiment_file.display().to_string(),
-        runs: runs.iter().map(|(r, _)| r.clone()).collect(),
-    };
-    write_shared(&sweep_dir.join("sweep.json"), &serde_json::to_string_pretty(&manifest)?)?;
-    write_shared(&sweep_dir.join("sweep.ron"), &base.to_ron())?;
-    let mut cache = SceneCache::default();
-    let mut out = SweepOutcome::default();
-    for (run, exp) in &runs {
-        if opts.task.is_some_and(|t| t != run.index) {
-            continue;
+    let mut warnings = opts.warnings.clone();
+    let mut run_warnings = vec![Vec::new(); runs.len()];
+    for r in replaced_overrides(&opts.command_line, &runs) {
+        // A task names only its own run.
+        if opts.task.is_none_or(|t| r.runs.iter().any(|x| x.0 == t)) {
+            warnings.push(r.summary(runs.len()));
         }
-        let dir = sweep_dir.join(&run.name);
-        if dir.join("report.json").exists() {
-            if opts.resume || opts.task.is_some() {
-                check_same_run(&dir, run)?;
-                if opts.verbose {
-                    println!("[{}/{}] {}: already finished, skipped", run.index + 1, runs.len(), run.name);
-                }
-                out.skipped.push(run.name.clone());
-                continue;
-            }
-            bail!("{} already holds a finished run (use --resume {} to continue a sweep)", dir.display(), sweep_dir.display());
-        }
-        if dir.exists() {
-            remove_partial_run(&dir)?;
-        }
-        match run_one(run, exp, &dir, &mut cache, opts, tracer) {
-            Ok(line) => {
-                if opts.verbose {
-                    println!("[{}/{}] {}: {line}", run.index + 1, runs.len(), run.name);
-                }
-                out.finished.push(run.name.clone());
-            }
-            Err(e) => {
-                let msg = format!("{e:#}");
-                eprintln!("[{}/{}] {}: failed: {msg}", run.index + 1, runs.len(), run.name);
-                crate::film::io::write_atomically(&dir.join("error.txt"), |p| Ok(std::fs::write(p, &msg)?)).ok();
-                out.failed.push((run.name.clone(), msg));
-            }
+        for (i, w) in run_warnings.iter_mut().enumerate() {
+            w.extend(r.run_warning(i));
         }
     }
-    Ok(out)
+    let mut cache = SceneCache::default();
+    for (run, exp) in runs.iter().filter(|(r, _)| opts.task.is_none_or(|t| t == r.index)) {
+        let scene = cache.preload(exp).map_err(|e| scene_error(e, &exp.scene, experiment_file, &run.set, &opts.command_line))?;
+        warnings.extend(scene.warnings.iter().cloned());
+    }
+    warnings.checkpoint()?;
+    Ok(PreparedSweep { base, experiment_file, opts, runs, run_warnings, cache })
+}
+
+/// Runs the sweep of `base` into `sweep_dir` (which exists): [`prepare_sweep`], then
+/// [`PreparedSweep::run`].
+pub fn run_sweep(base: &Experiment, experiment_file: &Path, sweep_dir: &Path, opts: &SweepOptions, tracer: Option<&Tracer>) -> Result<SweepOutcome> {
+    prepare_sweep(base, experiment_file, opts)?.run(sweep_dir, tracer)
+}
+
+impl PreparedSweep<'_> {
+    /// Runs the sweep into `sweep_dir` (which exists).
+    pub fn run(mut self, sweep_dir: &Path, tracer: Option<&Tracer>) -> Result<SweepOutcome> {
+        let (base, opts, runs) = (self.base, self.opts, std::mem::take(&mut self.runs));
+        let manifest = Manifest {
+            experiment: base.name().to_string(),
+            experiment_file: self.experiment_file.display().to_string(),
+            runs: runs.iter().map(|(r, _)| r.clone()).collect(),
+        };
+        write_shared(&sweep_dir.join("sweep.json"), &serde_json::to_string_pretty(&manifest)?)?;
+        write_shared(&sweep_dir.join("sweep.ron"), &base.to_ron())?;
+        let mut out = SweepOutcome::default();
+        for (run, exp) in &runs {
+            if opts.task.is_some_and(|t| t != run.index) {
+                continue;
+            }
+            let dir = sweep_dir.join(&run.name);
+            if dir.join("report.json").exists() {
+                if opts.resume || opts.task.is_some() {
+                    check_same_run(&dir, run)?;
+                    if opts.verbose {
+                        println!("[{}/{}] {}: already finished, skipped", run.index + 1, runs.len(), run.name);
+                    }
+                    out.skipped.push(run.name.clone());
+                    continue;
+                }
+                bail!("{} already holds a finished run (use --resume {} to continue a sweep)", dir.display(), sweep_dir.display());
+            }
+            if dir.exists() {
+                remove_partial_run(&dir)?;
+            }
+            let mut warnings = opts.warnings.fresh();
+            warnings.extend(self.run_warnings[run.index].iter().cloned());
+            let run_opts = RunOptions { progress: opts.progress, warnings };
+            match run_one(run, exp, &dir, &mut self.cache, &run_opts, tracer) {
+                Ok(line) => {
+                    if opts.verbose {
+                        println!("[{}/{}] {}: {line}", run.index + 1, runs.len(), run.name);
+                    }
+                    out.finished.push(run.name.clone());
+                }
+                Err(e) => {
+                    let msg = format!("{e:#}");
+                    eprintln!("[{}/{}] {}: failed: {msg}", run.index + 1, runs.len(), run.name);
+                    crate::film::io::write_atomically(&dir.join("error.txt"), |p| Ok(std::fs::write(p, &msg)?)).ok();
+                    out.failed.push((run.name.clone(), msg));
+                }
+            }
+        }
+        Ok(out)
+    }
 }
 
 /// A finished run is kept by `--resume` / `--task` only if it ran this plan's experiment:
 /// after the base experiment or the command-line flags change, an old result under the
 /// same name would mix silently into `results.csv`.
-fn check_same_run(dir: &Path, run: &PlannedRun) -> Result<()> {
+pub fn check_same_run(dir: &Path, run: &PlannedRun) -> Result<()> {
     let text = std::fs::read_to_string(dir.join("sweep_run.json")).with_context(|| format!("reading {}/sweep_run.json", dir.display()))?;
     let done: PlannedRun = serde_json::from_str(&text).with_context(|| format!("parsing {}/sweep_run.json", dir.display()))?;
     match (&done.fingerprint, &run.fingerprint) {
@@ -180,7 +253,7 @@ fn remove_partial_run(dir: &Path) -> Result<()> {
     std::fs::remove_dir_all(dir).with_context(|| format!("removing the unfinished run {}", dir.display()))
 }
 
-fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCache, opts: &SweepOptions, tracer: Option<&Tracer>) -> Result<String> {
+fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCache, opts: &RunOptions, tracer: Option<&Tracer>) -> Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let planned = serde_json::to_string_pretty(run)?;
     crate::film::io::write_atomically(&dir.join("sweep_run.json"), |p| Ok(std::fs::write(p, planned)?))?;
@@ -193,7 +266,7 @@ fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCach
             let _s = tracing::info_span!("stage", name = "load").entered();
             cache.get(exp)?
         };
-        let mut o = execute(exp, scene, load_seconds, &RunOptions { progress: opts.progress })?;
+        let mut o = execute(exp, scene, load_seconds, opts)?;
         if cached {
             o.report.notes.push("scene and BVH shared with an earlier run of the sweep (loaded once; load_seconds 0)".into());
         }

@@ -59,7 +59,7 @@ fn obj_without_mtl_or_light_warns() {
     let s = load_scene(&dir.join("p.obj")).unwrap();
     assert_eq!(s.triangles.len(), 1, "the collinear face is skipped");
     assert_eq!(s.materials.len(), 1);
-    assert!(s.warnings.iter().any(|w| w.contains("unlit")));
+    assert!(s.warnings.iter().any(|w| w.contains("only the backdrop will be visible: the scene has no light source")), "{:?}", s.warnings);
     assert!(s.warnings.iter().any(|w| w.contains("degenerate")));
     // An override and a mirror through z = 0: the +z-facing face becomes the mirror
     // image of itself, facing -z (without the reversed order it would still face +z).
@@ -142,5 +142,48 @@ fn mtl_albedo_above_one_is_reported() {
     let m = s.materials.iter().find(|m| m.name.ends_with("/hot")).unwrap();
     assert_eq!(m.diffuse, Albedo::Constant(Vec3::new(1.0, 0.5, 0.5)));
     assert!(s.warnings.iter().any(|w| w.contains("hot") && w.contains("energy")), "{:?}", s.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Lines that no loader reads (tobj skips unknown keywords; `l` polylines are not
+/// surfaces) are counted in a warning with their line numbers, and a polyline never
+/// becomes a face (tobj read `l 1 2 4` as a triangle).
+#[test]
+fn skipped_lines_are_counted_and_polylines_are_not_faces() {
+    let dir = temp_dir("skipped");
+    let text = "# header\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvp 0.5\ncstype bezier\nf 1 2 3\nl 1 2 4\n  fo 1 2 3\np 1\nmg 1\nxyz\ns off\n";
+    std::fs::write(dir.join("s.obj"), text).unwrap();
+    let s = load_scene(&dir.join("s.obj")).unwrap_or_else(|e| panic!("{e:#}"));
+    assert_eq!(s.triangles.len(), 1, "only `f 1 2 3` is a face");
+    let want = "skipped 7 line(s) photonlab does not read (line 6 `vp`, line 7 `cstype`, line 9 `l`, line 10 `fo`, line 11 `p` and 2 more)";
+    assert!(s.warnings.iter().any(|w| w.contains("s.obj") && w.contains(want)), "{:?}", s.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An OBJ that yields no triangle is refused at its first skipped line (1:1 if none),
+/// saying what it did hold.
+#[test]
+fn obj_without_a_triangle_is_not_a_scene() {
+    let dir = temp_dir("empty");
+    let cases = [
+        (
+            "hello world\nthis is not a scene\n",
+            (1, 1),
+            "not a scene: no vertex, face or shape found; skipped 2 line(s) photonlab does not read (line 1 `hello`, line 2 `this`)",
+        ),
+        ("", (1, 1), "not a scene: no vertex, face or shape found"),
+        ("# only comments\n\n", (1, 1), "not a scene: no vertex, face or shape found"),
+        ("# a point cloud\nv 0 0 0\n  bogus 1\nv 1 0 0\n", (3, 3), "not a scene: 2 vertices but no face (`f`)"),
+        ("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", (1, 1), "not a scene: every face is degenerate"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n", (4, 1), "3 vertices but no face"),
+    ];
+    for (k, (text, at, needle)) in cases.into_iter().enumerate() {
+        let path = dir.join(format!("e{k}.obj"));
+        std::fs::write(&path, text).unwrap();
+        let err = load_scene(&path).unwrap_err();
+        let pe = err.downcast_ref::<ParseError>().unwrap_or_else(|| panic!("{text:?}: {err:#}"));
+        assert_eq!((pe.line, pe.column), at, "{text:?}: {err:#}");
+        assert!(pe.file == path && pe.message.contains(needle), "{text:?}: {err:#}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

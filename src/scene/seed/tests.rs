@@ -162,7 +162,6 @@ fn defaults_and_comments() {
     assert_eq!(s.background, Vec3::ONE);
     assert_eq!(s.camera, CameraDesc::default());
     assert!(s.warnings.iter().any(|w| w.contains("no camera")));
-    assert!(s.warnings.iter().any(|w| w.contains("unlit")));
 }
 
 #[test]
