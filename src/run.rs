@@ -52,6 +52,9 @@ pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
 pub struct RunOptions {
     /// Show progress bars.
     pub progress: bool,
+    /// Set from another thread to stop the run at its next row or photon batch
+    /// ([`crate::ecs::cancel`]); the run then returns [`crate::ecs::Cancelled`].
+    pub cancel: crate::ecs::Cancel,
 }
 
 /// What a run produced.
@@ -221,8 +224,13 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         })
     });
     let memory_at_start = crate::metrics::process_memory::reset_peak();
-    let pool =
-        rayon::ThreadPoolBuilder::new().num_threads(threads).thread_name(|i| format!("photonlab-worker-{i}")).build().context("starting the worker threads")?;
+    let cancel = opts.cancel.clone();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("photonlab-worker-{i}"))
+        .start_handler(move |_| crate::ecs::cancel::attach_to_thread(cancel.clone()))
+        .build()
+        .context("starting the worker threads")?;
     let out = pool.install(|| pipeline.run())?;
     let world = &mut pipeline.world;
     let film = world.remove_resource::<FilmRes>().map(|f| f.0).context("the output stage produced no image")?;
@@ -274,6 +282,14 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
     };
     let debug_images = std::mem::take(&mut world.resource_mut::<DebugImages>().0);
     Ok(RunOutcome { film, report, debug_images, reference })
+}
+
+/// Runs an experiment without writing anything (no run directory, no trace): loads its
+/// scene and executes it. What an embedder calls, e.g. the Python package's
+/// `photonlab.run(..., out=None)`; [`run_to_dir`] is the same run plus its files.
+pub fn run_in_memory(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
+    let (scene, load_seconds) = load_scene(exp)?;
+    execute(exp, scene, load_seconds, opts)
 }
 
 /// The stages' own memory figures plus the process's: resident set when the stages

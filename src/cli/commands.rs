@@ -111,7 +111,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
     let tracer = if exp.output.trace { Tracer::init() } else { None };
     let progress = !common.quiet && std::io::stderr().is_terminal();
     let root = common.out.clone().unwrap_or_else(|| PathBuf::from("runs"));
-    let (dir, outcome) = run_to_dir(&exp, &root, common.name.as_deref(), tracer.as_ref(), &RunOptions { progress })?;
+    let (dir, outcome) = run_to_dir(&exp, &root, common.name.as_deref(), tracer.as_ref(), &RunOptions { progress, ..Default::default() })?;
     if !common.quiet {
         print!("{}", outcome.report.summary());
     }
@@ -143,13 +143,5 @@ pub fn render_experiment(scene: &Path) -> Result<Experiment> {
 }
 
 fn print_stages() {
-    let d = Stages::default();
-    println!("stage slots (set with --set SLOT=VARIANT or --set SLOT.PARAM=VALUE):");
-    for s in d.slots() {
-        let variants = Stages::variants_of(s.slot).unwrap_or(&[]);
-        println!("  {:<14} [{}] default {}{}", s.slot, variants.join(" | "), s.variant, s.params);
-    }
-    println!("experiment-wide choices (set with --set NAME=VALUE or `NAME: value` in the file):");
-    println!("  {:<14} [solid_angle | area] default solid_angle (how shading points sample light triangles)", "light_sampling");
-    println!("  {:<14} [mis | ratio] default mis (ratio: Lambert's closed form x the shadow rays' visible fraction)", "direct_light");
+    print!("{}", crate::experiment::catalogue::print(&crate::experiment::catalogue::catalogue()));
 }

@@ -6,12 +6,14 @@
 //! themselves with rayon over contiguous arrays built from the components. See README
 //! "Who owns the cores".
 pub mod builtin;
+pub mod cancel;
 pub mod components;
 pub mod pipeline;
 pub mod resources;
 pub mod rows;
 pub mod stage;
 
+pub use cancel::{Cancel, Cancelled};
 pub use components::*;
 pub use pipeline::{Pipeline, PipelineOutput};
 pub use resources::*;

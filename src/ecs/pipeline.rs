@@ -86,6 +86,9 @@ impl Pipeline {
             if !errors.is_empty() {
                 bail!("stage {} failed: {}", stage.name(), errors.join("; "));
             }
+            if super::cancel::requested() {
+                return Err(super::Cancelled.into());
+            }
         }
         Ok(PipelineOutput { timings })
     }

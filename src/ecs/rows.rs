@@ -121,6 +121,10 @@ where
         .map(|(y, row)| {
             let _span = tracing::info_span!("row", stage, y).entered();
             let mut c = RayCounters::default();
+            // A cancelled run skips its remaining rows; the pipeline then stops after this stage.
+            if super::cancel::requested() {
+                return c;
+            }
             f(y, row, &mut c);
             if let Some(p) = progress {
                 p.inc(1);

@@ -11,6 +11,7 @@
 //!     stages: (shade: path(spp: 64)),
 //! )
 //! ```
+pub mod catalogue;
 pub mod overrides;
 pub mod stages_macro;
 

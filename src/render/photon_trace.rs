@@ -352,6 +352,10 @@ pub fn cast_pass_batched(
     let mut counters = RayCounters::default();
     let mut pending: Option<Vec<Vec<Landing>>> = None;
     for first in (0..chunks).step_by(CHUNKS_PER_BATCH as usize) {
+        // A cancelled run casts no further batch (the pipeline stops after this stage).
+        if crate::ecs::cancel::requested() {
+            break;
+        }
         let (_, (batch, c)) = rayon::join(
             || {
                 if let Some(b) = pending.take() {

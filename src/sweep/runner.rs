@@ -193,7 +193,7 @@ fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCach
             let _s = tracing::info_span!("stage", name = "load").entered();
             cache.get(exp)?
         };
-        let mut o = execute(exp, scene, load_seconds, &RunOptions { progress: opts.progress })?;
+        let mut o = execute(exp, scene, load_seconds, &RunOptions { progress: opts.progress, ..Default::default() })?;
         if cached {
             o.report.notes.push("scene and BVH shared with an earlier run of the sweep (loaded once; load_seconds 0)".into());
         }

@@ -108,7 +108,7 @@ fn progressive(mut q: Query<(&Pixel, &Hit, &mut Radiance)>, scene: &Scene, setti
         });
         passes += 1;
         let elapsed = t0.elapsed().as_secs_f64();
-        if passes == u32::MAX || elapsed + elapsed / passes as f64 > params.seconds {
+        if passes == u32::MAX || elapsed + elapsed / passes as f64 > params.seconds || crate::ecs::cancel::requested() {
             break;
         }
     }

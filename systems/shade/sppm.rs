@@ -362,7 +362,7 @@ fn run_passes<'h>(
         }
         pass += 1;
         let out_of_time = params.seconds > 0.0 && t0.elapsed().as_secs_f64() >= params.seconds;
-        let done = out_of_time || (params.passes > 0 && pass >= params.passes);
+        let done = out_of_time || (params.passes > 0 && pass >= params.passes) || crate::ecs::cancel::requested();
         // A one-pass run records no snapshot: it would be the final image, written twice
         // (its error is the report's own).
         if (pass.is_power_of_two() || done) && !(done && pass == 1) {
