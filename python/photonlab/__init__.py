@@ -181,7 +181,8 @@ def stages() -> Dict[str, List[Dict[str, Any]]]:
     "variants", "default", "params"}`` (``params``: the default variant's parameters as
     RON text), each choice ``{"name", "variants", "default", "about"}``.
     """
-    return json.loads(_photonlab.catalogue())
+    catalogue: Dict[str, List[Dict[str, Any]]] = json.loads(_photonlab.catalogue())
+    return catalogue
 
 
 def stages_text() -> str:
@@ -214,7 +215,8 @@ def compare(image: ImageLike, reference: ImageLike) -> Dict[str, Any]:
     Raises:
         PhotonlabError: the shapes do not fit (the reference must be at least as large).
     """
-    return json.loads(_photonlab.compare(_image(image), _image(reference)))
+    metrics: Dict[str, Any] = json.loads(_photonlab.compare(_image(image), _image(reference)))
+    return metrics
 
 
 def read_exr(path: PathLike) -> np.ndarray:
