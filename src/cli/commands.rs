@@ -154,7 +154,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
     let tracer = if exp.output.trace { Tracer::init() } else { None };
     let progress = !common.quiet && std::io::stderr().is_terminal();
     let root = common.out.clone().unwrap_or_else(|| PathBuf::from("runs"));
-    let opts = RunOptions { progress, warnings: Warnings::new(common.strict, true) };
+    let opts = RunOptions { progress, warnings: Warnings::new(common.strict, true), ..Default::default() };
     let (dir, outcome) = run_loaded_to_dir(&exp, scene, load_seconds, &root, common.name.as_deref(), tracer.as_ref(), &opts)?;
     if !common.quiet {
         print!("{}", outcome.report.summary());
@@ -187,13 +187,5 @@ pub fn render_experiment(scene: &Path) -> Result<Experiment> {
 }
 
 fn print_stages() {
-    let d = Stages::default();
-    println!("stage slots (set with --set SLOT=VARIANT or --set SLOT.PARAM=VALUE):");
-    for s in d.slots() {
-        let variants = Stages::variants_of(s.slot).unwrap_or(&[]);
-        println!("  {:<14} [{}] default {}{}", s.slot, variants.join(" | "), s.variant, s.params);
-    }
-    println!("experiment-wide choices (set with --set NAME=VALUE or `NAME: value` in the file):");
-    println!("  {:<14} [solid_angle | area] default solid_angle (how shading points sample light triangles)", "light_sampling");
-    println!("  {:<14} [mis | ratio] default mis (ratio: Lambert's closed form x the shadow rays' visible fraction)", "direct_light");
+    print!("{}", crate::experiment::catalogue::print(&crate::experiment::catalogue::catalogue()));
 }

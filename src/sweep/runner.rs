@@ -206,7 +206,7 @@ impl PreparedSweep<'_> {
             }
             let mut warnings = opts.warnings.fresh();
             warnings.extend(self.run_warnings[run.index].iter().cloned());
-            let run_opts = RunOptions { progress: opts.progress, warnings };
+            let run_opts = RunOptions { progress: opts.progress, warnings, ..Default::default() };
             match run_one(run, exp, &dir, &mut self.cache, &run_opts, tracer) {
                 Ok(line) => {
                     if opts.verbose {
