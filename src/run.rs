@@ -34,7 +34,7 @@ pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
     let t0 = Instant::now();
     let path = &exp.scene;
     let desc = if path.exists() {
-        crate::scene::load::load_scene(path)?
+        crate::scene::mitsuba::load_scene_with_defines(path, &exp.scene_defines)?
     } else if let Some((_, text)) = EMBEDDED_SCENES.iter().find(|(n, _)| path == Path::new(n)) {
         let mut d = crate::scene::seed::parse_seed(text, path, Path::new("."))?;
         d.warnings.push(format!("scene file {} not found: rendered the copy built into the binary", path.display()));

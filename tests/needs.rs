@@ -11,7 +11,14 @@ use photonlab::run::{RunOptions, run_to_dir};
 use photonlab::scene::{Albedo, CameraDesc, MaterialDesc, Projection, Scene, SceneDesc, SphereDesc};
 
 fn mat(name: &str, kd: f32, ks: f32, le: f32) -> MaterialDesc {
-    MaterialDesc { name: name.into(), diffuse: Albedo::Constant(Vec3::splat(kd)), reflective: Vec3::splat(ks), roughness: 0.0, emitted: Vec3::splat(le), ..MaterialDesc::default() }
+    MaterialDesc {
+        name: name.into(),
+        diffuse: Albedo::Constant(Vec3::splat(kd)),
+        reflective: Vec3::splat(ks),
+        roughness: 0.0,
+        emitted: Vec3::splat(le),
+        ..MaterialDesc::default()
+    }
 }
 
 /// A floor (y = 0, facing up) under a light (y = 1, facing down, black diffuse), seen
@@ -144,7 +151,7 @@ fn the_cornell_box_with_a_mirror_needs_every_stage() {
 #[test]
 fn unused_textures_are_dropped_and_reported() {
     let mut desc = plane_and_light(None);
-    desc.textures.push(photonlab::scene::Texture { name: "t".into(), width: 1, height: 1, texels: vec![Vec3::ONE] });
+    desc.textures.push(photonlab::scene::Texture::new("t", 1, 1, vec![Vec3::ONE]));
     desc.materials.push(MaterialDesc { diffuse: Albedo::Texture(0), ..mat("unused", 0.0, 0.0, 0.0) });
     let scene = Scene::build(desc);
     assert!(scene.textures.is_empty());

@@ -38,6 +38,28 @@ pub fn apply_common(exp: &mut Experiment, c: &Common) -> Result<()> {
     if c.no_trace {
         exp.output.trace = false;
     }
+    for d in &c.define {
+        let (k, v) = d.split_once('=').ok_or_else(|| anyhow::anyhow!("-D {d}: expected NAME=VALUE"))?;
+        exp.scene_defines.insert(k.to_string(), v.to_string());
+    }
+    Ok(())
+}
+
+/// A Mitsuba scene's film size and sampler count stand in for `--size` and `--spp` (the
+/// latter where the shade stage has `spp`) when the command line gives neither.
+pub fn apply_scene_hints(exp: &mut Experiment, c: &Common) -> Result<()> {
+    if !crate::scene::mitsuba::is_mitsuba_file(&exp.scene) {
+        return Ok(());
+    }
+    let defines: Vec<(String, String)> = exp.scene_defines.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    let hints = crate::scene::mitsuba::read_hints(&exp.scene, &defines)?;
+    if let (None, Some((w, h))) = (&c.size, hints.resolution) {
+        exp.set(&format!("resolution=({w},{h})"))?;
+    }
+    let spp_set = c.spp.is_some() || c.set.iter().any(|s| s.starts_with("shade.spp=") || s.starts_with("shade="));
+    if let (false, Some(n), true) = (spp_set, hints.spp, exp.stages.shade.params_ron().contains("spp:")) {
+        exp.set(&format!("shade.spp={n}"))?;
+    }
     Ok(())
 }
 
@@ -54,6 +76,7 @@ fn merged(a: &Common, b: &Common) -> Common {
     m.shade = b.shade.clone().or(a.shade.clone());
     m.spp = b.spp.or(a.spp);
     m.no_trace = a.no_trace || b.no_trace;
+    m.define = a.define.iter().chain(&b.define).cloned().collect();
     m.quiet = a.quiet || b.quiet;
     m
 }
@@ -82,8 +105,8 @@ pub fn main_with(cli: Cli) -> Result<()> {
             print_stages();
             return Ok(());
         }
-        Some(Command::Reference { scene, seconds, common }) => {
-            return super::sweep_cmds::reference(render_experiment(scene)?, *seconds, &merged(&cli.common, common));
+        Some(Command::Reference { scene, seconds, mitsuba, common }) => {
+            return super::sweep_cmds::reference(render_experiment(scene)?, *seconds, *mitsuba, &merged(&cli.common, common));
         }
         Some(Command::Compare { a, b, out, name, exposure }) => return super::sweep_cmds::compare(a, b, out.as_deref(), name.as_deref(), *exposure),
         Some(Command::Report { dir }) => return super::sweep_cmds::report(dir),
@@ -92,6 +115,9 @@ pub fn main_with(cli: Cli) -> Result<()> {
         }
     };
     apply_common(&mut exp, &common)?;
+    if matches!(cli.command, Some(Command::Render { .. })) {
+        apply_scene_hints(&mut exp, &common)?;
+    }
     if let Some(r) = &exp.reference {
         if !r.exists() {
             bail!("reference image {} not found", r.display());
@@ -139,6 +165,7 @@ pub fn render_experiment(scene: &Path) -> Result<Experiment> {
         direct_light: Default::default(),
         output: Default::default(),
         sweep: None,
+        scene_defines: Default::default(),
     })
 }
 

@@ -57,6 +57,10 @@ pub enum Command {
         /// Time budget in seconds instead of --spp (equal-time path tracing).
         #[arg(long, value_name = "S")]
         seconds: Option<f64>,
+        /// Render a Mitsuba 3 XML scene with Mitsuba's own path tracer (Python package
+        /// `mitsuba`; $PHOTONLAB_PYTHON names the interpreter) instead of photonlab's.
+        #[arg(long)]
+        mitsuba: bool,
         #[command(flatten)]
         common: Common,
     },
@@ -124,6 +128,9 @@ pub struct Common {
     /// Do not write trace.json.
     #[arg(long)]
     pub no_trace: bool,
+    /// A Mitsuba XML scene's parameter: `$NAME` in the file takes VALUE. Repeatable.
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    pub define: Vec<String>,
     /// No progress bars or summary table.
     #[arg(long, short)]
     pub quiet: bool,
@@ -143,6 +150,7 @@ impl Common {
             ("--shade", self.shade.is_some()),
             ("--spp", self.spp.is_some()),
             ("--no-trace", self.no_trace),
+            ("-D", !self.define.is_empty()),
         ];
         flags.into_iter().filter(|f| f.1).map(|f| f.0).collect()
     }

@@ -165,10 +165,30 @@ pub fn slurm(file: &Path, script: Option<&Path>, common: &Common) -> Result<()> 
 }
 
 /// `photonlab reference SCENE --spp N | --seconds S`.
-pub fn reference(mut exp: Experiment, seconds: Option<f64>, common: &Common) -> Result<()> {
+pub fn reference(mut exp: Experiment, seconds: Option<f64>, mitsuba: bool, common: &Common) -> Result<()> {
     exp.set("shade=path")?;
     exp.output.trace = false;
     apply_common(&mut exp, common)?;
+    super::commands::apply_scene_hints(&mut exp, common)?;
+    if mitsuba {
+        let spp = match (seconds, common.spp) {
+            (None, Some(n)) => n,
+            _ => bail!("photonlab reference --mitsuba needs --spp N (and no --seconds)"),
+        };
+        let out = common.out.clone().unwrap_or_else(|| PathBuf::from("refs/cache"));
+        let r = crate::sweep::reference::mitsuba::make_mitsuba_reference(&exp, spp, &out, common.name.as_deref())?;
+        let m = &r.meta;
+        println!(
+            "{} {} ({} spp, {}, est. RMSE {:.5}, relMSE {:.6})",
+            if r.cached { "cached:" } else { "wrote" },
+            r.path.display(),
+            m.spp,
+            m.integrator,
+            m.est_ref_rmse,
+            m.est_ref_relmse
+        );
+        return Ok(());
+    }
     let budget = match (seconds, common.spp) {
         (Some(_), Some(_)) => bail!("give --spp N or --seconds S, not both"),
         (Some(s), None) => Budget::Seconds(s),

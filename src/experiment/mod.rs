@@ -105,6 +105,10 @@ pub struct Experiment {
     /// Optional sweep: several runs of this experiment with overrides (see [`Sweep`]).
     #[serde(default)]
     pub sweep: Option<Sweep>,
+    /// Values of a Mitsuba XML scene's `$name` parameters (`-D name=value`), which win over
+    /// the file's `<default>`s.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub scene_defines: std::collections::BTreeMap<String, String>,
 }
 
 /// Light sampling at shading points (see [`Experiment::light_sampling`]).

@@ -63,12 +63,83 @@ pub struct Texture {
     pub height: u32,
     /// `width * height` texels, row-major from the bottom row up.
     pub texels: Vec<Vec3>,
+    /// How [`Texture::lookup`] reads the texels; the default is the seed's lookup.
+    pub sampling: TextureSampling,
+}
+
+/// How texels are reconstructed between texel centres.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TextureFilter {
+    /// The texel the point falls in (the seed's lookup).
+    #[default]
+    Nearest,
+    /// Bilinear interpolation between the four nearest texel centres (texel (i, j) has
+    /// its centre at ((i + ½)/W, (j + ½)/H)), as Mitsuba 3's `bitmap` `filter_type`.
+    Bilinear,
+}
+
+/// What lies outside the unit square of texture coordinates (applied to texel indices).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WrapMode {
+    /// The image repeats (the seed's lookup).
+    #[default]
+    Repeat,
+    /// The edge texels extend outward.
+    Clamp,
+    /// The image repeats mirrored every other period.
+    Mirror,
+}
+
+/// Texture lookup options beyond the seed's nearest + repeat lookup (Mitsuba 3's `bitmap`
+/// `filter_type`, `wrap_mode` and `to_uv`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TextureSampling {
+    pub filter: TextureFilter,
+    pub wrap: WrapMode,
+    /// Affine map applied to (s, t) before the lookup, `[a, b, c, d, e, f]`:
+    /// s' = a·s + b·t + c, t' = d·s + e·t + f (in this texture's coordinates, t = 0 at the
+    /// bottom row). `None`: the identity.
+    pub uv_transform: Option<[f32; 6]>,
 }
 
 impl Texture {
-    /// Nearest-neighbour lookup with wrap (FORMAT.md): column `floor(s*W) mod W`, row
+    /// A texture with the seed's lookup.
+    pub fn new(name: impl Into<String>, width: u32, height: u32, texels: Vec<Vec3>) -> Texture {
+        Texture { name: name.into(), width, height, texels, sampling: TextureSampling::default() }
+    }
+
+    /// The texel colour at `uv`. With the default [`TextureSampling`] this is the seed's
+    /// nearest-neighbour lookup with wrap (FORMAT.md): column `floor(s*W) mod W`, row
     /// `floor(t*H) mod H` counted from the bottom.
     pub fn lookup(&self, uv: Vec2) -> Vec3 {
+        if self.sampling == TextureSampling::default() {
+            return self.nearest_repeat(uv);
+        }
+        let uv = match self.sampling.uv_transform {
+            Some([a, b, c, d, e, f]) => Vec2::new(a * uv.x + b * uv.y + c, d * uv.x + e * uv.y + f),
+            None => uv,
+        };
+        let (w, h) = (self.width.max(1) as i64, self.height.max(1) as i64);
+        match self.sampling.filter {
+            TextureFilter::Nearest => {
+                let fx = (uv.x as f64 * w as f64).floor();
+                let fy = (uv.y as f64 * h as f64).floor();
+                self.texel(fx, fy)
+            }
+            TextureFilter::Bilinear => {
+                // Texel centres at half-integers: the four around (s·W − ½, t·H − ½).
+                let px = uv.x as f64 * w as f64 - 0.5;
+                let py = uv.y as f64 * h as f64 - 0.5;
+                let (x0, y0) = (px.floor(), py.floor());
+                let (fx, fy) = ((px - x0) as f32, (py - y0) as f32);
+                let row = |y: f64| self.texel(x0, y) * (1.0 - fx) + self.texel(x0 + 1.0, y) * fx;
+                row(y0) * (1.0 - fy) + row(y0 + 1.0) * fy
+            }
+        }
+    }
+
+    /// The seed's lookup, exactly as it has always been.
+    fn nearest_repeat(&self, uv: Vec2) -> Vec3 {
         let w = self.width.max(1) as i64;
         let h = self.height.max(1) as i64;
         let fx = (uv.x as f64 * w as f64).floor();
@@ -76,6 +147,30 @@ impl Texture {
         // Non-finite uv (should not happen) falls back to texel 0 instead of panicking.
         let x = if fx.is_finite() { (fx as i64).rem_euclid(w) } else { 0 };
         let y = if fy.is_finite() { (fy as i64).rem_euclid(h) } else { 0 };
+        self.texels.get((y * w + x) as usize).copied().unwrap_or(Vec3::ZERO)
+    }
+
+    /// The texel at integer coordinates (given as floats, possibly outside the image),
+    /// wrapped by the sampling's [`WrapMode`]; non-finite coordinates read texel 0.
+    fn texel(&self, fx: f64, fy: f64) -> Vec3 {
+        let (w, h) = (self.width.max(1) as i64, self.height.max(1) as i64);
+        let wrap = |f: f64, n: i64| -> i64 {
+            if !f.is_finite() {
+                return 0;
+            }
+            // Clamped to a range where the cast is exact; far outside, every mode still
+            // lands inside the image.
+            let i = f.clamp(-1e15, 1e15) as i64;
+            match self.sampling.wrap {
+                WrapMode::Repeat => i.rem_euclid(n),
+                WrapMode::Clamp => i.clamp(0, n - 1),
+                WrapMode::Mirror => {
+                    let m = i.rem_euclid(2 * n);
+                    if m < n { m } else { 2 * n - 1 - m }
+                }
+            }
+        };
+        let (x, y) = (wrap(fx, w), wrap(fy, h));
         self.texels.get((y * w + x) as usize).copied().unwrap_or(Vec3::ZERO)
     }
 }
@@ -122,6 +217,25 @@ pub enum Projection {
     Perspective { fov_deg: f32 },
     /// `size` is the width of the view across the smaller image side.
     Orthographic { size: f32 },
+    /// A perspective camera as Mitsuba 3's `perspective` sensor: `fov_deg` across the image
+    /// axis `fov_axis`, and camera rays starting on the plane at camera-space depth
+    /// `near_clip` in front of the eye (so nothing nearer is seen).
+    PerspectiveAxis { fov_deg: f32, fov_axis: FovAxis, near_clip: f32 },
+}
+
+/// The image axis a field of view spans (Mitsuba 3's `fov_axis`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FovAxis {
+    /// The image width.
+    X,
+    /// The image height.
+    Y,
+    /// The image diagonal.
+    Diagonal,
+    /// The smaller of width and height.
+    Smaller,
+    /// The larger of width and height.
+    Larger,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -157,6 +271,24 @@ pub struct SceneDesc {
     /// Non-fatal problems found while loading (skipped degenerate faces, clamped
     /// non-energy-conserving materials...), for the run report.
     pub warnings: Vec<String>,
+    /// What the file suggests for rendering it (a Mitsuba film's size, its sampler's
+    /// samples per pixel); commands may take them where the user gave no value.
+    pub hints: RenderHints,
+}
+
+/// Rendering settings a scene file suggests (Mitsuba 3's film, sampler and integrator),
+/// which photonlab's own stages are free to ignore.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RenderHints {
+    /// The film's width and height in pixels.
+    pub resolution: Option<(u32, u32)>,
+    /// The sampler's samples per pixel.
+    pub spp: Option<u32>,
+    /// The integrator's maximum path depth (Mitsuba's `max_depth`: −1 unbounded, 1 only
+    /// emitters seen directly).
+    pub max_depth: Option<i32>,
+    /// The integrator the file names, as it names it (e.g. `path`).
+    pub integrator: Option<String>,
 }
 
 impl TriangleDesc {

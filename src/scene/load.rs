@@ -32,6 +32,9 @@ pub enum SceneFormat {
 /// format is chosen). Errors wrap a [`ParseError`] with file, line and column where the
 /// problem has a place in a file.
 pub fn load_scene(path: &Path) -> Result<SceneDesc> {
+    if super::mitsuba::is_mitsuba_file(path) {
+        return super::mitsuba::parse_mitsuba(path, &[]);
+    }
     let text = read_scene_text(path)?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
     match detect_format(path, &text) {

@@ -5,6 +5,7 @@ pub mod camera;
 pub mod desc;
 pub mod light_desc;
 pub mod load;
+pub mod mitsuba;
 pub mod needs;
 pub mod obj;
 pub mod ron_scene;

@@ -187,7 +187,14 @@ fn add_mtl_material(scene: &mut SceneDesc, m: &tobj::Material, stem: &str, base_
         // goes the same way (it used to be capped at 1 silently, per channel).
         None => Albedo::Constant(rgb(m.diffuse)),
     };
-    let mut desc = MaterialDesc { name: format!("{stem}/{}", m.name), diffuse, reflective: rgb(m.specular), roughness: 0.0, emitted: rgb(m.emissive), ..MaterialDesc::default() };
+    let mut desc = MaterialDesc {
+        name: format!("{stem}/{}", m.name),
+        diffuse,
+        reflective: rgb(m.specular),
+        roughness: 0.0,
+        emitted: rgb(m.emissive),
+        ..MaterialDesc::default()
+    };
     if let Some(w) = desc.conserve_energy(&scene.textures) {
         scene.warnings.push(w);
     }

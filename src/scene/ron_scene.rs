@@ -260,7 +260,14 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
             }
             None => Albedo::Constant(spec.diffuse.unwrap_or(Vec3::ZERO)),
         };
-        let mut m = MaterialDesc { name: name.clone(), diffuse, reflective: spec.reflective, roughness: spec.roughness, emitted: spec.emitted, ..MaterialDesc::default() };
+        let mut m = MaterialDesc {
+            name: name.clone(),
+            diffuse,
+            reflective: spec.reflective,
+            roughness: spec.roughness,
+            emitted: spec.emitted,
+            ..MaterialDesc::default()
+        };
         if let Some(w) = m.conserve_energy(&scene.textures) {
             scene.warnings.push(format!("{}: {w}", file.display()));
         }

@@ -91,7 +91,7 @@ pub fn parse_ppm(bytes: &[u8], name: &str) -> Result<Texture> {
             *texel = Vec3::new(sample(i), sample(i + 1), sample(i + 2));
         }
     }
-    Ok(Texture { name: name.to_string(), width, height, texels: out })
+    Ok(Texture::new(name, width, height, out))
 }
 
 /// Skips whitespace and `#` comments, then returns the next header token.
@@ -140,7 +140,7 @@ fn decode_with_image(bytes: &[u8], name: &str) -> Result<Texture> {
             out[dst_row * w + x] = if linear_input { c } else { srgb_to_linear_rgb(c) };
         }
     }
-    Ok(Texture { name: name.to_string(), width, height, texels: out })
+    Ok(Texture::new(name, width, height, out))
 }
 
 #[cfg(test)]

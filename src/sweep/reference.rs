@@ -15,6 +15,8 @@ use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+pub mod mitsuba;
+
 /// How long the reference renders.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Budget {
@@ -42,6 +44,12 @@ pub struct ReferenceMeta {
     pub film: String,
     #[serde(rename = "final")]
     pub is_final: bool,
+    /// The scene parameters (`-D`) it was rendered with.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub defines: std::collections::BTreeMap<String, String>,
+    /// The renderer's worker threads, where recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<u64>,
 }
 
 /// 64-bit FNV-1a (Fowler–Noll–Vo): stable across Rust versions and machines, unlike
@@ -74,7 +82,8 @@ impl Fnv1a {
 /// seed, light sampling, every stage with its parameters) and the budget. The thread count
 /// matters only for a time budget (more threads reach more samples).
 pub fn cache_key(exp: &Experiment, budget: Budget) -> Result<String> {
-    let mut desc = crate::scene::load_scene(&exp.scene).with_context(|| format!("loading the scene {}", exp.scene.display()))?;
+    let mut desc =
+        crate::scene::mitsuba::load_scene_with_defines(&exp.scene, &exp.scene_defines).with_context(|| format!("loading the scene {}", exp.scene.display()))?;
     let textures = std::mem::take(&mut desc.textures);
     // Where the files lie and what the loader said about them do not change the image.
     desc.name.clear();
@@ -175,6 +184,8 @@ pub fn make_reference(exp: &Experiment, budget: Budget, out_dir: &Path, name: Op
         mean_rgb: [mean.x as f64, mean.y as f64, mean.z as f64],
         film: format!("{}x{} box filter", exp.resolution.0, exp.resolution.1),
         is_final: true,
+        defines: exp.scene_defines.clone(),
+        threads: Some(crate::run::resolve_threads(exp.threads) as u64),
     };
     film::write_png(&avg, &path.with_extension("png"), exp.output.exposure)?;
     let json = serde_json::to_string_pretty(&meta)?;

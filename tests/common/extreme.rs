@@ -115,7 +115,14 @@ pub fn counter(out: &RunOutcome, name: &str) -> u64 {
 
 /// A grey Lambertian material that may emit.
 pub fn grey(name: &str, albedo: f32, le: f32) -> MaterialDesc {
-    MaterialDesc { name: name.into(), diffuse: Albedo::Constant(Vec3::splat(albedo)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::splat(le), ..MaterialDesc::default() }
+    MaterialDesc {
+        name: name.into(),
+        diffuse: Albedo::Constant(Vec3::splat(albedo)),
+        reflective: Vec3::ZERO,
+        roughness: 0.0,
+        emitted: Vec3::splat(le),
+        ..MaterialDesc::default()
+    }
 }
 
 /// A closed icosphere of radius `r` around `c` whose faces point **outward** (an

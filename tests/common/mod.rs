@@ -148,8 +148,14 @@ pub fn closed_box(albedo: f32, le: f32) -> SceneDesc {
     ];
     let mut tris: Vec<TriangleDesc> = faces.iter().flat_map(|f| quad_facing(*f, Vec3::ZERO, 0)).collect();
     tris.extend(quad_facing([c(-1., 1., -1.), c(1., 1., -1.), c(1., 1., 1.), c(-1., 1., 1.)], Vec3::ZERO, 1));
-    let wall =
-        MaterialDesc { name: "wall".into(), diffuse: Albedo::Constant(Vec3::splat(albedo)), reflective: Vec3::ZERO, roughness: 0.0, emitted: Vec3::ZERO, ..MaterialDesc::default() };
+    let wall = MaterialDesc {
+        name: "wall".into(),
+        diffuse: Albedo::Constant(Vec3::splat(albedo)),
+        reflective: Vec3::ZERO,
+        roughness: 0.0,
+        emitted: Vec3::ZERO,
+        ..MaterialDesc::default()
+    };
     let light = MaterialDesc { emitted: Vec3::splat(le), name: "light".into(), ..wall.clone() };
     SceneDesc {
         name: "closed_box".into(),
