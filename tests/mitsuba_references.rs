@@ -20,8 +20,8 @@ fn path_traced_against(scene: &str, defines: &[(&str, &str)], reference: &str, (
         Experiment::from_str(&format!("(scene: {:?}, resolution: ({w}, {h}), seed: 3, stages: (shade: path(spp: {spp})))", path.display().to_string()), &path)
             .unwrap();
     exp.scene_defines = defines.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect::<BTreeMap<_, _>>();
-    let (scene, _) = photonlab::run::load_scene(&exp).unwrap_or_else(|e| panic!("{e:#}"));
-    let film = photonlab::run::execute(&exp, scene, 0.0, &Default::default()).unwrap().film;
+    let (built, _) = photonlab::run::load_scene(&exp).unwrap_or_else(|e| panic!("{e:#}"));
+    let film = photonlab::run::execute(&exp, built, 0.0, &Default::default()).unwrap().film;
     let reference = photonlab::film::read_exr(&repo().join(reference)).unwrap();
     let (a, b) = (film.mean(), reference.mean());
     let rel = [0, 1, 2].map(|c| (a[c] as f64 - b[c] as f64) / b[c] as f64);

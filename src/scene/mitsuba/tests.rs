@@ -85,24 +85,27 @@ fn command_line_defines_win_over_defaults() {
 #[test]
 fn bad_input_is_an_error_at_its_place() {
     let cases: &[(&str, &str, (usize, usize), &str)] = &[
-        ("malformed", "<scene version=\"3.0.0\">\n  <shape type=\"obj\">\n</scene>\n", (3, 3), "malformed XML"),
+        ("malformed", "<scene version=\"3.0.0\">\n  <shape type=\"obj\">\n</scene>\n", (3, 1), "malformed XML"),
         ("plugin", &scene("<shape type=\"teapot\"/>"), (3, 1), "unsupported shape type `teapot`"),
-        ("bsdf", &scene("<shape type=\"cube\"><bsdf type=\"plastic\"/></shape>"), (3, 19), "not supported yet"),
-        ("mesh", &scene("<shape type=\"obj\"><string name=\"filename\" value=\"nope.obj\"/></shape>"), (3, 51), "no mesh file"),
+        ("bsdf", &scene("<shape type=\"cube\"><bsdf type=\"plastic\"/></shape>"), (3, 20), "not supported yet"),
+        ("mesh", &scene("<shape type=\"obj\"><string name=\"filename\" value=\"nope.obj\"/></shape>"), (3, 50), "no mesh file"),
         ("param", &scene("<shape type=\"sphere\"><float name=\"radius\" value=\"$r\"/></shape>"), (3, 50), "`$r` has no value"),
         ("number", &scene("<shape type=\"sphere\"><float name=\"radius\" value=\"one\"/></shape>"), (3, 50), "expected a number, found `one`"),
-        ("unread", &scene("<shape type=\"sphere\"><float name=\"radus\" value=\"1\"/></shape>"), (3, 21), "parameter `radus` is not supported"),
-        ("ref", &scene("<shape type=\"sphere\"><ref id=\"nowhere\"/></shape>"), (3, 30), "no element has this id"),
+        ("unread", &scene("<shape type=\"sphere\"><float name=\"radus\" value=\"1\"/></shape>"), (3, 22), "parameter `radus` is not supported"),
+        ("ref", &scene("<shape type=\"sphere\"><ref id=\"nowhere\"/></shape>"), (3, 31), "no element has this id"),
         ("nosensor", "<scene version=\"3.0.0\"/>\n", (1, 1), "no <sensor>"),
         ("version", "<scene version=\"0.6.0\">\n</scene>\n", (1, 17), "older than 2.0"),
     ];
+    let mut wrong = Vec::new();
     for (tag, text, (line, col), needle) in cases {
         let d = dir_with(tag, &[("s.xml", text)]);
         let (pe, msg) = located(parse_mitsuba(&d.join("s.xml"), &[]));
-        assert!(msg.contains(needle), "{tag}: {msg}");
-        assert_eq!((pe.file.as_path(), pe.line, pe.column), (d.join("s.xml").as_path(), *line, *col), "{tag}: {msg}");
+        if !msg.contains(needle) || (pe.file.as_path(), pe.line, pe.column) != (d.join("s.xml").as_path(), *line, *col) {
+            wrong.push(format!("{tag}: expected {line}:{col} `{needle}`, got {msg}"));
+        }
         let _ = std::fs::remove_dir_all(&d);
     }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
 #[test]

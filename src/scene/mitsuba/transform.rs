@@ -47,7 +47,7 @@ pub fn parse_transform(el: &Element) -> Result<Mat4> {
                 if !(axis.length_squared() > 0.0) {
                     return Err(op.loc.error("<rotate>: the axis is zero (give x, y, z or value=\"x, y, z\")"));
                 }
-                Mat4::from_axis_angle(axis.normalize(), angle.to_radians())
+                rotate(axis, angle)
             }
             "matrix" => {
                 op.only_attrs(&["value"])?;
@@ -82,6 +82,19 @@ pub fn parse_transform(el: &Element) -> Result<Mat4> {
         return Err(el.loc.error("a projective transform (last row not 0 0 0 1) is not an affine placement"));
     }
     Ok(m)
+}
+
+/// Mitsuba 3's `rotate`: Rodrigues' formula c·I + s·[a]× + (1 − c)·a aᵀ with the axis
+/// **as written** (Dr.Jit's `rotate` does not normalise it, so an axis such as (1, 1, 0)
+/// gives a matrix that also scales; photonlab draws the same).
+pub fn rotate(a: Vec3, angle_deg: f32) -> Mat4 {
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let k = 1.0 - c;
+    Mat4::from_mat3(Mat3::from_cols(
+        Vec3::new(c + k * a.x * a.x, k * a.x * a.y + s * a.z, k * a.x * a.z - s * a.y),
+        Vec3::new(k * a.x * a.y - s * a.z, c + k * a.y * a.y, k * a.y * a.z + s * a.x),
+        Vec3::new(k * a.x * a.z + s * a.y, k * a.y * a.z - s * a.x, c + k * a.z * a.z),
+    ))
 }
 
 /// Mitsuba 3's `look_at` matrix (see the module doc).
@@ -127,5 +140,16 @@ mod tests {
         let want = Mat4::from_cols_array(&[-1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 5.0, 0.0, 0.0, 0.0, 1.0]).transpose();
         assert!(m.abs_diff_eq(want, 1e-6), "{m:?}");
         assert!(look_at(Vec3::ZERO, Vec3::Y, Vec3::Y).is_none());
+    }
+
+    /// A unit axis gives glam's rotation; (1, 1, 0) by 40 degrees gives the first column
+    /// Mitsuba 3.9.1 prints for it (`ScalarTransform4f().rotate([1, 1, 0], 40)`:
+    /// 1, 0.233956, −0.642788).
+    #[test]
+    fn rotate_uses_the_axis_as_written() {
+        let a = Vec3::new(0.3, -0.5, 0.8).normalize();
+        assert!(rotate(a, 33.0).abs_diff_eq(Mat4::from_axis_angle(a, 33f32.to_radians()), 1e-6));
+        let m = rotate(Vec3::new(1.0, 1.0, 0.0), 40.0);
+        assert!(m.x_axis.truncate().abs_diff_eq(Vec3::new(1.0, 0.233956, -0.642788), 1e-5), "{m:?}");
     }
 }
