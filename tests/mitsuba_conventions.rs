@@ -192,3 +192,25 @@ fn an_asymmetric_scene_renders_the_right_way_round() {
         assert!((cx - mx).abs() < 0.5 && (cy - my).abs() < 0.5, "{name}: centroid ({cx:.2}, {cy:.2}), Mitsuba ({mx:.2}, {my:.2})");
     }
 }
+
+/// A PLY as Mitsuba writes one (`mesh.write_ply`: binary, `s`/`t` coordinates) reads
+/// back as the shape it was written from: Mitsuba's cube.
+#[test]
+fn a_ply_written_by_mitsuba_reads_back_as_its_shape() {
+    let dir = std::env::temp_dir().join(format!("photonlab-mitsuba-ply-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sensor = r#"<sensor type="perspective"><float name="fov" value="40"/></sensor>"#;
+    let ply = fixture("meshes/cube_mitsuba.ply");
+    let scene = |shape: &str| {
+        std::fs::write(dir.join("s.xml"), format!("<scene version=\"3.0.0\">{sensor}{shape}</scene>")).unwrap();
+        parse_mitsuba(&dir.join("s.xml"), &[]).unwrap_or_else(|e| panic!("{e:#}"))
+    };
+    let (a, b) = (scene(&format!("<shape type=\"ply\"><string name=\"filename\" value=\"{}\"/></shape>", ply.display())), scene("<shape type=\"cube\"/>"));
+    assert_eq!(a.triangles.len(), 12);
+    for (x, y) in a.triangles.iter().zip(&b.triangles) {
+        assert_eq!((x.p, x.uv), (y.p, y.uv));
+        let ng = (x.p[1] - x.p[0]).cross(x.p[2] - x.p[0]).normalize();
+        assert!(x.normals.unwrap().iter().all(|n| n.dot(ng) > 0.9999), "its written normals are the faces'");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -3,7 +3,8 @@
 
     python scripts/mitsuba_fixtures/make_fixtures.py   # Mitsuba 3.9.1, scalar_rgb
 
-Writes in tests/fixtures/mitsuba/: corner.png (4 x 4 distinct sRGB colours), camera.json
+Writes in tests/fixtures/mitsuba/: corner.png (4 x 4 distinct sRGB colours),
+meshes/cube_mitsuba.ply (Mitsuba's cube as its `write_ply` writes it), camera.json
 (Mitsuba's camera rays for corner and centre pixels, for every fov axis and both film
 orientations, with a look-at camera), instance.json and surfaces.json (hit point,
 geometric normal, shading normal, uv and diffuse reflectance of rays shot at each shape,
@@ -118,6 +119,8 @@ def asymmetric():
 
 def main():
     corner_png()
+    # A PLY as Mitsuba writes one (binary, `s`/`t` texture coordinates).
+    mi.load_dict({"type": "cube"}).write_ply(os.path.join(HERE, "meshes", "cube_mitsuba.ply"))
     for name, data in [("camera", camera()), ("instance", instance()), ("surfaces", surfaces()), ("asymmetric", asymmetric())]:
         with open(os.path.join(HERE, name + ".json"), "w") as f:
             json.dump({"mitsuba": mi.__version__, "variant": "scalar_rgb", "data": data}, f, separators=(",", ":"))

@@ -336,3 +336,27 @@ impl MaterialDesc {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two texels, black then white: bilinear blends between their centres (s = ¼, ¾);
+    /// past the edge repeat wraps to the other texel, clamp holds the edge, mirror
+    /// reflects; the default sampling is the seed's nearest + repeat.
+    #[test]
+    fn filters_and_wrap_modes() {
+        let mut t = Texture::new("t", 2, 1, vec![Vec3::ZERO, Vec3::ONE]);
+        let at = |t: &Texture, s: f32| t.lookup(Vec2::new(s, 0.5)).x;
+        assert_eq!((at(&t, 0.1), at(&t, 0.6), at(&t, 1.1), at(&t, -0.1)), (0.0, 1.0, 0.0, 1.0));
+        for (wrap, left_of_first_centre, right_of_last_centre) in [(WrapMode::Repeat, 0.5, 0.5), (WrapMode::Clamp, 0.0, 1.0), (WrapMode::Mirror, 0.0, 1.0)] {
+            t.sampling = TextureSampling { filter: TextureFilter::Bilinear, wrap, uv_transform: None };
+            assert!((at(&t, 0.5) - 0.5).abs() < 1e-6 && (at(&t, 0.25)).abs() < 1e-6 && (at(&t, 0.75) - 1.0).abs() < 1e-6);
+            assert!((at(&t, 0.0) - left_of_first_centre).abs() < 1e-6, "{wrap:?} at s = 0: {}", at(&t, 0.0));
+            assert!((at(&t, 1.0) - right_of_last_centre).abs() < 1e-6, "{wrap:?} at s = 1: {}", at(&t, 1.0));
+        }
+        t.sampling = TextureSampling { filter: TextureFilter::Nearest, wrap: WrapMode::Mirror, uv_transform: Some([2.0, 0.0, 0.0, 0.0, 1.0, 0.0]) };
+        // s' = 2s: s = 0.6 → 1.2, texel 2 mirrored back onto texel 1 (white); s = 0.9 → 1.8, texel 3 → 0.
+        assert_eq!((at(&t, 0.6), at(&t, 0.9)), (1.0, 0.0));
+    }
+}

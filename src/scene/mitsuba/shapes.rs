@@ -141,15 +141,11 @@ fn shape(b: &mut Builder, el: &Element, parent: Mat4, in_group: bool) -> Result<
                 }
             }
         }
-        _ => unreachable_shape(&o)?,
+        other => return Err(o.loc().unsupported("shape", other, SUPPORTED)),
     };
     o.finish()?;
     push_mesh(b, &mesh, &place, el);
     Ok(())
-}
-
-fn unreachable_shape(o: &Obj) -> Result<Mesh> {
-    Err(o.loc().unsupported("shape", o.ty, SUPPORTED))
 }
 
 fn note_tessellated(b: &mut Builder, o: &Obj, what: &str, area_ratio: f32) {
