@@ -50,8 +50,8 @@ fn render_refuses_what_is_not_a_scene_and_writes_nothing() {
         ("junk.txt", b"hello world\nthis is not a scene\n".to_vec(), "junk.txt:1:1: not a scene: photonlab does not read `.txt` files"),
         ("junk.obj", b"hello world\nthis is not a scene\n".to_vec(), "junk.obj:1:1: not a scene: no vertex, face or shape found"),
         ("empty.obj", Vec::new(), "empty.obj:1:1: not a scene: no vertex, face or shape found"),
-        ("some_mitsuba_scene.xml", b"<scene version=\"3.0.0\">\n</scene>\n".to_vec(), "some_mitsuba_scene.xml:1:1: Mitsuba 3 XML scenes are not supported yet"),
-        ("ring.ply", ring, "ring.ply:1:1: PLY meshes are not supported yet"),
+        ("some_mitsuba_scene.xml", b"<scene version=\"3.0.0\">\n</scene>\n".to_vec(), "some_mitsuba_scene.xml:1:1: the scene has no <sensor>"),
+        ("ring.ply", ring, "ring.ply:1:1: PLY meshes are not scenes of their own"),
         ("misspelt.obj", b"materail\ndifuse 1 1 1\n".to_vec(), "misspelt.obj:1:1: not a scene: no vertex, face or shape found; skipped 2 line(s)"),
     ];
     for (name, bytes, want) in files {

@@ -100,8 +100,9 @@ proptest! {
     }
 }
 
-/// Each refusal names the place and the reason; XML and PLY files are refused at once
-/// whatever they hold (they were read as OBJ, every line skipped, and rendered white).
+/// Each refusal names the place and the reason; a PLY file is refused at once whatever it
+/// holds, an XML file is read by the Mitsuba loader only (both were once read as OBJ,
+/// every line skipped, and rendered white).
 #[test]
 fn every_kind_of_non_scene_is_refused_with_its_reason() {
     let ring = std::fs::read(repo().join("scenes/reflective_ring.obj")).unwrap();
@@ -111,19 +112,19 @@ fn every_kind_of_non_scene_is_refused_with_its_reason() {
         ("ring", ring, "ring:1:1: not a scene: the file name has no extension"),
         ("junk.obj", b"hello world\nthis is not a scene\n".to_vec(), "junk.obj:1:1: not a scene: no vertex, face or shape found"),
         ("empty.obj", Vec::new(), "empty.obj:1:1: not a scene: no vertex, face or shape found"),
-        ("scene.xml", b"<scene version=\"3.0.0\"/>\n".to_vec(), "scene.xml:1:1: Mitsuba 3 XML scenes are not supported yet"),
-        ("mesh.ply", b"ply\nformat binary_little_endian 1.0\n\xff\xfe".to_vec(), "mesh.ply:1:1: PLY meshes are not supported yet"),
+        ("scene.xml", b"<scene version=\"3.0.0\"/>\n".to_vec(), "scene.xml:1:1: the scene has no <sensor>"),
+        ("mesh.ply", b"ply\nformat binary_little_endian 1.0\n\xff\xfe".to_vec(), "mesh.ply:1:1: PLY meshes are not scenes of their own"),
         ("empty.ron", b"(shapes: [])".to_vec(), "empty.ron:1:2: not a scene: no face, sphere or ring found"),
         ("lights_only.obj", b"material\nemitted 1 1 1\n".to_vec(), "lights_only.obj:1:1: not a scene: no face, sphere or ring found"),
     ];
     for (name, bytes, want) in cases {
         let msg = format!("{:#}", load_scene_bytes(&bytes, Path::new(name)).unwrap_err());
         assert!(msg.starts_with(want), "{name}: {msg}");
-        if !name.ends_with(".obj") && !name.ends_with(".ron") {
+        if !name.ends_with(".obj") && !name.ends_with(".ron") && !name.ends_with(".xml") {
             assert!(msg.contains(&formats_read()), "{name}: the error names the formats photonlab reads: {msg}");
         }
     }
-    assert!(SceneFormat::Mitsuba.loader().is_none() && SceneFormat::Obj.loader().is_some());
+    assert!(SceneFormat::Ply.loader().is_none() && SceneFormat::Mitsuba.loader().is_some());
 }
 
 /// The shipped scenes and experiments all load through the dispatch, lit.

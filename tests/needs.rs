@@ -148,7 +148,7 @@ fn the_cornell_box_with_a_mirror_needs_every_stage() {
 #[test]
 fn unused_textures_are_dropped_and_reported() {
     let mut desc = plane_and_light(None);
-    desc.textures.push(photonlab::scene::Texture { name: "t".into(), width: 1, height: 1, texels: vec![Vec3::ONE] });
+    desc.textures.push(photonlab::scene::Texture::new("t", 1, 1, vec![Vec3::ONE]));
     desc.materials.push(MaterialDesc { diffuse: Albedo::Texture(0), ..mat("unused", 0.0, 0.0, 0.0) });
     let scene = Scene::build(desc);
     assert!(scene.textures.is_empty());

@@ -6,8 +6,8 @@
 //! | `.obj` with a line only the seed dialect has | seed dialect | [`super::seed`] |
 //! | any other `.obj` | Wavefront OBJ + MTL | [`super::obj`] (tobj) |
 //! | `.ron` | photonlab's RON scenes | [`super::ron_scene`] |
-//! | `.xml` | Mitsuba 3 scenes | none yet: refused |
-//! | `.ply` | PLY meshes | none yet: refused |
+//! | `.xml` | Mitsuba 3 scenes | [`super::mitsuba`] (roxmltree) |
+//! | `.ply` | PLY meshes | refused: a mesh, read by the scenes that use it |
 //!
 //! Seed-only lines: `material`, `diffuse`, `texture_file`, `reflective`, `roughness`,
 //! `emitted`, `m`, `f3`, `r`, `background_color`, a camera block, or `s` with four fields
@@ -51,7 +51,7 @@ pub enum SceneFormat {
 
 /// A loader: the file's bytes and path (for errors, and the directory its textures and
 /// meshes are found in) to a scene description.
-pub type Loader = fn(&[u8], &Path) -> Result<SceneDesc>;
+pub type Loader = fn(&[u8], &Path, &Defines) -> Result<SceneDesc>;
 
 impl SceneFormat {
     /// Every format, in the order error messages list them.
@@ -61,10 +61,17 @@ impl SceneFormat {
     /// never read as another format). A new loader is one arm here.
     pub fn loader(self) -> Option<Loader> {
         match self {
-            SceneFormat::Seed => Some(|bytes, path| super::seed::parse_seed(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
-            SceneFormat::Obj => Some(|bytes, path| super::obj::parse_obj_scene(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
-            SceneFormat::Ron => Some(|bytes, path| super::ron_scene::parse_ron_scene(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
-            SceneFormat::Mitsuba | SceneFormat::Ply => None,
+            SceneFormat::Seed => Some(|bytes, path, _| super::seed::parse_seed(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
+            SceneFormat::Obj => Some(|bytes, path, _| super::obj::parse_obj_scene(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
+            SceneFormat::Ron => Some(|bytes, path, _| super::ron_scene::parse_ron_scene(&decode_text(path, bytes, "scene file")?, path, base_dir(path))),
+            // Its `<include>`s and meshes are found from its path.
+            SceneFormat::Mitsuba => Some(|bytes, path, defines| {
+                let list: Vec<(String, String)> = defines.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+                super::mitsuba::parse_mitsuba_text(path, decode_text(path, bytes, "scene file")?, &list)
+            }),
+            // A PLY file is a mesh without materials, lights or camera: Mitsuba scenes
+            // (`<shape type="ply">`) read it.
+            SceneFormat::Ply => None,
         }
     }
 
@@ -90,9 +97,9 @@ impl SceneFormat {
     }
 }
 
-/// The formats photonlab reads and those it knows but cannot read yet, for messages that
-/// follow "photonlab reads": "`.obj` (...) and `.ron` (...); `.xml` (...) and `.ply` (...)
-/// are not supported yet".
+/// The formats photonlab reads as scenes and those it reads only as parts of one, for
+/// messages that follow "photonlab reads": "`.obj` (...), `.ron` (...) and `.xml` (...);
+/// `.ply` (...) only as shapes of a Mitsuba scene".
 pub fn formats_read() -> String {
     let list = |supported: bool| {
         let mut out: Vec<String> = Vec::new();
@@ -110,26 +117,42 @@ pub fn formats_read() -> String {
         }
     };
     let (read, not_yet) = (list(true), list(false));
-    if not_yet.is_empty() { read } else { format!("{read}; {not_yet} are not supported yet") }
+    if not_yet.is_empty() { read } else { format!("{read}; {not_yet} only as shapes of a Mitsuba scene") }
 }
 
 /// Loads any scene file into a [`SceneDesc`] (see the module doc for how the format is
 /// chosen and what is refused). Errors wrap a [`ParseError`] with file, line and column
 /// where the problem has a place in a file.
 pub fn load_scene(path: &Path) -> Result<SceneDesc> {
+    load_scene_with_defines(path, &Defines::new())
+}
+
+/// Scene parameters given on the command line (`-D name=value`), for the formats that
+/// have them (Mitsuba's `$name`).
+pub type Defines = std::collections::BTreeMap<String, String>;
+
+/// [`load_scene`] with scene parameters; a format without parameters refuses them.
+pub fn load_scene_with_defines(path: &Path, defines: &Defines) -> Result<SceneDesc> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
-    load_scene_bytes(&bytes, path)
+    load_scene_bytes_with(&bytes, path, defines)
 }
 
 /// [`load_scene`] on a file's contents already read (`path` names it and gives the
 /// directory its textures and meshes are found in).
 pub fn load_scene_bytes(bytes: &[u8], path: &Path) -> Result<SceneDesc> {
+    load_scene_bytes_with(bytes, path, &Defines::new())
+}
+
+fn load_scene_bytes_with(bytes: &[u8], path: &Path, defines: &Defines) -> Result<SceneDesc> {
     let format = detect_format(path, bytes)?;
     let Some(loader) = format.loader() else {
-        let msg = format!("{} are not supported yet; photonlab reads {}", format.describe(), formats_read());
+        let msg = format!("{} are not scenes of their own (no camera, light or material); photonlab reads {}", format.describe(), formats_read());
         return Err(ParseError::new(path, 1, 1, msg).into());
     };
-    let mut desc = loader(bytes, path)?;
+    if !defines.is_empty() && format != SceneFormat::Mitsuba {
+        anyhow::bail!("scene parameters (-D) apply to Mitsuba XML scenes, and {} is not one", path.display());
+    }
+    let mut desc = loader(bytes, path, defines)?;
     if desc.triangles.is_empty() && desc.spheres.is_empty() && desc.rings.is_empty() {
         // The OBJ loader refuses an empty mesh itself, at its first skipped line.
         let text = String::from_utf8_lossy(bytes);

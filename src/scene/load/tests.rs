@@ -42,18 +42,17 @@ fn formats_are_detected_by_extension_then_content() {
 fn the_formats_are_named() {
     assert_eq!(
         formats_read(),
-        "`.obj` (seed-dialect scenes or Wavefront OBJ + MTL) and `.ron` (photonlab RON scenes); `.xml` (Mitsuba 3 XML scenes) and `.ply` (PLY meshes) are not supported yet"
+        "`.obj` (seed-dialect scenes or Wavefront OBJ + MTL), `.ron` (photonlab RON scenes) and `.xml` (Mitsuba 3 XML scenes); `.ply` (PLY meshes) only as shapes of a Mitsuba scene"
     );
 }
 
-/// `.xml` and `.ply` are refused, not read as OBJ (every line skipped, an empty white
-/// image), and so is a text file under any other name.
+/// `.ply` is refused, not read as OBJ (every line skipped, an empty white image), and so
+/// is a text file under any other name.
 #[test]
 fn unsupported_and_unknown_files_are_refused_at_their_first_line() {
     let dir = temp_dir("refused");
     let cases = [
-        ("scene.xml", "<?xml version=\"1.0\"?>\n<scene version=\"3.0.0\">\n</scene>\n", "Mitsuba 3 XML scenes are not supported yet"),
-        ("bunny.ply", "ply\nformat ascii 1.0\nend_header\n", "PLY meshes are not supported yet"),
+        ("bunny.ply", "ply\nformat ascii 1.0\nend_header\n", "PLY meshes are not scenes of their own"),
         ("junk.txt", "hello world\nthis is not a scene\n", "not a scene: photonlab does not read `.txt` files"),
         ("junk.obj", "hello world\nthis is not a scene\n", "not a scene: no vertex, face or shape found"),
     ];
