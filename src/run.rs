@@ -4,8 +4,8 @@ use crate::ecs::builtin::{assemble_film, spawn_pixels};
 use crate::ecs::{Counters, DebugImages, DebugRequests, FilmRes, MemoryUsage, Notes, Pipeline, PlanContext, RunSettings, SceneRes, Stage};
 use crate::experiment::{DirectLight, Experiment, LightSampling};
 use crate::film::{self, Film};
-use crate::metrics::compare;
 use crate::metrics::report::{ErrorReport, ImageStats, PlannedSlot, Report};
+use crate::metrics::{compare, perceptual};
 use crate::scene::Scene;
 use crate::trace::Tracer;
 use anyhow::{Context, Result, bail};
@@ -62,6 +62,9 @@ pub struct RunOutcome {
     /// The experiment's reference image, read once for the error and kept for the
     /// error map (`None` without a reference).
     pub reference: Option<Film>,
+    /// The FLIP error map behind `report.error.flip`: measured by [`write_outputs`] (with
+    /// SSIM, on the output threads) or by [`perceptual::add`] for a run kept in memory.
+    pub flip: Option<crate::metrics::flip::FlipError>,
 }
 
 pub fn resolve_threads(requested: usize) -> usize {
@@ -242,6 +245,9 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
                     relmse: m.relmse,
                     mean_abs_pct: m.mean_abs_pct,
                     mean_bias_pct: m.mean_bias_pct,
+                    // Measured with the outputs (`write_outputs`), or `perceptual::add`.
+                    flip: None,
+                    ssim: None,
                 }),
                 Some(reference),
             )
@@ -273,7 +279,7 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         error_curve,
     };
     let debug_images = std::mem::take(&mut world.resource_mut::<DebugImages>().0);
-    Ok(RunOutcome { film, report, debug_images, reference })
+    Ok(RunOutcome { film, report, debug_images, reference, flip: None })
 }
 
 /// The stages' own memory figures plus the process's: resident set when the stages
@@ -363,10 +369,12 @@ pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Opt
     let root_existed = root.exists();
     let dir = create_run_dir(root, name, exp.name())?;
     let tracing_on = exp.output.trace && tracer.is_some();
+    let info = crate::trace::RunInfo::of(exp);
     if let (true, Some(t)) = (tracing_on, tracer) {
-        t.start_run(&dir.join("trace.json"))?;
+        t.start_run(&dir.join("trace.json"), &info)?;
     }
     let result = (|| {
+        let _run = info.span().entered();
         let (scene, load_seconds) = {
             let _s = tracing::info_span!("stage", name = "load").entered();
             load_scene(exp)?
@@ -377,9 +385,9 @@ pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Opt
         (true, Some(t)) => t.finish_run(),
         _ => Ok(()),
     };
-    let written = result.and_then(|outcome| {
+    let written = result.and_then(|mut outcome| {
         trace_done?;
-        write_outputs(&dir, exp, &outcome)?;
+        write_outputs(&dir, exp, &mut outcome)?;
         Ok(outcome)
     });
     match written {
@@ -397,30 +405,44 @@ pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Opt
     }
 }
 
-/// Writes the run directory's files. The encoders (EXR, the PNGs, the error map) are
-/// independent and each single-threaded, so they run side by side, on the run's thread
-/// count.
-pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &RunOutcome) -> Result<()> {
+/// Writes the run directory's files and measures FLIP and SSIM into the report. The
+/// encoders (EXR, the PNGs, the error maps) and FLIP are independent and each
+/// single-threaded, so they run side by side, on the run's thread count; `report.json` is
+/// written last (a run is finished when it exists).
+pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &mut RunOutcome) -> Result<()> {
     use rayon::prelude::*;
     type Job<'a> = Box<dyn Fn() -> Result<()> + Send + Sync + 'a>;
-    // Longest first; each job is its own task (`with_max_len(1)`), so an idle thread
-    // takes the next job instead of waiting on a half of the list.
-    let mut jobs: Vec<Job> = vec![Box::new(|| film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure))];
-    if let Some(reference) = &outcome.reference {
-        jobs.push(Box::new(move || crate::metrics::error_map::write_error_map(&outcome.film, reference, &dir.join("error_map.png"))));
+    let seen = std::sync::OnceLock::new();
+    {
+        let outcome = &*outcome;
+        // Longest first (FLIP); each job is its own task (`with_max_len(1)`), so an idle
+        // thread takes the next job instead of waiting on a half of the list.
+        let mut jobs: Vec<Job> = Vec::new();
+        if let Some(reference) = &outcome.reference {
+            jobs.push(Box::new(|| {
+                let p = perceptual::measure(&outcome.film, reference, exp.output.exposure)?;
+                p.flip.write_picture(&dir.join("flip_map.png"))?;
+                let _ = seen.set(p);
+                Ok(())
+            }));
+        }
+        jobs.push(Box::new(|| film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure)));
+        if let Some(reference) = &outcome.reference {
+            jobs.push(Box::new(move || crate::metrics::error_map::write_error_map(&outcome.film, reference, &dir.join("error_map.png"))));
+        }
+        jobs.push(Box::new(|| film::write_exr(&outcome.film, &dir.join("image.exr"))));
+        jobs.push(Box::new(|| film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))));
+        for (name, img) in &outcome.debug_images {
+            jobs.push(Box::new(move || film::write_png(img, &dir.join(format!("{name}.png")), 0.0)));
+        }
+        let _s = tracing::info_span!("write_outputs").entered();
+        // On as many threads as the run was given (not rayon's global pool, which has one per core).
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(outcome.report.threads.max(1)).build().context("starting the output threads")?;
+        pool.install(|| jobs.par_iter().with_max_len(1).map(|job| job()).collect::<Result<Vec<()>>>())?;
     }
-    jobs.push(Box::new(|| film::write_exr(&outcome.film, &dir.join("image.exr"))));
-    jobs.push(Box::new(|| {
-        let json = serde_json::to_string_pretty(&outcome.report)?;
-        film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))
-    }));
-    jobs.push(Box::new(|| film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))));
-    for (name, img) in &outcome.debug_images {
-        jobs.push(Box::new(move || film::write_png(img, &dir.join(format!("{name}.png")), 0.0)));
+    if let Some(p) = seen.into_inner() {
+        perceptual::apply(outcome, p);
     }
-    let _s = tracing::info_span!("write_outputs").entered();
-    // On as many threads as the run was given (not rayon's global pool, which has one per core).
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(outcome.report.threads.max(1)).build().context("starting the output threads")?;
-    pool.install(|| jobs.par_iter().with_max_len(1).map(|job| job()).collect::<Result<Vec<()>>>())?;
-    Ok(())
+    let json = serde_json::to_string_pretty(&outcome.report)?;
+    film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))
 }

@@ -1,8 +1,16 @@
-//! Chrome traces (`trace.json`, open in Perfetto or chrome://tracing): one span per stage,
-//! per parallel chunk (row) and per bevy system, on the thread that ran it.
+//! Chrome traces (`trace.json`, open in Perfetto or chrome://tracing): one span per run,
+//! per stage, per parallel chunk (row, photon chunk) and per bevy system, on the thread
+//! that ran it.
 //!
 //! One global tracing-chrome layer is installed per process; each run redirects it to its
-//! own file with `FlushGuard::start_new`, so a sweep gets one trace per run.
+//! own file with `FlushGuard::start_new`, so a sweep gets one trace per run. The file is
+//! written through [`slices::TraceFile`], which names each slice by what it is
+//! (`photons: standard`, `row 37`), writes the fields as plain arguments and opens the
+//! file with the run's metadata (see `trace/slices.rs` for why there and not in the
+//! layer).
+mod slices;
+
+use crate::experiment::Experiment;
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -10,6 +18,63 @@ use std::sync::Mutex;
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::Duration;
 use tracing_subscriber::prelude::*;
+
+/// What a run's trace says about the run: its experiment, scene and plan (every slot's
+/// variant and parameters). Perfetto shows the `process_name` metadata event as the
+/// title of the process's tracks, and the `run` slice's arguments (click it) hold the
+/// rest; the `process_name` event carries them too, for scripts.
+#[derive(Clone, Debug, Default)]
+pub struct RunInfo {
+    pub experiment: String,
+    pub scene: String,
+    /// `slot: variant(params)`, one per slot, joined with `; `.
+    pub plan: String,
+    pub seed: u64,
+    pub threads: usize,
+    pub resolution: (u32, u32),
+}
+
+impl RunInfo {
+    pub fn of(exp: &Experiment) -> RunInfo {
+        let plan: Vec<String> = exp.stages.slots().iter().map(|s| format!("{}: {}{}", s.slot, s.variant, s.params)).collect();
+        RunInfo {
+            experiment: exp.name().to_string(),
+            scene: exp.scene.display().to_string(),
+            plan: plan.join("; "),
+            seed: exp.seed,
+            threads: crate::run::resolve_threads(exp.threads),
+            resolution: exp.resolution,
+        }
+    }
+
+    /// The span every traced event of the run nests in (on the thread that runs it);
+    /// its slice is named `run: <experiment>`.
+    pub fn span(&self) -> tracing::Span {
+        let (w, h) = self.resolution;
+        tracing::info_span!(
+            "run",
+            experiment = %self.experiment,
+            scene = %self.scene,
+            plan = %self.plan,
+            seed = self.seed,
+            threads = self.threads,
+            resolution = %format_args!("{w}x{h}")
+        )
+    }
+
+    fn metadata_events(&self) -> Vec<serde_json::Value> {
+        let scene = Path::new(&self.scene).file_name().map_or_else(|| self.scene.clone(), |n| n.to_string_lossy().into_owned());
+        let (w, h) = self.resolution;
+        vec![serde_json::json!({
+            "ph": "M", "pid": 1, "name": "process_name",
+            "args": {
+                "name": format!("photonlab: {} ({scene}, {w}x{h}, {} threads)", self.experiment, self.threads),
+                "experiment": self.experiment, "scene": self.scene, "plan": self.plan,
+                "seed": self.seed, "threads": self.threads, "resolution": [w, h],
+            },
+        })]
+    }
+}
 
 /// Owns the trace writer. Keep it alive until the end of `main`: dropping it flushes.
 pub struct Tracer {
@@ -44,13 +109,14 @@ impl Tracer {
         Some(Tracer { guard, pending: Mutex::new(None) })
     }
 
-    /// Sends everything traced from now on to `path`. The trace is written to
-    /// `path.partial` and renamed to `path` by [`Tracer::finish_run`], so an interrupted
-    /// run never leaves a truncated `trace.json`.
-    pub fn start_run(&self, path: &Path) -> Result<()> {
+    /// Sends everything traced from now on to `path`, which opens with `info` as its
+    /// metadata. The trace is written to `path.partial` and renamed to `path` by
+    /// [`Tracer::finish_run`], so an interrupted run never leaves a truncated `trace.json`.
+    pub fn start_run(&self, path: &Path, info: &RunInfo) -> Result<()> {
         let tmp = partial_path(path);
         let file = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
         let (done, rx) = std::sync::mpsc::channel();
+        let file = slices::TraceFile::new(std::io::BufWriter::new(file), info.metadata_events());
         self.guard.start_new(Some(Box::new(RenameOnDrop { file, tmp, path: path.to_path_buf(), done })));
         *self.pending.lock().unwrap_or_else(|e| e.into_inner()) = Some(rx);
         Ok(())
@@ -92,7 +158,7 @@ fn partial_path(path: &Path) -> PathBuf {
 /// The trace file while it is written: tracing-chrome's writer thread drops it when the
 /// trace is complete (after writing the closing `]`), and only then is it renamed.
 struct RenameOnDrop {
-    file: std::fs::File,
+    file: slices::TraceFile<std::io::BufWriter<std::fs::File>>,
     tmp: PathBuf,
     path: PathBuf,
     done: Sender<std::io::Result<()>>,
@@ -109,7 +175,7 @@ impl Write for RenameOnDrop {
 
 impl Drop for RenameOnDrop {
     fn drop(&mut self) {
-        let r = self.file.flush().and_then(|_| std::fs::rename(&self.tmp, &self.path));
+        let r = self.file.finish().and_then(|_| std::fs::rename(&self.tmp, &self.path));
         let _ = self.done.send(r);
     }
 }

@@ -48,7 +48,7 @@ fn runs_never_overwrite_and_leave_no_temporaries() {
     assert!(names.iter().all(|n| !n.contains(".partial") && !n.contains(".tmp")), "temporary files left: {names:?}");
     // The trace was renamed only once complete: it parses as JSON with stage spans.
     let trace: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(first.join("trace.json")).unwrap()).unwrap();
-    assert!(trace.as_array().is_some_and(|a| a.iter().any(|e| e["name"] == "stage")), "no stage span in trace.json");
+    assert!(trace.as_array().is_some_and(|a| a.iter().any(|e| e["cat"] == "stage")), "no stage span in trace.json");
     let report_before = std::fs::read(first.join("report.json")).unwrap();
 
     // The same name again is refused and the first run is left as it was.

@@ -69,13 +69,9 @@ fn run_writes_a_complete_run_directory() {
     let trace: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("trace.json")).unwrap()).unwrap();
     let events = trace.as_array().unwrap();
     assert_trace_well_formed(events);
-    // One `stage` span for every stage the report times.
-    let traced: std::collections::HashSet<String> = events
-        .iter()
-        .filter(|e| e["name"] == "stage" && e["ph"] == "B")
-        .filter_map(|e| e["args"]["name"].as_str())
-        .map(|n| n.trim_matches('"').to_string())
-        .collect();
+    // One `stage` span for every stage the report times (its kind is the slice's category).
+    let traced: std::collections::HashSet<String> =
+        events.iter().filter(|e| e["cat"] == "stage" && e["ph"] == "B").filter_map(|e| e["args"]["name"].as_str()).map(str::to_string).collect();
     for s in &stages {
         assert!(traced.contains(*s), "no stage span for {s}: {traced:?}");
     }
@@ -338,9 +334,9 @@ fn png_reference_is_refused() {
     assert!(!out.join("runs").exists());
 }
 
-/// How many threads ran spans named `name`.
+/// How many threads ran spans of kind `name` (the slice category; the slice is named `row 7`).
 fn span_threads(events: &[serde_json::Value], name: &str) -> usize {
-    events.iter().filter(|e| e["name"] == name).map(|e| e["tid"].to_string()).collect::<std::collections::HashSet<_>>().len()
+    events.iter().filter(|e| e["cat"] == name).map(|e| e["tid"].to_string()).collect::<std::collections::HashSet<_>>().len()
 }
 
 /// Run flags given before a command that takes none are an error, not silently ignored

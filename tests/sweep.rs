@@ -1,6 +1,7 @@
 //! Sweeps end to end: the CSV, plots and HTML report of a tiny sweep; `--task`,
 //! `report` merging and `--resume` after an interruption; equal-time path tracing;
 //! references with their noise estimate; `compare`.
+mod browser;
 mod common;
 use common::repo;
 use photonlab::sweep::html;
@@ -98,17 +99,21 @@ fn tiny_sweep_writes_csv_plots_and_a_report_that_links_only_to_existing_files() 
     let dir = tmp("tiny");
     let file = write_sweep(&dir);
     let out = dir.join("runs");
-    ok(&photonlab(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--name", "s", "--quiet"]));
+    // Not a terminal (stdout and stderr are pipes, as in a CI log): plain lines with the
+    // runs done of the total, no progress bar and no escape code.
+    let o = photonlab(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--name", "s"]);
+    ok(&o);
+    assert_plain_progress(&o, 3);
     let s = out.join("s");
     let names = ["000-path", "001-direct", "002-shade-photon_direct_vis-spp-1-_gather-knn-k-20-"];
     let names: Vec<String> = names.iter().map(|n| n.trim_end_matches('-').to_string()).collect();
     for n in &names {
-        for f in ["image.exr", "image.png", "report.json", "trace.json", "error_map.png", "sweep_run.json"] {
+        for f in ["image.exr", "image.png", "report.json", "trace.json", "error_map.png", "flip_map.png", "sweep_run.json"] {
             assert!(s.join(n).join(f).is_file(), "{n}/{f} missing");
         }
         // One Chrome trace per run, with that run's stages.
         let trace: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(s.join(n).join("trace.json")).unwrap()).unwrap();
-        assert!(trace.as_array().unwrap().iter().any(|e| e["name"] == "stage"), "{n}: no stage span");
+        assert!(trace.as_array().unwrap().iter().any(|e| e["cat"] == "stage"), "{n}: no stage span");
     }
     let (header, rows) = csv_rows(&s.join("results.csv"));
     for col in [
@@ -124,6 +129,8 @@ fn tiny_sweep_writes_csv_plots_and_a_report_that_links_only_to_existing_files() 
         "memory_bytes",
         "rmse",
         "relmse",
+        "flip",
+        "ssim",
         "mean_abs_pct_r",
     ] {
         assert!(header.iter().any(|h| h == col), "results.csv lacks {col}: {header:?}");
@@ -137,8 +144,24 @@ fn tiny_sweep_writes_csv_plots_and_a_report_that_links_only_to_existing_files() 
     assert!(cells[0][idx("counter.camera_rays")].parse::<u64>().unwrap() >= 32 * 32 * 2);
     for c in cells {
         assert!(c[idx("rmse")].parse::<f64>().unwrap() > 0.0);
+        // FLIP in (0, 1], SSIM below 1 (noisy renders), and each equals its run's report.
+        let (flip, ssim) = (c[idx("flip")].parse::<f64>().unwrap(), c[idx("ssim")].parse::<f64>().unwrap());
+        assert!(flip > 0.0 && flip <= 1.0 && ssim < 1.0 && ssim > -1.0, "{flip} {ssim}");
+        let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(s.join(&c[idx("name")]).join("report.json")).unwrap()).unwrap();
+        assert!((report["error"]["flip"].as_f64().unwrap() - flip).abs() < 1e-7);
+        assert!((report["error"]["ssim"].as_f64().unwrap() - ssim).abs() < 1e-7);
     }
-    for f in ["error_vs_time.png", "error_vs_time.svg", "stage_times.png", "stage_times.svg", "table.md", "report.html", "sweep.json", "error_colour_bar.png"] {
+    for f in [
+        "error_vs_time.png",
+        "error_vs_time.svg",
+        "stage_times.png",
+        "stage_times.svg",
+        "table.md",
+        "report.html",
+        "sweep.json",
+        "error_colour_bar.png",
+        "flip_colour_bar.png",
+    ] {
         assert!(s.join(f).is_file() && std::fs::metadata(s.join(f)).unwrap().len() > 100, "{f} missing or empty");
     }
     let svg = std::fs::read_to_string(s.join("error_vs_time.svg")).unwrap();
@@ -149,32 +172,74 @@ fn tiny_sweep_writes_csv_plots_and_a_report_that_links_only_to_existing_files() 
     for n in &names {
         assert!(links.iter().any(|l| html::unhref(l) == format!("{n}/trace.json")), "no trace link for {n}");
         assert!(links.iter().any(|l| html::unhref(l) == format!("{n}/error_map.png")));
+        assert!(links.iter().any(|l| html::unhref(l) == format!("{n}/flip_map.png")));
     }
-    headless_chromium_screenshot(&s);
+    report_in_a_browser(&s, names.len());
 }
 
-/// Renders report.html in headless Chromium and checks the screenshot is a real page;
-/// skipped (with a message) where Chromium is not installed — CI does not need it.
-fn headless_chromium_screenshot(dir: &Path) {
-    let chromium = Path::new("/usr/bin/chromium");
-    if !chromium.exists() {
-        eprintln!("skipped: /usr/bin/chromium not found, report.html not rendered in a browser");
-        return;
+/// A sweep's output on pipes: one `[i/n]` line per run, in order, an ETA while runs are
+/// left, and not one escape byte on stdout or stderr.
+fn assert_plain_progress(o: &std::process::Output, runs: usize) {
+    for (what, bytes) in [("stdout", &o.stdout), ("stderr", &o.stderr)] {
+        assert!(!bytes.contains(&0x1b), "an escape code on {what}: {:?}", String::from_utf8_lossy(bytes));
     }
-    let shot = dir.join("screenshot.png");
-    let url = format!("file://{}", dir.join("report.html").display());
-    let o = Command::new(chromium)
-        .args(["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--window-size=1200,1600"])
-        .arg(format!("--screenshot={}", shot.display()))
-        .arg(&url)
-        .output()
-        .unwrap();
-    assert!(shot.is_file(), "chromium wrote no screenshot: {}", String::from_utf8_lossy(&o.stderr));
-    let img = image::open(&shot).unwrap().to_rgb8();
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = text.lines().filter(|l| l.starts_with('[')).collect();
+    assert_eq!(lines.len(), runs, "{text}");
+    for (i, l) in lines.iter().enumerate() {
+        assert!(l.starts_with(&format!("[{}/{runs}] ", i + 1)), "{l}");
+        assert_eq!(l.contains("(eta "), i + 1 < runs, "an ETA while runs are left: {l}");
+    }
+}
+
+/// Opens report.html in headless Chromium as a reader would and checks what they see:
+/// a page that is not blank, every picture loaded (no broken image), the results table
+/// with a row per run, sorting by a column header working, and no script error or console
+/// output from the page's own JavaScript. Where Chromium is missing it says so loudly (and
+/// fails on CI, whose .ci/run installs it).
+fn report_in_a_browser(dir: &Path, runs: usize) {
+    let Some(chromium) = browser::chromium() else { return };
+    let t0 = std::time::Instant::now();
+    let scratch = tmp("browser");
+    // Click the RMSE header (sorts ascending) and write the run names in table order.
+    let sort = "var th=Array.prototype.find.call(document.querySelectorAll('#results th'),function(t){return t.textContent==='RMSE';});th.click();\
+        var names=Array.prototype.map.call(document.querySelectorAll('#results tbody tr'),function(r){return r.cells[1].textContent;});\
+        document.body.setAttribute('data-sorted-by-rmse',names.join('|'));";
+    let page = browser::render(&chromium, &dir.join("report.html"), (1200, 1600), &scratch, sort);
+    eprintln!("report.html rendered and probed in {:.1} s", t0.elapsed().as_secs_f64());
+
+    // Not blank: the plots' and renders' colours, and a good part of the page inked.
+    let img = &page.screenshot;
     assert_eq!(img.dimensions(), (1200, 1600));
-    // A rendered page: the plots' and renders' colours, not one blank colour.
     let distinct: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
     assert!(distinct.len() > 50, "screenshot has only {} colours", distinct.len());
+    let inked = img.pixels().filter(|p| p.0.iter().any(|&c| c < 200)).count() as f64 / (1200.0 * 1600.0);
+    assert!(inked > 0.03, "only {:.1} % of the screenshot is not white", 100.0 * inked);
+
+    // Loaded: every <img> of the page, each with a picture (a broken one has width 0).
+    let dom = &page.dom;
+    assert_eq!(browser::attr_values(dom, "data-probe"), ["loaded"], "the page never finished loading");
+    let source = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    let widths = browser::attr_values(dom, "data-natural-width");
+    assert_eq!(widths.len(), source.matches("<img ").count(), "images in the DOM vs the page");
+    assert!(widths.len() >= 2 + 2 * runs, "plots and each run's render and error map: {} images", widths.len());
+    assert!(widths.iter().all(|w| w.parse::<u32>().unwrap() > 0), "a broken image (natural width 0): {widths:?}");
+
+    // The table a reader reads: a row per run, sortable by its header.
+    let results = browser::table(dom, "results");
+    let body = &results[results.find("<tbody>").unwrap()..];
+    assert_eq!(body.matches("<tr>").count(), runs, "one results row per run");
+    let sorted = browser::attr_values(dom, "data-sorted-by-rmse");
+    let (header, rows) = csv_rows(&dir.join("results.csv"));
+    let (name, rmse) = (header.iter().position(|h| h == "name").unwrap(), header.iter().position(|h| h == "rmse").unwrap());
+    let mut by_rmse: Vec<(f64, String)> = rows.iter().map(|r| (r[rmse].parse().unwrap(), r[name].clone())).collect();
+    by_rmse.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(sorted, [by_rmse.iter().map(|r| r.1.as_str()).collect::<Vec<_>>().join("|")], "clicking RMSE sorts the rows by RMSE");
+
+    // The page's own JavaScript raised nothing and printed nothing.
+    assert!(browser::attr_values(dom, "data-js-errors").is_empty(), "script errors: {:?}", browser::attr_values(dom, "data-js-errors"));
+    assert!(page.console.is_empty(), "the page wrote to the console: {:#?}", page.console);
+    std::fs::remove_dir_all(&scratch).ok();
 }
 
 #[test]
@@ -185,7 +250,10 @@ fn tasks_merge_and_an_interrupted_sweep_resumes() {
     let f = file.to_str().unwrap();
     // Two "nodes" run tasks 0 and 2 into the shared directory.
     for t in ["0", "2"] {
-        ok(&photonlab(&["run", f, "--task", t, "--out", out.to_str().unwrap(), "--quiet", "--no-trace"]));
+        let o = photonlab(&["run", f, "--task", t, "--out", out.to_str().unwrap(), "--quiet", "--no-trace"]);
+        ok(&o);
+        // --quiet: no per-run lines, and no escape code either.
+        assert!(!o.stdout.contains(&0x1b) && !o.stderr.contains(&0x1b) && !String::from_utf8_lossy(&o.stdout).contains("[1/1]"));
     }
     let s = out.join("tiny");
     ok(&photonlab(&["report", s.to_str().unwrap()]));
@@ -340,14 +408,19 @@ fn reference_and_compare_commands() {
         photonlab(&["compare", runs.join("a").to_str().unwrap(), refs.join("c_ref.exr").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "cmp"]);
     ok(&o);
     let side = image::open(dir.join("cmp/side_by_side.png")).unwrap();
-    assert_eq!((side.width(), side.height()), (3 * 16 + 8, 16));
+    assert_eq!((side.width(), side.height()), (4 * 16 + 12, 16), "A | B | error map | FLIP map");
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("cmp/metrics.json")).unwrap()).unwrap();
     assert!(m["metrics"]["rmse"].as_f64().unwrap() > 0.0);
-    assert!(dir.join("cmp/error_map.png").is_file());
+    assert!(m["flip"].as_f64().unwrap() > 0.0 && m["ssim"].as_f64().unwrap() < 1.0, "{m}");
+    let printed = String::from_utf8_lossy(&o.stdout);
+    assert!(printed.contains(&format!("FLIP {:.6}", m["flip"].as_f64().unwrap())) && printed.contains("SSIM"), "{printed}");
+    assert!(dir.join("cmp/error_map.png").is_file() && dir.join("cmp/flip_map.png").is_file());
     // An image against itself: zero error.
     let o =
         photonlab(&["compare", runs.join("a").to_str().unwrap(), runs.join("a/image.exr").to_str().unwrap(), "--out", dir.to_str().unwrap(), "--name", "self"]);
     ok(&o);
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("self/metrics.json")).unwrap()).unwrap();
     assert_eq!(m["metrics"]["rmse"].as_f64().unwrap(), 0.0);
+    assert_eq!(m["flip"].as_f64().unwrap(), 0.0);
+    assert_eq!(m["ssim"].as_f64().unwrap(), 1.0);
 }

@@ -86,7 +86,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
             return super::sweep_cmds::reference(render_experiment(scene)?, *seconds, &merged(&cli.common, common));
         }
         Some(Command::Compare { a, b, out, name, exposure }) => return super::sweep_cmds::compare(a, b, out.as_deref(), name.as_deref(), *exposure),
-        Some(Command::Report { dir }) => return super::sweep_cmds::report(dir),
+        Some(Command::Report { dir, metric }) => return super::sweep_cmds::report(dir, *metric),
         Some(Command::Slurm { experiment, script, common }) => {
             return super::sweep_cmds::slurm(experiment, script.as_deref(), &merged(&cli.common, common));
         }
@@ -97,12 +97,12 @@ pub fn main_with(cli: Cli) -> Result<()> {
             bail!("reference image {} not found", r.display());
         }
     }
-    if let Some(Command::Run { experiment, task, resume, no_sweep, .. }) = &cli.command {
+    if let Some(Command::Run { experiment, task, resume, no_sweep, metric, .. }) = &cli.command {
         if *no_sweep {
             exp.sweep = None;
         }
         if exp.sweep.is_some() {
-            return super::sweep_cmds::run_sweep(&exp, experiment, &common, *task, resume.as_deref());
+            return super::sweep_cmds::run_sweep(&exp, experiment, &common, *task, resume.as_deref(), *metric);
         }
         if task.is_some() || resume.is_some() {
             bail!("--task and --resume are for sweeps, and {} has no `sweep`", experiment.display());

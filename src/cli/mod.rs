@@ -2,6 +2,7 @@
 pub mod commands;
 pub mod sweep_cmds;
 
+use crate::sweep::records::Metric;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -38,6 +39,9 @@ pub enum Command {
         /// one cell of a sweep file instead of being overridden by every run's own `set`).
         #[arg(long, conflicts_with_all = ["task", "resume"])]
         no_sweep: bool,
+        /// Sweeps: the error the error-against-time plot shows (ssim: as 1 - SSIM).
+        #[arg(long, value_enum, default_value_t = Metric::Rmse)]
+        metric: Metric,
     },
     /// Render one scene file (seed dialect .obj, RON scene or plain OBJ) with the default
     /// stages, overridden by flags.
@@ -77,7 +81,12 @@ pub enum Command {
     },
     /// (Re)build a sweep's results.csv, table.md, plots and report.html from the finished
     /// runs in DIR (merging runs that several tasks wrote there).
-    Report { dir: PathBuf },
+    Report {
+        dir: PathBuf,
+        /// The error the error-against-time plot shows (ssim: as 1 - SSIM).
+        #[arg(long, value_enum, default_value_t = Metric::Rmse)]
+        metric: Metric,
+    },
     /// Write a Slurm job-array script that runs a sweep, one run per array task.
     Slurm {
         /// The sweep experiment file.

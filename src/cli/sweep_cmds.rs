@@ -4,9 +4,11 @@ use super::Common;
 use super::commands::apply_common;
 use crate::experiment::Experiment;
 use crate::run::create_run_dir;
+use crate::sweep::SweepOptions;
+use crate::sweep::records::Metric;
 use crate::sweep::reference::{Budget, make_reference};
+use crate::sweep::report::build_report_by;
 use crate::sweep::runner::plan_runs;
-use crate::sweep::{SweepOptions, build_report};
 use crate::trace::Tracer;
 use anyhow::{Context, Result, bail};
 use std::io::IsTerminal;
@@ -17,7 +19,7 @@ fn root_of(common: &Common) -> PathBuf {
 }
 
 /// `photonlab run SWEEP.ron [--task I | --resume DIR]`.
-pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<usize>, resume: Option<&Path>) -> Result<()> {
+pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<usize>, resume: Option<&Path>, metric: Metric) -> Result<()> {
     if task.is_some() && resume.is_some() {
         bail!("--task and --resume do not go together (a task always skips a finished run)");
     }
@@ -59,7 +61,7 @@ pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<us
     if task.is_some() {
         println!("task done in {}; when every task has finished: photonlab report {}", dir.display(), dir.display());
     } else {
-        let s = build_report(&dir)?;
+        let s = build_report_by(&dir, metric)?;
         if !common.quiet {
             println!("{} runs finished, {} skipped (already done), {} failed", out.finished.len(), out.skipped.len(), out.failed.len());
         }
@@ -80,8 +82,8 @@ fn holds_a_finished_run(dir: &Path) -> bool {
 }
 
 /// `photonlab report DIR`.
-pub fn report(dir: &Path) -> Result<()> {
-    let s = build_report(dir)?;
+pub fn report(dir: &Path, metric: Metric) -> Result<()> {
+    let s = build_report_by(dir, metric)?;
     println!("{} finished run(s) in {}", s.runs, dir.display());
     if !s.missing.is_empty() {
         println!("not finished ({}): {}", s.missing.len(), s.missing.join(", "));
@@ -204,6 +206,7 @@ pub fn compare(a: &Path, b: &Path, out: Option<&Path>, name: Option<&str>, expos
         "  RMSE {:.6}  relMSE {:.6}  mean abs % (r, g, b) {:.3} {:.3} {:.3}  mean bias % {:+.3} {:+.3} {:+.3}",
         m.rmse, m.relmse, m.mean_abs_pct[0], m.mean_abs_pct[1], m.mean_abs_pct[2], m.mean_bias_pct[0], m.mean_bias_pct[1], m.mean_bias_pct[2]
     );
-    println!("wrote {} (side_by_side.png: A | B | error map)", dir.display());
+    println!("  FLIP {:.6}  SSIM {}", c.flip, c.ssim.map_or("- (image under 11x11)".to_string(), |s| format!("{s:.6}")));
+    println!("wrote {} (side_by_side.png: A | B | error map | FLIP map)", dir.display());
     Ok(())
 }

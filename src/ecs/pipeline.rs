@@ -73,7 +73,8 @@ impl Pipeline {
             if names.is_empty() {
                 continue;
             }
-            let span = tracing::info_span!("stage", name = stage.name(), system = names.join("+").as_str());
+            // Shown as `photons: standard` (see trace/slices.rs).
+            let span = tracing::info_span!("stage", name = %stage.name(), system = %names.join("+"));
             let _enter = span.enter();
             let t0 = Instant::now();
             schedule.run(&mut self.world);

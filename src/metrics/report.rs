@@ -23,6 +23,15 @@ pub struct ErrorReport {
     /// this field existed read as 0).
     #[serde(default)]
     pub mean_bias_pct: [f64; 3],
+    /// Mean LDR-FLIP of `image.png` against the reference tone-mapped alike (Andersson et
+    /// al. 2020; 0 = no visible difference, 1 = the largest; `metrics::flip`). `None` in
+    /// reports written before it existed.
+    #[serde(default)]
+    pub flip: Option<f64>,
+    /// SSIM (Wang et al. 2004) of the same two images' luma (1 = identical;
+    /// `metrics::ssim`); `None` for images under 11×11 pixels and in older reports.
+    #[serde(default)]
+    pub ssim: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -125,7 +134,7 @@ impl Report {
             s.push_str(&format!("skipped {} ({}): {}\n", k.stage, k.system, k.reason));
         }
         if let Some(e) = &self.error {
-            s.push_str(&format!("error vs {}: RMSE {:.5}  relMSE {:.5}\n", e.reference, e.rmse, e.relmse));
+            s.push_str(&format!("error vs {}: RMSE {:.5}  relMSE {:.5}{}\n", e.reference, e.rmse, e.relmse, perceptual_text(e)));
         }
         let m = self.image.mean_rgb;
         s.push_str(&format!(
@@ -138,4 +147,16 @@ impl Report {
         }
         s
     }
+}
+
+/// `  FLIP 0.1234  SSIM 0.9876` for the terminal (empty parts left out).
+pub fn perceptual_text(e: &ErrorReport) -> String {
+    let mut s = String::new();
+    if let Some(f) = e.flip {
+        s.push_str(&format!("  FLIP {f:.4}"));
+    }
+    if let Some(v) = e.ssim {
+        s.push_str(&format!("  SSIM {v:.4}"));
+    }
+    s
 }

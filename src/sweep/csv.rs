@@ -4,8 +4,9 @@
 //! `variant.<slot>` and `params.<slot>` for every slot, `seconds.load`,
 //! `seconds.<stage>` for every stage that ran in any run, `stage_seconds` (all stages),
 //! `total_seconds` (load + stages), `counter.<name>`, `memory.<name>`, `memory_bytes`,
-//! `rmse, relmse, mean_abs_pct_r, mean_abs_pct_g, mean_abs_pct_b, nan_pixels`. A value a
-//! run does not have is empty.
+//! `rmse, relmse, flip, ssim, mean_abs_pct_r, mean_abs_pct_g, mean_abs_pct_b, nan_pixels`
+//! (`flip`: mean LDR-FLIP, `ssim`: SSIM of the PNGs' luma; see `metrics::flip`,
+//! `metrics::ssim`). A value a run does not have is empty.
 use super::records::RunRecord;
 
 /// Quotes a field when it holds a comma, quote or line break.
@@ -42,7 +43,7 @@ pub fn table(runs: &[RunRecord]) -> (Vec<String>, Vec<Vec<String>>) {
     header.extend(["stage_seconds", "total_seconds"].map(String::from));
     header.extend(counters.iter().map(|c| format!("counter.{c}")));
     header.extend(memory.iter().map(|m| format!("memory.{m}")));
-    header.extend(["memory_bytes", "rmse", "relmse", "mean_abs_pct_r", "mean_abs_pct_g", "mean_abs_pct_b", "nan_pixels"].map(String::from));
+    header.extend(["memory_bytes", "rmse", "relmse", "flip", "ssim", "mean_abs_pct_r", "mean_abs_pct_g", "mean_abs_pct_b", "nan_pixels"].map(String::from));
     let rows = runs
         .iter()
         .map(|r| {
@@ -71,9 +72,10 @@ pub fn table(runs: &[RunRecord]) -> (Vec<String>, Vec<Vec<String>>) {
             match &rep.error {
                 Some(e) => {
                     row.extend([e.rmse, e.relmse].map(|v| format!("{v:.8e}")));
+                    row.extend([e.flip, e.ssim].map(|v| v.map_or(String::new(), |v| format!("{v:.8}"))));
                     row.extend(e.mean_abs_pct.map(|v| format!("{v:.6}")));
                 }
-                None => row.extend(std::iter::repeat_n(String::new(), 5)),
+                None => row.extend(std::iter::repeat_n(String::new(), 7)),
             }
             row.push(rep.image.nan_pixels.to_string());
             row

@@ -1,7 +1,7 @@
 //! `report.html`: one static page per sweep that opens from disk — the plots, the results
 //! table (click a header to sort; a few lines of inline JavaScript), per-stage times, and
-//! each run's render, error map and debug pictures side by side with links to its
-//! Chrome trace and report. Every link is relative to the sweep directory and points at
+//! each run's render, error map, FLIP map and debug pictures side by side with links to
+//! its Chrome trace and report. Every link is relative to the sweep directory and points at
 //! a file that exists when the page is written.
 use super::records::RunRecord;
 use std::fmt::Write;
@@ -31,6 +31,8 @@ pub struct Page<'a> {
     pub plots: Vec<(String, String)>,
     /// The error maps' colour bar, if written.
     pub colour_bar: Option<String>,
+    /// The FLIP maps' colour bar, if written.
+    pub flip_bar: Option<String>,
     /// `(reference, RMSE)` of each reference's own noise estimate.
     pub noise_floors: Vec<(String, f64)>,
     /// Runs the manifest lists that have not finished (names).
@@ -82,7 +84,7 @@ pub fn render(page: &Page, runs: &[RunRecord]) -> String {
 
 fn results_table(h: &mut String, runs: &[RunRecord]) {
     h.push_str("<h2>Results</h2>\n<table class=\"sortable\" id=\"results\"><thead><tr>");
-    for c in ["#", "run", "overrides", "shade", "gather", "photon_tree", "seconds", "total s", "RMSE", "relMSE", "mean abs %", "trace"] {
+    for c in ["#", "run", "overrides", "shade", "gather", "photon_tree", "seconds", "total s", "RMSE", "relMSE", "FLIP", "SSIM", "mean abs %", "trace"] {
         let _ = write!(h, "<th>{}</th>", esc(c));
     }
     h.push_str("</tr></thead><tbody>\n");
@@ -93,7 +95,7 @@ fn results_table(h: &mut String, runs: &[RunRecord]) {
         let trace = if r.has_file("trace.json") { format!("<a href=\"{}\">trace</a>", href(&format!("{}/trace.json", r.dir_name))) } else { String::new() };
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td class=\"t\"><a href=\"{}\">{}</a></td><td class=\"t\">{}</td><td class=\"t\">{}</td><td class=\"t\">{}</td><td class=\"t\">{}</td><td>{:.3}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"t\">{trace}</td></tr>",
+            "<tr><td>{}</td><td class=\"t\"><a href=\"{}\">{}</a></td><td class=\"t\">{}</td><td class=\"t\">{}</td><td class=\"t\">{}</td><td class=\"t\">{}</td><td>{:.3}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"t\">{trace}</td></tr>",
             r.index.map_or(String::new(), |i| i.to_string()),
             href(&format!("{}/report.json", r.dir_name)),
             esc(&r.dir_name),
@@ -105,6 +107,8 @@ fn results_table(h: &mut String, runs: &[RunRecord]) {
             r.report.total_seconds,
             num(e.map(|e| e.rmse), 5),
             num(e.map(|e| e.relmse), 5),
+            num(e.and_then(|e| e.flip), 4),
+            num(e.and_then(|e| e.ssim), 4),
             num(pct, 2),
         );
     }
@@ -150,14 +154,22 @@ fn images(h: &mut String, page: &Page, runs: &[RunRecord]) {
             href(bar)
         );
     }
+    if let Some(bar) = &page.flip_bar {
+        let _ = writeln!(
+            h,
+            "<p>FLIP maps (LDR-FLIP of image.png against the reference, Andersson et al. 2020): <img src=\"{}\" alt=\"FLIP scale\" style=\"height:12px;width:200px;vertical-align:middle\"> 0 (black, no visible difference) to 1.</p>",
+            href(bar)
+        );
+    }
     h.push_str("<div class=\"runs\">\n");
     for r in runs {
-        let mut pics: Vec<String> = ["image.png", "error_map.png"].iter().filter(|f| r.has_file(f)).map(|f| f.to_string()).collect();
+        const MAIN: [&str; 3] = ["image.png", "error_map.png", "flip_map.png"];
+        let mut pics: Vec<String> = MAIN.iter().filter(|f| r.has_file(f)).map(|f| f.to_string()).collect();
         let mut debug: Vec<String> = std::fs::read_dir(&r.dir)
             .map(|d| {
                 d.flatten()
                     .map(|e| e.file_name().to_string_lossy().into_owned())
-                    .filter(|n| n.ends_with(".png") && n != "image.png" && n != "error_map.png" && !n.ends_with(".partial"))
+                    .filter(|n| n.ends_with(".png") && !MAIN.contains(&n.as_str()) && !n.ends_with(".partial"))
                     .collect()
             })
             .unwrap_or_default();
@@ -167,7 +179,10 @@ fn images(h: &mut String, page: &Page, runs: &[RunRecord]) {
         for p in &pics {
             let _ = write!(h, "<a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\" title=\"{1}\"></a>", href(&format!("{}/{p}", r.dir_name)), esc(p));
         }
-        let err = r.report.error.as_ref().map_or(String::new(), |e| format!(" · RMSE {:.5}", e.rmse));
+        let err = r.report.error.as_ref().map_or(String::new(), |e| {
+            let flip = e.flip.map_or(String::new(), |f| format!(" · FLIP {f:.4}"));
+            format!(" · RMSE {:.5}{flip}", e.rmse)
+        });
         let _ = write!(h, "<figcaption><b>{}</b> · {:.3} s{err} · {}", esc(&r.dir_name), r.stage_seconds(), esc(&pics.join(", ")));
         if r.has_file("trace.json") {
             let _ = write!(h, " · <a href=\"{}\">trace</a>", href(&format!("{}/trace.json", r.dir_name)));

@@ -5,7 +5,7 @@
 //! Error against time is how variants are compared fairly (e.g. Hachisuka et al. 2008,
 //! Fig. 7; rustlight's equal-time comparisons): a method is better only if it reaches a
 //! lower error in the same time.
-use super::records::RunRecord;
+use super::records::{Metric, RunRecord};
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -27,7 +27,7 @@ fn register_font() {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Series {
     pub label: String,
-    /// (seconds, RMSE), sorted by time.
+    /// (seconds, error by the plotted metric), sorted by time.
     pub points: Vec<(f64, f64)>,
 }
 
@@ -37,16 +37,20 @@ pub struct Series {
 /// line per shading variant. Runs of different scenes never share a line (their labels
 /// start with the scene's name when the sweep has several). A progressive run (`sppm`,
 /// with an `error_curve`) is a line of its own through its passes, at the seconds of the
-/// stages before shading plus the shading seconds of each pass. Runs without an error
-/// measurement are left out.
-pub fn error_series(runs: &[RunRecord]) -> Vec<Series> {
-    let scenes: std::collections::BTreeSet<&str> = runs.iter().filter(|r| r.report.error.is_some()).map(|r| r.report.scene.as_str()).collect();
+/// stages before shading plus the shading seconds of each pass (for the metrics its passes
+/// were measured by: RMSE and relMSE; for FLIP and SSIM it is one point). Runs without a
+/// value of `metric` are left out.
+pub fn error_series(runs: &[RunRecord], metric: Metric) -> Vec<Series> {
+    let measured = |r: &RunRecord| r.report.error.as_ref().and_then(|e| metric.of(e)).is_some();
+    let scenes: std::collections::BTreeSet<&str> = runs.iter().filter(|r| measured(r)).map(|r| r.report.scene.as_str()).collect();
     let scene_prefix = |r: &RunRecord| if scenes.len() > 1 { format!("{}: ", scene_name(&r.report.scene)) } else { String::new() };
-    let (curves, single): (Vec<&RunRecord>, Vec<&RunRecord>) = runs.iter().partition(|r| r.report.error.is_some() && r.report.error_curve.len() > 1);
-    let mut out = grouped_series(&single, &scene_prefix);
+    let per_pass = |r: &RunRecord| r.report.error_curve.len() > 1 && r.report.error_curve.iter().all(|c| metric.of_pass(c).is_some());
+    let (curves, single): (Vec<&RunRecord>, Vec<&RunRecord>) = runs.iter().filter(|r| measured(r)).partition(|r| per_pass(r));
+    let mut out = grouped_series(&single, metric, &scene_prefix);
     for r in curves {
         let before_shading = r.stage_seconds() - r.seconds_of("shade");
-        let mut points: Vec<(f64, f64)> = r.report.error_curve.iter().map(|c| ((before_shading + c.seconds).max(1e-6), c.rmse.max(1e-12))).collect();
+        let mut points: Vec<(f64, f64)> =
+            r.report.error_curve.iter().filter_map(|c| Some(((before_shading + c.seconds).max(1e-6), metric.of_pass(c)?.max(1e-12)))).collect();
         points.sort_by(|a, b| a.0.total_cmp(&b.0));
         out.push(Series { label: format!("{}{} (per pass)", scene_prefix(r), r.dir_name), points });
     }
@@ -59,7 +63,7 @@ fn scene_name(path: &str) -> String {
 }
 
 /// [`error_series`] for the runs that are one point each.
-fn grouped_series(runs: &[&RunRecord], scene_prefix: &dyn Fn(&RunRecord) -> String) -> Vec<Series> {
+fn grouped_series(runs: &[&RunRecord], metric: Metric, scene_prefix: &dyn Fn(&RunRecord) -> String) -> Vec<Series> {
     let keys: Vec<String> = {
         let mut k: Vec<String> = Vec::new();
         for r in runs {
@@ -89,9 +93,9 @@ fn grouped_series(runs: &[&RunRecord], scene_prefix: &dyn Fn(&RunRecord) -> Stri
     };
     let mut out: Vec<Series> = Vec::new();
     for r in runs {
-        let Some(e) = &r.report.error else { continue };
+        let Some(v) = r.report.error.as_ref().and_then(|e| metric.of(e)) else { continue };
         let label = format!("{}{}", scene_prefix(r), label_of(r));
-        let p = (r.stage_seconds().max(1e-6), e.rmse.max(1e-12));
+        let p = (r.stage_seconds().max(1e-6), v.max(1e-12));
         match out.iter_mut().find(|s| s.label == label) {
             Some(s) => s.points.push(p),
             None => out.push(Series { label, points: vec![p] }),
@@ -120,15 +124,25 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing a plot: {e:?}")
 }
 
-/// Log range around `lo..hi` with some room, never empty.
+/// Log range around `lo..hi` with some room, never empty, and holding a power of ten:
+/// plotters puts a log axis's labels at the powers of ten in range and steps above them,
+/// so a range inside one decade (FLIP 0.15–0.6, times 0.02–0.05 s) had no label at all;
+/// its start is then moved down to the decade's power of ten.
 fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
     let (lo, hi) = if lo < hi { (lo, hi) } else { (lo * 0.5, lo * 2.0) };
-    (lo / 1.5)..(hi * 1.5)
+    let (a, b) = (lo / 1.5, hi * 1.5);
+    let decade = 10f64.powf(a.log10().floor());
+    // A hair below the power of ten: plotters finds it as 10^ceil(ln a / ln 10), and
+    // ln 0.01 / ln 10 is -1.9999999999999996.
+    let a = if decade * 10.0 > b { decade * (1.0 - 1e-9) } else { a };
+    a..b
 }
 
-/// `error_vs_time.png` and `.svg`: RMSE against seconds, log-log, with one dashed noise
-/// floor per `(reference, RMSE)` in `noise_floors`.
-pub fn error_vs_time(series: &[Series], noise_floors: &[(String, f64)], title: &str, png: &Path, svg: &Path) -> Result<()> {
+/// `error_vs_time.png` and `.svg`: `metric` against seconds, log-log, with one dashed
+/// noise floor per `(reference, value)` in `noise_floors` (in the metric's units).
+pub fn error_vs_time(series: &[Series], noise_floors: &[(String, f64)], title: &str, metric: Metric, png: &Path, svg: &Path) -> Result<()> {
+    let y_desc = format!("{} against the reference", metric.label());
+    let floor_name = metric.label();
     let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.points.iter().copied()).collect();
     if pts.is_empty() {
         anyhow::bail!("no run has an error measurement to plot");
@@ -157,7 +171,7 @@ pub fn error_vs_time(series: &[Series], noise_floors: &[(String, f64)], title: &
                     .x_label_formatter(&|v| tick(*v))
                     .y_label_formatter(&|v| tick(*v))
                     .x_desc("seconds (all stages, without scene load)")
-                    .y_desc("RMSE against the reference")
+                    .y_desc(y_desc.as_str())
                     .draw()
                     .map_err(err)?;
                 for (i, s) in series.iter().enumerate() {
@@ -172,7 +186,11 @@ pub fn error_vs_time(series: &[Series], noise_floors: &[(String, f64)], title: &
                 for (k, (name, n)) in noise_floors.iter().filter(|f| f.1 > 0.0).enumerate() {
                     let n = *n;
                     let style = BLACK.mix(0.6 - 0.15 * (k % 3) as f64).stroke_width(1);
-                    let label = if noise_floors.len() > 1 { format!("{name} reference noise (RMSE {n:.4})") } else { format!("reference noise (RMSE {n:.4})") };
+                    let label = if noise_floors.len() > 1 {
+                        format!("{name} reference noise ({floor_name} {n:.4})")
+                    } else {
+                        format!("reference noise ({floor_name} {n:.4})")
+                    };
                     chart
                         .draw_series(DashedLineSeries::new([(xr.start, n), (xr.end, n)], 8, 6, style))
                         .map_err(err)?
@@ -298,7 +316,7 @@ mod tests {
             "skipped": [], "plan": [{"slot": "shade", "stage": "Shade", "variant": shade, "params": "()"}],
             "counters": {}, "memory_bytes": {}, "total_seconds": seconds + 0.5,
             "image": {"mean_rgb": [0.0, 0.0, 0.0], "nan_pixels": 0, "inf_pixels": 0},
-            "error": {"reference": "r.exr", "rmse": rmse, "relmse": 0.0, "mean_abs_pct": [0.0, 0.0, 0.0]},
+            "error": {"reference": "r.exr", "rmse": rmse, "relmse": 0.0, "mean_abs_pct": [0.0, 0.0, 0.0], "flip": rmse * 2.0, "ssim": 1.0 - rmse / 2.0},
             "warnings": [], "notes": [], "error_curve": curve,
         });
         let report = serde_json::from_value(report).unwrap();
@@ -315,7 +333,7 @@ mod tests {
             record("c", "scenes/ring.obj", "final_gather", 3.0, 0.2, &[]),
             record("d", "scenes/ring.obj", "sppm", 9.0, 0.03, &[(1.0, 0.3), (3.0, 0.1), (8.0, 0.03)]),
         ];
-        let series = error_series(&runs);
+        let series = error_series(&runs, Metric::Rmse);
         let labels: Vec<&str> = series.iter().map(|s| s.label.as_str()).collect();
         assert_eq!(labels, ["box: final_gather", "ring: final_gather", "ring: d (per pass)"]);
         assert_eq!(series[0].points, [(2.0, 0.1), (4.0, 0.05)]);
@@ -323,8 +341,40 @@ mod tests {
         // 1 s of setup before shading, then the passes' shading seconds.
         assert_eq!(series[2].points, [(2.0, 0.3), (4.0, 0.1), (9.0, 0.03)]);
         // One scene: no prefix.
-        let one = error_series(&runs[..2]);
+        let one = error_series(&runs[..2], Metric::Rmse);
         assert_eq!(one.iter().map(|s| s.label.as_str()).collect::<Vec<_>>(), ["final_gather"]);
+    }
+
+    /// Any metric can be plotted: FLIP and 1 − SSIM are read from each run's report, and a
+    /// progressive run, whose passes were measured by RMSE only, is one point for them.
+    #[test]
+    fn series_follow_the_chosen_metric() {
+        let runs =
+            vec![record("a", "scenes/box.obj", "final_gather", 2.0, 0.1, &[]), record("d", "scenes/box.obj", "sppm", 9.0, 0.04, &[(1.0, 0.3), (8.0, 0.04)])];
+        let flip = error_series(&runs, Metric::Flip);
+        assert_eq!(flip.iter().map(|s| s.label.as_str()).collect::<Vec<_>>(), ["final_gather", "sppm"]);
+        assert_eq!(flip[0].points, [(2.0, 0.2)]);
+        assert_eq!(flip[1].points, [(9.0, 0.08)]);
+        let ssim = error_series(&runs, Metric::Ssim);
+        assert!((ssim[0].points[0].1 - 0.05).abs() < 1e-12, "{:?}", ssim[0].points);
+        assert_eq!(error_series(&runs, Metric::Rmse)[1].label, "d (per pass)");
+        // An older report without FLIP is left out of the FLIP plot.
+        let mut old = record("o", "scenes/box.obj", "path", 3.0, 0.1, &[]);
+        old.report.error.as_mut().unwrap().flip = None;
+        assert!(error_series(&[old], Metric::Flip).is_empty());
+    }
+
+    /// Every log axis holds a power of ten, so it gets labels.
+    #[test]
+    fn log_ranges_hold_a_power_of_ten() {
+        for (lo, hi) in [(0.15, 0.6), (0.018, 0.048), (0.3, 0.3), (2.0, 900.0), (1e-5, 3e-5)] {
+            let r = log_range(lo, hi);
+            assert!(r.start <= lo && r.end >= hi, "{r:?}");
+            // As plotters finds its first label: 10^ceil(ln start / ln 10).
+            let first = 10f64.powf((r.start.ln() / 10f64.ln()).ceil());
+            assert!(first <= r.end, "{lo}..{hi}: {r:?} holds no power of ten for plotters");
+        }
+        assert!((log_range(0.2, 0.6).start - 0.1).abs() < 1e-12, "{:?}", log_range(0.2, 0.6));
     }
 
     #[test]
@@ -341,7 +391,7 @@ mod tests {
             Series { label: "radius_grow".into(), points: vec![(0.2, 0.3), (2.0, 0.04)] },
         ];
         let (png, svg) = (dir.join("e.png"), dir.join("e.svg"));
-        error_vs_time(&series, &[("a".into(), 0.01), ("b".into(), 0.02)], "test", &png, &svg).unwrap();
+        error_vs_time(&series, &[("a".into(), 0.01), ("b".into(), 0.02)], "test", Metric::Rmse, &png, &svg).unwrap();
         let text = std::fs::read_to_string(&svg).unwrap();
         assert!(
             text.contains("knn") && text.contains("radius_grow") && text.contains("a reference noise") && text.contains("b reference noise"),
@@ -352,7 +402,7 @@ mod tests {
         // Not blank: the lines' colours are there besides white and black.
         let coloured = img.pixels().filter(|p| p.0.iter().max().unwrap() - p.0.iter().min().unwrap() > 60).count();
         assert!(coloured > 200, "{coloured} coloured pixels");
-        assert!(error_vs_time(&[], &[], "empty", &png, &svg).is_err());
+        assert!(error_vs_time(&[], &[], "empty", Metric::Rmse, &png, &svg).is_err());
         assert_eq!((tick(0.30000000004), tick(0.01), tick(25.0), tick(1234.6)), ("0.3".into(), "0.01".into(), "25".into(), "1235".into()));
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -3,9 +3,53 @@
 //! nodes writing into a shared directory).
 use super::plan::PlannedRun;
 use super::runner::Manifest;
-use crate::metrics::report::Report;
+use crate::metrics::report::{ErrorCurvePoint, ErrorReport, Report};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
+
+/// The error measure a sweep's error-against-time plot shows (`--metric`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Metric {
+    /// Root mean squared error of the linear image.
+    #[default]
+    Rmse,
+    /// Relative MSE (Rousselle et al. 2011).
+    Relmse,
+    /// Mean LDR-FLIP of the PNG (Andersson et al. 2020).
+    Flip,
+    /// SSIM of the PNG's luma (Wang et al. 2004), plotted as 1 − SSIM so lower is better.
+    Ssim,
+}
+
+impl Metric {
+    /// The value plotted for a run's final image: lower is better (1 − SSIM for SSIM).
+    pub fn of(self, e: &ErrorReport) -> Option<f64> {
+        match self {
+            Metric::Rmse => Some(e.rmse),
+            Metric::Relmse => Some(e.relmse),
+            Metric::Flip => e.flip,
+            Metric::Ssim => e.ssim.map(|s| 1.0 - s),
+        }
+    }
+    /// The value at an intermediate image of a progressive run (measured for RMSE and
+    /// relMSE only).
+    pub fn of_pass(self, p: &ErrorCurvePoint) -> Option<f64> {
+        match self {
+            Metric::Rmse => Some(p.rmse),
+            Metric::Relmse => Some(p.relmse),
+            Metric::Flip | Metric::Ssim => None,
+        }
+    }
+    /// The axis label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Metric::Rmse => "RMSE",
+            Metric::Relmse => "relMSE",
+            Metric::Flip => "mean FLIP",
+            Metric::Ssim => "1 − SSIM",
+        }
+    }
+}
 
 /// One finished run.
 #[derive(Clone, Debug)]

@@ -25,8 +25,9 @@ pub struct SweepOptions {
     pub task: Option<usize>,
     /// Skip runs whose `report.json` exists (`--resume`, and always with `--task`).
     pub resume: bool,
+    /// Show the sweep's progress bar (runs done / total, ETA; stderr is a terminal).
     pub progress: bool,
-    /// Print one line per run.
+    /// Print one line per run (plain text, with runs done / total and ETA).
     pub verbose: bool,
 }
 
@@ -116,6 +117,8 @@ pub fn run_sweep(base: &Experiment, experiment_file: &Path, sweep_dir: &Path, op
     write_shared(&sweep_dir.join("sweep.ron"), &base.to_ron())?;
     let mut cache = SceneCache::default();
     let mut out = SweepOutcome::default();
+    let todo = runs.iter().filter(|(r, _)| opts.task.is_none_or(|t| t == r.index)).count();
+    let mut progress = Progress::new(todo, opts);
     for (run, exp) in &runs {
         if opts.task.is_some_and(|t| t != run.index) {
             continue;
@@ -124,9 +127,7 @@ pub fn run_sweep(base: &Experiment, experiment_file: &Path, sweep_dir: &Path, op
         if dir.join("report.json").exists() {
             if opts.resume || opts.task.is_some() {
                 check_same_run(&dir, run)?;
-                if opts.verbose {
-                    println!("[{}/{}] {}: already finished, skipped", run.index + 1, runs.len(), run.name);
-                }
+                progress.skipped(&format!("{}: already finished, skipped", run.name));
                 out.skipped.push(run.name.clone());
                 continue;
             }
@@ -135,22 +136,117 @@ pub fn run_sweep(base: &Experiment, experiment_file: &Path, sweep_dir: &Path, op
         if dir.exists() {
             remove_partial_run(&dir)?;
         }
-        match run_one(run, exp, &dir, &mut cache, opts, tracer) {
+        progress.starting(&run.name);
+        match run_one(run, exp, &dir, &mut cache, tracer) {
             Ok(line) => {
-                if opts.verbose {
-                    println!("[{}/{}] {}: {line}", run.index + 1, runs.len(), run.name);
-                }
+                progress.finished(&format!("{}: {line}", run.name));
                 out.finished.push(run.name.clone());
             }
             Err(e) => {
                 let msg = format!("{e:#}");
-                eprintln!("[{}/{}] {}: failed: {msg}", run.index + 1, runs.len(), run.name);
+                progress.failed(&format!("{}: failed: {msg}", run.name));
                 crate::film::io::write_atomically(&dir.join("error.txt"), |p| Ok(std::fs::write(p, &msg)?)).ok();
                 out.failed.push((run.name.clone(), msg));
             }
         }
     }
     Ok(out)
+}
+
+/// The sweep's overall progress: runs done of those this call runs, and the time left at
+/// the mean time per run so far. On a terminal (`progress`) an indicatif bar on stderr
+/// with the lines printed above it; otherwise (`--quiet`, or stderr not a terminal, as in
+/// CI logs) plain lines on stdout, no escape codes.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    verbose: bool,
+    total: usize,
+    done: usize,
+    /// Runs really run (not skipped) and their seconds: what the ETA is made of.
+    ran: usize,
+    ran_seconds: f64,
+    started: Option<std::time::Instant>,
+}
+
+impl Progress {
+    fn new(total: usize, opts: &SweepOptions) -> Progress {
+        let bar = opts.progress.then(|| {
+            let b = indicatif::ProgressBar::new(total as u64);
+            if let Ok(style) = indicatif::ProgressStyle::with_template("{prefix:>12} [{bar:40}] {pos}/{len} runs {elapsed_precise} eta {eta} {msg}") {
+                b.set_style(style.progress_chars("=> "));
+            }
+            b.set_prefix("sweep");
+            b.enable_steady_tick(std::time::Duration::from_millis(500));
+            b
+        });
+        Progress { bar, verbose: opts.verbose, total, done: 0, ran: 0, ran_seconds: 0.0, started: None }
+    }
+
+    fn starting(&mut self, name: &str) {
+        self.started = Some(std::time::Instant::now());
+        if let Some(b) = &self.bar {
+            b.set_message(name.to_string());
+        }
+    }
+
+    /// `[3/12] ... (eta 40 s)`: the ETA from the runs run so far.
+    fn line(&self, text: &str) -> String {
+        let left = self.total - self.done;
+        let eta = if self.ran > 0 && left > 0 { format!(" (eta {})", seconds(self.ran_seconds / self.ran as f64 * left as f64)) } else { String::new() };
+        format!("[{}/{}] {text}{eta}", self.done, self.total)
+    }
+
+    fn print(&self, line: String, error: bool) {
+        let emit = || if error { eprintln!("{line}") } else { println!("{line}") };
+        match &self.bar {
+            Some(b) if self.verbose || error => b.suspend(emit),
+            Some(_) => {}
+            None if self.verbose || error => emit(),
+            None => {}
+        }
+    }
+
+    fn step(&mut self, text: &str, ran: bool, error: bool) {
+        self.done += 1;
+        if ran && let Some(t) = self.started.take() {
+            self.ran += 1;
+            self.ran_seconds += t.elapsed().as_secs_f64();
+        }
+        if let Some(b) = &self.bar {
+            b.inc(1);
+        }
+        self.print(self.line(text), error);
+    }
+
+    fn skipped(&mut self, text: &str) {
+        self.step(text, false, false);
+    }
+    fn finished(&mut self, text: &str) {
+        self.step(text, true, false);
+    }
+    fn failed(&mut self, text: &str) {
+        self.step(text, true, true);
+    }
+}
+
+/// A duration for a progress line: `4.2 s`, `95 s`, `12 min 05 s`, `3 h 20 min`.
+fn seconds(s: f64) -> String {
+    let t = s.max(0.0).round() as u64;
+    match s {
+        s if s < 10.0 => format!("{s:.1} s"),
+        s if s < 120.0 => format!("{t} s"),
+        s if s < 7200.0 => format!("{} min {:02} s", t / 60, t % 60),
+        _ => format!("{} h {:02} min", t / 3600, t / 60 % 60),
+    }
+}
+
+impl Drop for Progress {
+    /// The bar leaves the terminal when the sweep ends, however it ends.
+    fn drop(&mut self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
 }
 
 /// A finished run is kept by `--resume` / `--task` only if it ran this plan's experiment:
@@ -180,20 +276,23 @@ fn remove_partial_run(dir: &Path) -> Result<()> {
     std::fs::remove_dir_all(dir).with_context(|| format!("removing the unfinished run {}", dir.display()))
 }
 
-fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCache, opts: &SweepOptions, tracer: Option<&Tracer>) -> Result<String> {
+fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCache, tracer: Option<&Tracer>) -> Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let planned = serde_json::to_string_pretty(run)?;
     crate::film::io::write_atomically(&dir.join("sweep_run.json"), |p| Ok(std::fs::write(p, planned)?))?;
     let tracing_on = exp.output.trace && tracer.is_some();
+    let info = crate::trace::RunInfo::of(exp);
     if let (true, Some(t)) = (tracing_on, tracer) {
-        t.start_run(&dir.join("trace.json"))?;
+        t.start_run(&dir.join("trace.json"), &info)?;
     }
     let result = (|| {
+        let _run = info.span().entered();
         let (scene, load_seconds, cached) = {
             let _s = tracing::info_span!("stage", name = "load").entered();
             cache.get(exp)?
         };
-        let mut o = execute(exp, scene, load_seconds, &RunOptions { progress: opts.progress })?;
+        // The sweep's bar is the one progress display: no stage bars under it.
+        let mut o = execute(exp, scene, load_seconds, &RunOptions { progress: false })?;
         if cached {
             o.report.notes.push("scene and BVH shared with an earlier run of the sweep (loaded once; load_seconds 0)".into());
         }
@@ -203,10 +302,10 @@ fn run_one(run: &PlannedRun, exp: &Experiment, dir: &Path, cache: &mut SceneCach
         (true, Some(t)) => t.finish_run(),
         _ => Ok(()),
     };
-    let outcome = result?;
+    let mut outcome = result?;
     trace_done?;
-    write_outputs(dir, exp, &outcome)?;
+    write_outputs(dir, exp, &mut outcome)?;
     let r = &outcome.report;
-    let err = r.error.as_ref().map_or(String::new(), |e| format!(", RMSE {:.5}", e.rmse));
+    let err = r.error.as_ref().map_or(String::new(), |e| format!(", RMSE {:.5}{}", e.rmse, e.flip.map_or(String::new(), |f| format!(", FLIP {f:.4}"))));
     Ok(format!("{:.3} s{err}", r.total_seconds))
 }

@@ -3,7 +3,8 @@
 //!
 //! Columns: run, overrides, threads, photon trace (the `photons` and `shadow_photons`
 //! stages), tree build (`photon_tree`), render (`camera_hits` + `shade`, what the seed
-//! timed as rendering), total (every stage), RMSE and relMSE against the reference.
+//! timed as rendering), total (every stage), RMSE, relMSE, mean FLIP and SSIM against the
+//! reference.
 use super::records::RunRecord;
 use std::fmt::Write;
 
@@ -15,15 +16,18 @@ fn secs(v: f64) -> String {
 pub fn to_markdown(title: &str, runs: &[RunRecord]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {title}\n");
-    s.push_str("| run | overrides | threads | photon trace (s) | tree build (s) | render (s) | total (s) | RMSE | relMSE |\n");
-    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str("| run | overrides | threads | photon trace (s) | tree build (s) | render (s) | total (s) | RMSE | relMSE | FLIP | SSIM |\n");
+    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in runs {
         let trace = r.seconds_of("photons") + r.seconds_of("shadow_photons");
         let render = r.seconds_of("camera_hits") + r.seconds_of("shade");
-        let (rmse, relmse) = r.report.error.as_ref().map_or(("–".to_string(), "–".to_string()), |e| (format!("{:.5}", e.rmse), format!("{:.5}", e.relmse)));
+        let e = r.report.error.as_ref();
+        let fixed = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |v| format!("{v:.p$}"));
+        let (rmse, relmse) = (fixed(e.map(|e| e.rmse), 5), fixed(e.map(|e| e.relmse), 5));
+        let (flip, ssim) = (fixed(e.and_then(|e| e.flip), 4), fixed(e.and_then(|e| e.ssim), 4));
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {rmse} | {relmse} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {rmse} | {relmse} | {flip} | {ssim} |",
             r.dir_name,
             r.set.join(", ").replace('|', "\\|"),
             r.report.threads,
