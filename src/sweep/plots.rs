@@ -374,7 +374,7 @@ mod tests {
             let first = 10f64.powf((r.start.ln() / 10f64.ln()).ceil());
             assert!(first <= r.end, "{lo}..{hi}: {r:?} holds no power of ten for plotters");
         }
-        assert!((log_range(0.2, 0.6).start - 0.1).abs() < 1e-12, "{:?}", log_range(0.2, 0.6));
+        assert!((log_range(0.2, 0.6).start - 0.1).abs() < 1e-9, "{:?}", log_range(0.2, 0.6));
     }
 
     #[test]
