@@ -96,11 +96,17 @@ fn a_new_variant_is_one_file_and_one_registry_line_and_the_suites_pick_it_up() {
     let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let scratch = profile_dir().join("new-variant-scratch");
     let _ = std::fs::remove_dir_all(&scratch);
-    for d in ["src", "systems", "benches", "assets", "scenes", "experiments"] {
-        copy_dir(&repo.join(d), &scratch.join(d));
-    }
-    for f in ["Cargo.toml", "Cargo.lock"] {
-        std::fs::copy(repo.join(f), scratch.join(f)).unwrap();
+    // The crate as it is (sources, the files they embed, scenes), without build outputs.
+    for e in std::fs::read_dir(&repo).unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if ["target", ".git", "runs", "tests", "python", "fuzz"].contains(&name.as_str()) {
+            continue;
+        }
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &scratch.join(&name));
+        } else {
+            std::fs::copy(e.path(), scratch.join(&name)).unwrap();
+        }
     }
     std::fs::create_dir_all(scratch.join("tests")).unwrap();
     copy_dir(&repo.join("tests/common"), &scratch.join("tests/common"));

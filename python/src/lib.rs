@@ -151,9 +151,14 @@ fn run_experiment<'py>(
     })();
     let exp = prepared.map_err(|e| to_py_err(py, e))?;
     let cancel = Cancel::default();
-    let opts = RunOptions { progress: false, cancel: cancel.clone() };
+    let opts = RunOptions { progress: false, cancel: cancel.clone(), ..Default::default() };
     let result: anyhow::Result<(Option<PathBuf>, RunOutcome)> = watch::run_interruptible(py, &cancel, move || match out {
-        None => run_in_memory(&exp, &opts).map(|o| (None, o)),
+        // A run written to a directory measured FLIP and SSIM while writing its outputs;
+        // one kept in memory measures them here, on the PNG it would have written.
+        None => run_in_memory(&exp, &opts).and_then(|mut o| {
+            photonlab::metrics::perceptual::add(&mut o, exp.output.exposure)?;
+            Ok((None, o))
+        }),
         Some(root) => {
             let traced = exp.output.trace.then(tracer).flatten();
             let guard = traced.map(|t| t.lock().unwrap_or_else(|e| e.into_inner()));
@@ -172,11 +177,23 @@ fn read_exr<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> 
     film_to_array(py, &film)
 }
 
-/// The library's error metrics of `image` against `reference`, as JSON text.
+/// The library's error metrics of `image` against `reference` (RMSE, relMSE, ..., FLIP and
+/// SSIM), as JSON text.
 #[pyfunction]
 fn compare(py: Python<'_>, image: PyReadonlyArray3<'_, f32>, reference: PyReadonlyArray3<'_, f32>) -> PyResult<String> {
     let (a, r) = (array_to_film(&image)?, array_to_film(&reference)?);
-    let m = py.detach(|| photonlab::metrics::compare(&a, &r)).map_err(|e| to_py_err(py, e))?;
+    let m = py
+        .detach(|| -> anyhow::Result<serde_json::Value> {
+            let mut m = serde_json::to_value(photonlab::metrics::compare(&a, &r)?)?;
+            // FLIP and SSIM on the images as `image.png` shows them (exposure 0).
+            let p = photonlab::metrics::perceptual::measure(&a, &r, 0.0)?;
+            if let Some(obj) = m.as_object_mut() {
+                obj.insert("flip".into(), p.flip.mean.into());
+                obj.insert("ssim".into(), p.ssim.into());
+            }
+            Ok(m)
+        })
+        .map_err(|e| to_py_err(py, e))?;
     serde_json::to_string(&m).map_err(|e| PhotonlabError::new_err(e.to_string()))
 }
 
