@@ -120,7 +120,7 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
     for (system, reason) in framework_skips(&scene) {
         p.skip("setup", system, reason);
     }
-    if scene.lights.is_empty() {
+    if scene.lights.is_empty() && scene.sources.area_only() {
         p.world.resource_mut::<Notes>().0.push(NO_LIGHTS_NOTE.into());
     }
     if let Some(note) = direct_light_note(exp, &scene) {

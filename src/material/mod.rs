@@ -1,13 +1,23 @@
 //! Materials and lights.
 //!
-//! The seed's material (docs/seed_format.md) is BRDF = kd/π + ks·δ(mirror): a Lambertian lobe plus a
-//! mirror lobe, the mirror made glossy by `roughness`. [`Bsdf`] is that BRDF evaluated at
-//! one surface point (texture looked up).
+//! A material is a Lambertian lobe kd/π plus one other lobe: the seed's (docs/seed_format.md)
+//! mirror ks·δ(mirror), made glossy by `roughness`; a smooth, thin or rough dielectric
+//! ([`dielectric`]); or a smooth or GGX conductor ([`conductor`]). [`Bsdf`] is that BSDF
+//! at one surface point (texture looked up). Lights are emissive triangles ([`light`]),
+//! delta lights ([`delta_light`]) and environments.
 pub mod bsdf;
+pub mod conductor;
+pub mod delta_light;
+pub mod dielectric;
+pub mod environment;
+pub mod fresnel;
 pub mod light;
 pub mod light_polygon;
+pub mod light_sources;
+pub mod microfacet;
 
-pub use bsdf::{Bsdf, BsdfSample, Lobe};
+pub use bsdf::{Bsdf, BsdfSample, Lobe, SpecularLobe};
+pub use dielectric::Transport;
 pub use light::{LightSample, Lights};
 
 use glam::Vec3;

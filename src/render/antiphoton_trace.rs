@@ -11,7 +11,7 @@
 //! other continuations would cancel exactly and are not traced).
 use super::photon_trace::{Emission, Landing, emit};
 use crate::ecs::RayCounters;
-use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
+use crate::geometry::{Hit, TraversalStats};
 use crate::sampling::Rng;
 use crate::scene::Scene;
 
@@ -67,15 +67,15 @@ pub fn trace_antiphoton(
         // Continue from the first hit with the same Russian roulette as standard casting.
         let h = first;
         let bsdf = scene.bsdf(&h);
-        let Some((wi, scale, diffuse)) = super::photon_trace::roulette_scatter(bsdf, h.ng, -ray.d, power, rng) else { return };
-        if diffuse {
+        let Some(scatter) = super::photon_trace::roulette_scatter(bsdf, h.ng, -ray.d, power, rng) else { return };
+        if scatter.diffuse {
             specular_path = false;
         }
-        power *= scale;
+        power *= scatter.scale;
         if !(power.max_element() > 0.0) || !power.is_finite() {
             return;
         }
-        ray = Ray::new(offset_ray_origin(h.p, h.ng), wi);
+        ray = scatter.ray_from(&h);
     }
 }
 

@@ -67,9 +67,12 @@ pub fn light_contribution(bsdf: &Bsdf, lp: &LightPath, ls: &LightSample) -> Vec3
 /// sampling with the power heuristic (Veach 1997, §9.2.4). Light sampling alone has
 /// unbounded variance next to a light that touches the surface (the 1/r² singularity at a
 /// wall meeting the Cornell box's light wall); the cosine samples cover it. Both kinds of
-/// ray count as shadow rays. Mirror and glossy lobes are followed by the shading variant.
-pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
-    direct_light_tested(scene, p, n, bsdf, samples, &ShadowClassifier::off(), rng, c)
+/// ray count as shadow rays. Mirror and glossy lobes are followed by the shading variant,
+/// except toward delta lights, which only a light sample reaches
+/// ([`super::direct_light_sources`]). `wo` points from `p` toward the viewer.
+#[allow(clippy::too_many_arguments)]
+pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, wo: Vec3, bsdf: &Bsdf, samples: u32, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+    direct_light_tested(scene, p, n, wo, bsdf, samples, &ShadowClassifier::off(), rng, c)
 }
 
 /// [`direct_light`] with a shadow-photon test (Jensen & Christensen 1995; seed §3.2)
@@ -86,8 +89,28 @@ pub fn direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, 
 /// every light is classified (no penumbra), a direction that reaches no emitter needs no
 /// ray either; with some penumbra it is traced as in the baseline, so the shadow-ray
 /// counts of `off` stay the seed's.
+///
+/// Delta lights and the environment add their own estimators
+/// ([`super::direct_light_sources`]), which draw no numbers in a scene lit by triangles
+/// alone.
 #[allow(clippy::too_many_arguments)]
-pub fn direct_light_tested(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, shadow: &ShadowClassifier, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+pub fn direct_light_tested(
+    scene: &Scene,
+    p: Vec3,
+    n: Vec3,
+    wo: Vec3,
+    bsdf: &Bsdf,
+    samples: u32,
+    shadow: &ShadowClassifier,
+    rng: &mut Rng,
+    c: &mut RayCounters,
+) -> Vec3 {
+    area_direct_light(scene, p, n, bsdf, samples, shadow, rng, c) + super::direct_light_sources::other_direct(scene, p, n, wo, bsdf, samples, shadow, rng, c)
+}
+
+/// [`direct_light_tested`] for the emissive triangles alone.
+#[allow(clippy::too_many_arguments)]
+fn area_direct_light(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, samples: u32, shadow: &ShadowClassifier, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
     if !bsdf.has_diffuse() || scene.lights.is_empty() || samples == 0 {
         return Vec3::ZERO;
     }
@@ -222,8 +245,19 @@ fn nearest_emitter(scene: &Scene, o: Vec3, d: Vec3) -> Option<(&LightTriangle, f
 
 /// One light sample weighted by the power heuristic against BSDF sampling of the
 /// diffuse lobe (Veach 1997 §9.2), for the path tracer. `pd` is the probability the
-/// BSDF sampler picks the diffuse lobe.
-pub fn direct_light_mis(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+/// BSDF sampler picks the diffuse lobe. Delta lights: one shadow ray each; the
+/// environment: one sample, MIS-weighted against the path's own diffuse bounce.
+pub fn direct_light_mis(scene: &Scene, p: Vec3, n: Vec3, wo: Vec3, bsdf: &Bsdf, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
+    let mut l = area_direct_light_mis(scene, p, n, bsdf, rng, c);
+    if !scene.sources.area_only() {
+        l += super::direct_light_sources::delta_direct(scene, p, n, wo, bsdf, &ShadowClassifier::off(), c);
+        l += super::direct_light_sources::environment_direct_mis(scene, p, n, bsdf, rng.vec2(), c);
+    }
+    l
+}
+
+/// [`direct_light_mis`] for the emissive triangles alone.
+fn area_direct_light_mis(scene: &Scene, p: Vec3, n: Vec3, bsdf: &Bsdf, rng: &mut Rng, c: &mut RayCounters) -> Vec3 {
     if !bsdf.has_diffuse() || scene.lights.is_empty() {
         return Vec3::ZERO;
     }

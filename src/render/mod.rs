@@ -3,6 +3,7 @@
 pub mod antiphoton_trace;
 pub mod direct_light;
 pub mod direct_light_ratio;
+pub mod direct_light_sources;
 pub mod merge_grid;
 pub mod merge_pass;
 pub mod photon_casting;

@@ -23,8 +23,8 @@ pub const BYTES_PER_STORED_PHOTON: u64 = 96;
 
 /// Why a casting variant has nothing to do for this scene and plan, if it has not.
 pub fn skip_reason(ctx: &PlanContext) -> Option<String> {
-    if ctx.scene.lights.is_empty() {
-        return Some("the scene has no emissive face: no photons to cast".into());
+    if ctx.scene.lights.is_empty() && ctx.scene.sources.area_only() {
+        return Some("the scene has no light: no photons to cast".into());
     }
     if !ctx.scene.features.has_diffuse {
         return Some("the scene has no diffuse surface: photons would never be stored".into());

@@ -3,6 +3,8 @@
 use crate::ecs::RayCounters;
 use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
 use crate::material::light::LightTriangle;
+use crate::material::light_sources::Source;
+use crate::material::{Bsdf, SpecularLobe, Transport};
 use crate::sampling::{Frame, Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use glam::Vec3;
@@ -65,13 +67,50 @@ pub fn emission_point<'s>(scene: &'s Scene, rng: &mut Rng) -> Option<(&'s LightT
     (p_sel > 0.0).then_some((t, p, p_sel))
 }
 
-/// Emits photon `i` of `n`: light chosen by power, point uniform by area, direction
-/// cosine-distributed about the (one-sided) emitter normal. Power Φ = Le·π·A / (p_sel·n).
+/// Emits photon `i` of `n`: light chosen by power; on an emissive triangle, a point
+/// uniform by area and a direction cosine-distributed about the (one-sided) emitter
+/// normal, power Φ = Le·π·A / (p_sel·n). Delta lights and the environment emit as
+/// [`emit_source`] says.
 pub fn emit(scene: &Scene, n: u64, rng: &mut Rng) -> Option<Emission> {
+    if scene.sources.has_choice() {
+        let (source, p) = scene.sources.choose(rng.f32())?;
+        let count = p * n as f32;
+        return match source {
+            Source::Area => emit_area(scene, count, rng),
+            other => emit_source(scene, other, count, rng),
+        };
+    }
+    emit_area(scene, n as f32, rng)
+}
+
+/// A photon from the emissive triangles, whose share of the photons is `count`.
+fn emit_area(scene: &Scene, count: f32, rng: &mut Rng) -> Option<Emission> {
     let (t, p, p_sel) = emission_point(scene, rng)?;
     let d = Frame::from_normal(t.n).to_world(cosine_hemisphere(rng.vec2())).normalize_or(t.n);
-    let power = t.le * (PI * t.area / (p_sel * n as f32));
+    let power = t.le * (PI * t.area / (p_sel * count));
     Some(Emission { ray: Ray::new(offset_ray_origin(p, t.n), d), power, light: t.light_id })
+}
+
+/// A photon from a delta light or the environment, whose share of the photons is
+/// `count`: a point light emits uniformly over the sphere, a spot uniformly in its cone
+/// weighted by its falloff, a directional light and the environment from a disc of the
+/// scene's bounding radius facing the scene (pbrt-v4 `DistantLight::SampleLe`,
+/// `ImageInfiniteLight::SampleLe`).
+pub fn emit_source(scene: &Scene, source: Source, count: f32, rng: &mut Rng) -> Option<Emission> {
+    let s = &scene.sources;
+    let (origin, dir, weight, light) = match source {
+        Source::Area => return emit_area(scene, count, rng),
+        Source::Delta(d) => {
+            let (o, dir, w) = d.emit(rng.vec2(), s.center, s.radius)?;
+            (o, dir, w, d.light_id)
+        }
+        Source::Environment(env) => {
+            let ph = env.emit(s.center, s.radius, rng.vec2(), rng.vec2())?;
+            (ph.origin, ph.dir, ph.weight, s.environment_id())
+        }
+    };
+    let power = weight / count;
+    (power.is_finite() && power.max_element() > 0.0).then(|| Emission { ray: Ray::new(origin, dir), power, light })
 }
 
 /// Russian-roulette probabilities of a diffuse and a specular bounce for a photon of
@@ -98,21 +137,46 @@ pub fn roulette_probabilities(kd: Vec3, ks: Vec3, power: Vec3) -> (f32, f32) {
     if total > 1.0 { (pd / total, ps / total) } else { (pd.max(0.0), ps.max(0.0)) }
 }
 
-/// The photon's next bounce by Russian roulette over the lobes ([`roulette_probabilities`]):
-/// `(wi, power scale, took the diffuse lobe)`, or `None` when the photon is absorbed.
-/// Draws one number for the roulette, then the lobe's direction.
-pub fn roulette_scatter(bsdf: crate::material::Bsdf, ng: Vec3, wo: Vec3, power: Vec3, rng: &mut Rng) -> Option<(Vec3, Vec3, bool)> {
+/// A photon's next bounce.
+#[derive(Clone, Copy, Debug)]
+pub struct Scatter {
+    pub wi: Vec3,
+    /// What the power is multiplied by.
+    pub scale: Vec3,
+    /// The diffuse lobe was taken.
+    pub diffuse: bool,
+    /// `wi` crosses the surface (refraction): the next ray starts behind it.
+    pub transmitted: bool,
+}
+
+impl Scatter {
+    /// The ray leaving `h` along `wi`, started on the side it leaves to.
+    pub fn ray_from(&self, h: &Hit) -> Ray {
+        let side = if self.transmitted { -h.ng } else { h.ng };
+        Ray::new(offset_ray_origin(h.p, side), self.wi)
+    }
+}
+
+/// The photon's next bounce by Russian roulette over the lobes ([`roulette_probabilities`]),
+/// or `None` when the photon is absorbed. Draws one number for the roulette, then (glass
+/// and metal only) one choosing reflection or refraction, then the lobe's direction.
+///
+/// A photon carries power, so refraction does not scale it by η² (Veach 1997 §5.2:
+/// [`Transport::Importance`]).
+pub fn roulette_scatter(bsdf: Bsdf, ng: Vec3, wo: Vec3, power: Vec3, rng: &mut Rng) -> Option<Scatter> {
     let (pd, ps) = roulette_probabilities(bsdf.kd, bsdf.ks, power);
     let u = rng.f32();
     if u < pd {
         let wi = Frame::from_normal(ng).to_world(cosine_hemisphere(rng.vec2())).normalize_or(ng);
-        Some((wi, bsdf.kd / pd, true))
+        Some(Scatter { wi, scale: bsdf.kd / pd, diffuse: true, transmitted: false })
     } else if u < pd + ps {
-        let spec = crate::material::Bsdf { kd: Vec3::ZERO, ..bsdf };
+        let spec = bsdf.specular_part();
         // The specular-only BSDF picks its lobe with probability 1, so `weight` is its
-        // reflectance-weighted throughput; the roulette probability replaces the lobe's
-        // own mean reflectance.
-        spec.sample(wo, ng, 0.5, rng.vec2()).map(|s| (s.wi, s.weight / ps, false))
+        // throughput f·cos/pdf; the roulette probability replaces the lobe's albedo hint
+        // `ks` (for the seed's lobe, its exact reflectance).
+        let u_choice = if matches!(spec.specular, SpecularLobe::Seed) { 0.5 } else { rng.f32() };
+        let s = spec.sample(wo, ng, u_choice, rng.vec2(), Transport::Importance)?;
+        Some(Scatter { wi: s.wi, scale: s.weight / ps, diffuse: false, transmitted: s.transmitted })
     } else {
         None
     }
@@ -178,18 +242,18 @@ pub fn bounce_at(
     if bounce >= max_bounces {
         return false;
     }
-    let Some((wi, scale, diffuse)) = roulette_scatter(bsdf, h.ng, -path.ray.d, path.power, rng) else { return false };
-    if diffuse {
+    let Some(scatter) = roulette_scatter(bsdf, h.ng, -path.ray.d, path.power, rng) else { return false };
+    if scatter.diffuse {
         if kind.is_caustic() {
             return false; // caustic paths end at their first diffuse bounce
         }
         path.specular_path = false;
     }
-    path.power *= scale;
+    path.power *= scatter.scale;
     if !(path.power.max_element() > 0.0) || !path.power.is_finite() {
         return false;
     }
-    path.ray = Ray::new(offset_ray_origin(h.p, h.ng), wi);
+    path.ray = scatter.ray_from(&h);
     path.bounce += 1;
     true
 }

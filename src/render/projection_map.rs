@@ -22,6 +22,8 @@ use glam::Vec3;
 use std::f32::consts::PI;
 
 use crate::geometry::{Ray, Shape, offset_ray_origin, shapes::bounds};
+use crate::material::delta_light::DeltaKind;
+use crate::material::light_sources::Source;
 use crate::render::photon_trace::Emission;
 use crate::sampling::{Frame, Rng};
 use crate::scene::Scene;
@@ -44,7 +46,7 @@ impl ProjectionMap {
             .bvh
             .prims()
             .iter()
-            .filter(|p| scene.materials.get(p.material as usize).is_some_and(|m| m.reflective.max_element() > 0.0))
+            .filter(|p| scene.materials.get(p.material as usize).is_some_and(crate::scene::build::is_specular))
             .map(|p| match p.shape {
                 Shape::Sphere { center, radius } => (center - Vec3::splat(radius.abs()), center + Vec3::splat(radius.abs())),
                 _ => {
@@ -96,7 +98,32 @@ impl ProjectionMap {
     /// and point from [`emission_point`](crate::render::photon_trace::emission_point) as
     /// for cosine emission, the direction from the
     /// cone mixture. `None` when no target is visible from the point's front side.
+    ///
+    /// With other lights than triangles, the light is chosen by power first; a point or
+    /// spot light aims at the targets from its position too (Φ = I·falloff / (p·n·p(ω))),
+    /// while directional lights and the environment, whose photons start on a disc
+    /// outside the scene, emit as for the global map (the same expected caustic map, with
+    /// more photons spent).
     pub fn emit(&self, scene: &Scene, n: u64, rng: &mut Rng) -> Option<Emission> {
+        let mut count = n as f32;
+        if scene.sources.has_choice() {
+            let (source, p) = scene.sources.choose(rng.f32())?;
+            count *= p;
+            match source {
+                Source::Area => {}
+                Source::Delta(d) if !matches!(d.kind, DeltaKind::Directional { .. }) => {
+                    let (u_pick, u_dir) = (rng.f32(), rng.vec2());
+                    let (dir, pdf) = self.sample_direction(d.position, u_pick, u_dir)?;
+                    let f = match d.kind {
+                        DeltaKind::Spot { axis, .. } => d.falloff(dir.dot(axis)),
+                        _ => 1.0,
+                    };
+                    let power = d.intensity * (f / (count * pdf));
+                    return (power.is_finite() && power.max_element() > 0.0).then(|| Emission { ray: Ray::new(d.position, dir), power, light: d.light_id });
+                }
+                other => return crate::render::photon_trace::emit_source(scene, other, count, rng),
+            }
+        }
         let (t, x, p_sel) = crate::render::photon_trace::emission_point(scene, rng)?;
         let (u_pick, u_dir) = (rng.f32(), rng.vec2());
         let (d, pdf) = self.sample_direction(x, u_pick, u_dir)?;
@@ -104,7 +131,7 @@ impl ProjectionMap {
         if !(cos > 0.0) {
             return None;
         }
-        let power = t.le * (t.area * cos / (p_sel * n as f32 * pdf));
+        let power = t.le * (t.area * cos / (p_sel * count * pdf));
         power.is_finite().then(|| Emission { ray: Ray::new(offset_ray_origin(x, t.n), d), power, light: t.light_id })
     }
 

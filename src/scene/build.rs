@@ -2,7 +2,9 @@
 //! camera, backdrop, and what features the scene has (for the schedule builder).
 use super::desc::{Albedo, MaterialDesc, SceneDesc, Texture};
 use crate::geometry::{Bvh, Hit, Primitive, Shape};
-use crate::material::{Bsdf, Lights, phong_exponent};
+use crate::material::bsdf::resolve_surface;
+use crate::material::light_sources::LightSources;
+use crate::material::{Bsdf, Lights, SpecularLobe, phong_exponent};
 use glam::{Vec2, Vec3};
 use serde::Serialize;
 
@@ -12,8 +14,10 @@ pub struct SceneFeatures {
     pub primitives: usize,
     pub emissive_triangles: usize,
     pub lights: usize,
-    /// Some surface has a mirror or glossy lobe (caustics possible).
+    /// Some surface has a mirror, glossy, glass or metal lobe (caustics possible).
     pub has_specular: bool,
+    /// Some surface transmits light (a dielectric): a caustic through glass is possible.
+    pub has_transmission: bool,
     /// Some surface has a diffuse lobe (photons can be stored). Emitters count: the photon
     /// tracer stores photons on any diffuse surface, an emitting one too (the white
     /// furnace is nothing but emitting diffuse walls).
@@ -37,10 +41,15 @@ pub struct Scene {
     pub materials: Vec<MaterialDesc>,
     /// Per material: Phong exponent (None = mirror).
     exponents: Vec<Option<f32>>,
+    /// Per material: the non-Lambertian lobe and its albedo hint, resolved for a hit on
+    /// the back (`[0]`) and on the front (`[1]`) of the surface.
+    lobes: Vec<[(SpecularLobe, Vec3); 2]>,
     pub textures: Vec<Texture>,
     pub camera: super::desc::CameraDesc,
     pub background: Vec3,
     pub lights: Lights,
+    /// Delta lights and the environment, and the choice of a light by power.
+    pub sources: LightSources,
     pub features: SceneFeatures,
     pub warnings: Vec<String>,
 }
@@ -57,7 +66,10 @@ impl Scene {
                 dropped += 1;
                 continue;
             }
-            prims.push(Primitive { shape: Shape::Triangle { p: t.p, uv: t.uv, two_sided: t.two_sided }, material: t.material });
+            // Light enters a dielectric through one side and leaves through the other, so a
+            // transmitting face is hit from both sides whatever the file says.
+            let transmits = desc.materials.get(t.material as usize).is_some_and(|m| m.surface.transmits());
+            prims.push(Primitive { shape: Shape::Triangle { p: t.p, uv: t.uv, two_sided: t.two_sided || transmits }, material: t.material });
         }
         for s in &desc.spheres {
             if !(s.center.is_finite() && s.radius.is_finite() && s.radius > 0.0) {
@@ -92,12 +104,15 @@ impl Scene {
         scene_order.sort_unstable_by_key(|&i| bvh.scene_index(i as u32));
         let light_groups = group_lights(bvh.prims(), &scene_order, &materials);
         let lights = Lights::build(bvh.prims(), &scene_order, |m| materials.get(m as usize).map_or(Vec3::ZERO, |m| m.emitted), |i| light_groups[i]);
+        let (center, radius) = bounding_sphere(&bvh);
+        let sources = LightSources::build(&desc.lights, center, radius, lights.total_power, lights.num_lights);
         let used = |pred: &dyn Fn(&MaterialDesc) -> bool| bvh.prims().iter().any(|p| materials.get(p.material as usize).is_some_and(pred));
         let features = SceneFeatures {
             primitives: bvh.prims().len(),
             emissive_triangles: lights.tris.len(),
-            lights: lights.num_lights,
-            has_specular: used(&|m| m.reflective.max_element() > 0.0),
+            lights: sources.count(),
+            has_specular: used(&is_specular),
+            has_transmission: used(&|m| m.surface.transmits()),
             has_diffuse: used(&|m| albedo_nonzero(&m.diffuse, &desc.textures)),
             has_textures: used(&|m| matches!(m.diffuse, Albedo::Texture(_))),
             surface_area: bvh.prims().iter().map(|p| crate::geometry::shapes::area(&p.shape) as f64).filter(|a| a.is_finite()).sum(),
@@ -108,28 +123,50 @@ impl Scene {
         let needs = super::needs::analyse(
             bvh.prims(),
             &|i| lights.tri_of_prim(i as u32).is_some(),
-            &|m| material(m).is_some_and(|m| m.reflective.max_element() > 0.0),
+            &|m| material(m).is_some_and(is_specular),
             &|m| material(m).is_some_and(|m| albedo_nonzero(&m.diffuse, &desc.textures)),
+            !sources.area_only(),
         );
         features.caustic_reachable = needs.caustic_reachable;
         features.has_occluder = needs.has_occluder;
         features.diffuse_interreflection = needs.diffuse_interreflection;
         let exponents = materials.iter().map(|m| phong_exponent(m.roughness)).collect();
+        let lobes = materials.iter().map(|m| [resolve_surface(&m.surface, false), resolve_surface(&m.surface, true)]).collect();
         // Textures of materials no primitive uses are never looked up: drop them.
         let mut textures = desc.textures;
         if !features.has_textures {
             features.unused_textures = textures.len();
             textures = Vec::new();
         }
-        Scene { name: desc.name, bvh, materials, exponents, textures, camera: desc.camera, background: desc.background, lights, features, warnings }
+        Scene {
+            name: desc.name,
+            bvh,
+            materials,
+            exponents,
+            lobes,
+            textures,
+            camera: desc.camera,
+            background: desc.background,
+            lights,
+            sources,
+            features,
+            warnings,
+        }
     }
 
-    /// The BSDF at a hit (texture looked up at its uv).
+    /// The BSDF at a hit (texture looked up at its uv; a one-sided material is black
+    /// from behind; a dielectric's index ratio oriented by the side hit).
     pub fn bsdf(&self, hit: &Hit) -> Bsdf {
-        let Some(m) = self.materials.get(hit.material as usize) else {
-            return Bsdf { kd: Vec3::ZERO, ks: Vec3::ZERO, exponent: None };
-        };
-        Bsdf { kd: self.albedo(&m.diffuse, hit.uv), ks: m.reflective, exponent: self.exponents.get(hit.material as usize).copied().flatten() }
+        let i = hit.material as usize;
+        let Some(m) = self.materials.get(i) else { return Bsdf::BLACK };
+        if m.front_only && !hit.front {
+            return Bsdf::BLACK;
+        }
+        let exponent = self.exponents.get(i).copied().flatten();
+        let kd = self.albedo(&m.diffuse, hit.uv);
+        let (specular, hint) = self.lobes.get(i).map_or((SpecularLobe::Seed, Vec3::ZERO), |l| l[hit.front as usize]);
+        let ks = if matches!(specular, SpecularLobe::Seed) { m.reflective } else { hint };
+        Bsdf { kd, ks, exponent, specular }
     }
 
     fn albedo(&self, a: &Albedo, uv: Vec2) -> Vec3 {
@@ -137,6 +174,22 @@ impl Scene {
             Albedo::Constant(c) => *c,
             Albedo::Texture(t) => self.textures.get(*t as usize).map_or(Vec3::ZERO, |t| t.lookup(uv)),
         }
+    }
+
+    /// Radiance along a ray that leaves the scene in direction `d`: the environment's, or
+    /// the backdrop colour when there is no environment light.
+    #[inline]
+    pub fn miss_radiance(&self, d: Vec3) -> Vec3 {
+        match &self.sources.environment {
+            Some(env) => env.radiance(d),
+            None => self.background,
+        }
+    }
+
+    /// Whether rays that leave the scene see a light (an environment) rather than a
+    /// backdrop.
+    pub fn has_environment(&self) -> bool {
+        self.sources.environment.is_some()
     }
 
     /// Radiance emitted toward the ray at a hit: faces emit from their front side only.
@@ -149,6 +202,22 @@ impl Scene {
         }
         self.materials.get(hit.material as usize).map_or(Vec3::ZERO, |m| m.emitted)
     }
+}
+
+/// The sphere around the scene's geometry (centre, radius), for lights at infinity.
+fn bounding_sphere(bvh: &Bvh) -> (Vec3, f32) {
+    let b = bvh.bounds();
+    if !(b.min.is_finite() && b.max.is_finite()) || bvh.prims().is_empty() {
+        return (Vec3::ZERO, 1.0);
+    }
+    let c = (b.min + b.max) * 0.5;
+    (c, ((b.max - c).length() * (1.0 + 1e-4)).max(1e-6))
+}
+
+/// The material has a lobe besides the Lambertian one: the seed's mirror or Phong lobe
+/// with non-zero reflectance, glass or metal.
+pub fn is_specular(m: &MaterialDesc) -> bool {
+    m.reflective.max_element() > 0.0 || m.surface != super::Surface::Seed
 }
 
 fn albedo_nonzero(a: &Albedo, textures: &[Texture]) -> bool {

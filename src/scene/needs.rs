@@ -53,8 +53,16 @@ fn tolerance(prims: &[Primitive]) -> f32 {
 }
 
 /// Decides the three needs. `is_emitter(prim)`, `is_specular(material)` and
-/// `is_diffuse(material)` come from the scene's materials.
-pub fn analyse(prims: &[Primitive], is_emitter: &dyn Fn(usize) -> bool, is_specular: &dyn Fn(u32) -> bool, is_diffuse: &dyn Fn(u32) -> bool) -> TransportNeeds {
+/// `is_diffuse(material)` come from the scene's materials; `other_lights`: the scene also
+/// has delta lights or an environment, which can light any surface from anywhere, so
+/// every specular surface counts as reachable and shadows as possible.
+pub fn analyse(
+    prims: &[Primitive],
+    is_emitter: &dyn Fn(usize) -> bool,
+    is_specular: &dyn Fn(u32) -> bool,
+    is_diffuse: &dyn Fn(u32) -> bool,
+    other_lights: bool,
+) -> TransportNeeds {
     let eps = tolerance(prims);
     let lights: Vec<(Vec3, f32)> = (0..prims.len())
         .filter(|&i| is_emitter(i))
@@ -64,17 +72,19 @@ pub fn analyse(prims: &[Primitive], is_emitter: &dyn Fn(usize) -> bool, is_specu
         })
         .collect();
     let caustic_reachable = prims.iter().enumerate().any(|(i, p)| {
-        is_specular(p.material) && !is_emitter(i) && {
-            let b = shapes::bounds(&p.shape);
-            // In front of some light's plane (any corner strictly in front): reachable.
-            lights.iter().any(|&(n, d)| corners(b.min, b.max).iter().any(|c| n.dot(*c) - d > eps))
-        }
+        is_specular(p.material)
+            && !is_emitter(i)
+            && (other_lights || {
+                let b = shapes::bounds(&p.shape);
+                // In front of some light's plane (any corner strictly in front): reachable.
+                lights.iter().any(|&(n, d)| corners(b.min, b.max).iter().any(|c| n.dot(*c) - d > eps))
+            })
     });
     let any_specular = prims.iter().any(|p| is_specular(p.material));
     TransportNeeds {
         caustic_reachable,
-        has_occluder: !lights.is_empty() && !faces_in_convex_position(prims, eps),
-        diffuse_interreflection: !lights.is_empty() && (any_specular || !diffuse_faces_coplanar(prims, is_diffuse, eps)),
+        has_occluder: other_lights || (!lights.is_empty() && !faces_in_convex_position(prims, eps)),
+        diffuse_interreflection: (other_lights || !lights.is_empty()) && (any_specular || !diffuse_faces_coplanar(prims, is_diffuse, eps)),
     }
 }
 
@@ -135,7 +145,7 @@ mod tests {
     }
     // Materials: 0 light, 1 diffuse, 2 mirror.
     fn run(prims: &[Primitive]) -> TransportNeeds {
-        analyse(prims, &|i| prims[i].material == 0, &|m| m == 2, &|m| m == 1)
+        analyse(prims, &|i| prims[i].material == 0, &|m| m == 2, &|m| m == 1, false)
     }
     /// The light: a quad at y = 1 facing down (-y).
     fn light() -> [Primitive; 2] {

@@ -62,12 +62,12 @@ pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<cr
     for depth in 0..=params.max_depth {
         let Some(h) = hit else {
             // Backdrop: seen directly or through mirrors only.
-            l += beta * scene.background;
+            l += beta * scene.miss_radiance(ray.d);
             break;
         };
         l += beta * scene.emitted(&h);
         let bsdf = scene.bsdf(&h);
-        l += beta * direct_light(scene, h.p, h.ng, &bsdf, params.shadow_samples, rng, c);
+        l += beta * direct_light(scene, h.p, h.ng, -ray.d, &bsdf, params.shadow_samples, rng, c);
         if !bsdf.has_specular() || depth == params.max_depth {
             break;
         }

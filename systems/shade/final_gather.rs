@@ -91,7 +91,7 @@ fn shade(
 ) {
     let lookup = PhotonLookup::new(maps.as_deref(), gather.as_deref(), params.kernel);
     let scene = &scene.0;
-    let classifier = shadow.classifier(maps.as_deref(), gather.as_deref(), scene.lights.num_lights);
+    let classifier = shadow.classifier(maps.as_deref(), gather.as_deref(), scene.sources.count());
     let marks = shadow.marks(&settings);
     let pb = progress_bar(settings.progress, settings.height as u64, "shade");
     let c = shade_pixels(q.reborrow(), scene, &settings, params.spp, pb.as_ref(), |s, rng, c| {
@@ -131,7 +131,7 @@ fn gathered(
             // (one lookup per gather ray, as in Jensen 2001 §9.3).
             l += beta * lookup.global(h.p, h.ng, bsdf.kd, false, scratch, c);
             if !lookup.global_has_direct {
-                l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, 1, shadow, rng, c);
+                l += beta * direct_light_tested(scene, h.p, h.ng, -ray.d, &bsdf, 1, shadow, rng, c);
             }
         }
         if !bsdf.has_specular() || depth == params.gather_specular_depth {
@@ -160,13 +160,13 @@ pub fn radiance(
     let mut beta = Vec3::ONE;
     for depth in 0..=params.max_depth {
         let Some(h) = hit else {
-            l += beta * scene.background;
+            l += beta * scene.miss_radiance(ray.d);
             break;
         };
         l += beta * scene.emitted(&h);
         let bsdf = scene.bsdf(&h);
         if bsdf.has_diffuse() {
-            l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c);
+            l += beta * direct_light_tested(scene, h.p, h.ng, -ray.d, &bsdf, params.shadow_samples, shadow, rng, c);
             if params.skip_indirect {
                 // No diffuse point sees another: the indirect diffuse term is zero.
                 l += beta * lookup.caustic(h.p, h.ng, bsdf.kd, scratch, c);

@@ -8,8 +8,9 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::ecs::{Counters, Hit, Notes, Pixel, Radiance, RayCounters, RunSettings, SceneRes, StageSystem, par_rows, progress_bar};
-use crate::geometry::{Ray, TraversalStats, offset_ray_origin};
-use crate::material::Lobe;
+use crate::geometry::{Ray, TraversalStats};
+use crate::material::{Lobe, Transport};
+use crate::render::direct_light_sources::environment_mis_weight;
 use crate::render::{camera_sample, direct_light_mis, shade_pixels};
 use crate::sampling::{Rng, power_heuristic};
 use crate::scene::{Camera, Scene};
@@ -133,7 +134,11 @@ pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<cr
     let mut seen_diffuse = false;
     for depth in 0..params.max_depth {
         let Some(h) = hit else {
-            if !seen_diffuse {
+            if scene.has_environment() {
+                // A light: after a diffuse bounce the environment's own samples competed.
+                let w = prev_diffuse_pdf.map_or(1.0, |pdf| environment_mis_weight(scene, pdf, ray.d));
+                l += beta * scene.miss_radiance(ray.d) * w;
+            } else if !seen_diffuse {
                 l += beta * scene.background;
             }
             break;
@@ -155,8 +160,8 @@ pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<cr
         if bsdf.is_black() {
             break;
         }
-        l += beta * direct_light_mis(scene, h.p, h.ng, &bsdf, rng, c);
-        let Some(s) = bsdf.sample(-ray.d, h.ng, rng.f32(), rng.vec2()) else { break };
+        l += beta * direct_light_mis(scene, h.p, h.ng, -ray.d, &bsdf, rng, c);
+        let Some(s) = bsdf.sample(-ray.d, h.ng, rng.f32(), rng.vec2(), Transport::Radiance) else { break };
         beta *= s.weight;
         prev_diffuse_pdf = (s.lobe == Lobe::Diffuse).then_some(s.pdf);
         seen_diffuse |= s.lobe == Lobe::Diffuse;
@@ -172,7 +177,7 @@ pub fn radiance(scene: &Scene, params: &Params, mut ray: Ray, mut hit: Option<cr
         if !(beta.max_element() > 0.0) || !beta.is_finite() {
             break;
         }
-        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+        ray = crate::render::specular::next_ray(&h, &s);
         prev_p = h.p;
         c.secondary_rays += 1;
         let mut st = TraversalStats::default();

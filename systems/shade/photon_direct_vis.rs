@@ -111,7 +111,7 @@ fn shade(
         ));
     }
     let lookup = PhotonLookup::new(maps.as_deref(), gather.as_deref(), params.kernel);
-    let classifier = shadow.classifier(maps.as_deref(), gather.as_deref(), scene.0.lights.num_lights);
+    let classifier = shadow.classifier(maps.as_deref(), gather.as_deref(), scene.0.sources.count());
     let marks = shadow.marks(&settings);
     run(q.reborrow(), &scene.0, &settings, &params, &lookup, &classifier, marks.as_ref(), &mut counters);
     shadow.finish(marks, q.iter().map(|(p, _, r)| (p, r)));
@@ -225,7 +225,7 @@ fn radiance_split(
         let t = params.terms;
         let Some(h) = hit else {
             if t.has(Terms::Emitted) {
-                l += beta * scene.background;
+                l += beta * scene.miss_radiance(ray.d);
             }
             break;
         };
@@ -240,9 +240,11 @@ fn radiance_split(
                     Some((sp, rays)) if params.shadow_samples > 0 && !scene.lights.is_empty() => {
                         let parts = direct_light_ratio_parts(scene, h.p, h.ng, &bsdf, rays, shadow, rng, c);
                         l += beta * parts.lit;
+                        // The split estimator covers the emissive triangles; the other lights add theirs.
+                        l += beta * crate::render::direct_light_sources::other_direct(scene, h.p, h.ng, -ray.d, &bsdf, params.shadow_samples, shadow, rng, c);
                         sp.add(&parts, beta, params.spp, path_length, h.ng);
                     }
-                    _ => l += beta * direct_light_tested(scene, h.p, h.ng, &bsdf, params.shadow_samples, shadow, rng, c),
+                    _ => l += beta * direct_light_tested(scene, h.p, h.ng, -ray.d, &bsdf, params.shadow_samples, shadow, rng, c),
                 }
             }
             if t == Terms::All {

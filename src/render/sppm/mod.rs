@@ -20,7 +20,7 @@ pub mod pixel;
 use glam::Vec3;
 
 use crate::ecs::RayCounters;
-use crate::geometry::{Hit, Ray, TraversalStats, offset_ray_origin};
+use crate::geometry::{Hit, Ray, TraversalStats};
 use crate::photon_map::PhotonFilter;
 use crate::render::direct_light;
 use crate::render::photon_trace::{PassKind, emit, trace_photon};
@@ -62,28 +62,31 @@ pub fn camera_path(scene: &Scene, mut ray: Ray, mut hit: Option<Hit>, max_depth:
     let mut ld = Vec3::ZERO;
     for depth in 0..=max_depth {
         let Some(h) = hit else {
-            ld += beta * scene.background;
+            ld += beta * scene.miss_radiance(ray.d);
             break;
         };
         ld += beta * scene.emitted(&h);
         let bsdf = scene.bsdf(&h);
         let pd = if bsdf.has_diffuse() { bsdf.diffuse_probability() } else { 0.0 };
-        let u_lobe = if bsdf.has_specular() && pd > 0.0 { rng.f32() } else { 0.0 };
+        // Glass and metal also need the number to choose reflection or refraction; the
+        // seed's lobe alone does not (and seed scenes draw the numbers they always drew).
+        let seed_lobe = matches!(bsdf.specular, crate::material::SpecularLobe::Seed);
+        let u_lobe = if bsdf.has_specular() && (pd > 0.0 || !seed_lobe) { rng.f32() } else { 0.0 };
         if pd > 0.0 && u_lobe < pd {
             let b = beta / pd;
-            ld += b * direct_light(scene, h.p, h.ng, &bsdf, shadow_samples, rng, c);
+            ld += b * direct_light(scene, h.p, h.ng, -ray.d, &bsdf, shadow_samples, rng, c);
             return CameraPoint { vp: Some(VisiblePoint { p: h.p, n: h.ng, weight: b * bsdf.f_diffuse() }), ld };
         }
         if !bsdf.has_specular() || depth == max_depth {
             break;
         }
         // The specular lobe, chosen with probability 1 − pd (its weight carries 1/(1 − pd)).
-        let Some(s) = bsdf.sample(-ray.d, h.ng, pd.max(u_lobe), rng.vec2()) else { break };
+        let Some(s) = bsdf.sample(-ray.d, h.ng, pd.max(u_lobe), rng.vec2(), crate::material::Transport::Radiance) else { break };
         beta *= s.weight;
         if !(beta.max_element() > 0.0) || !beta.is_finite() {
             break;
         }
-        ray = Ray::new(offset_ray_origin(h.p, h.ng), s.wi);
+        ray = crate::render::specular::next_ray(&h, &s);
         c.secondary_rays += 1;
         let mut st = TraversalStats::default();
         hit = scene.bvh.closest_hit(&ray, f32::INFINITY, &mut st);
