@@ -4,6 +4,7 @@
 //! mirror lobe, the mirror made glossy by `roughness`. [`Bsdf`] is that BRDF evaluated at
 //! one surface point (texture looked up).
 pub mod bsdf;
+pub mod environment;
 pub mod light;
 pub mod light_polygon;
 

@@ -3,6 +3,7 @@
 //! Every random decision is drawn from a stream keyed by *what* is being sampled (pixel and
 //! sample index, photon index, ...), never from a shared generator, so results do not depend
 //! on the thread count or on scheduling.
+pub mod distribution;
 pub mod rng;
 pub mod spherical_triangle;
 pub mod warp;
