@@ -1,8 +1,9 @@
-//! The BVH bench's inputs and tree variants: the 100k-triangle torus, coherent camera
-//! rays and incoherent random rays, the `BVH_V1..4` tree specifications and the 8-wide
-//! tree statistics it prints (moved out of `benches/bvh.rs` to keep it under 500 lines).
+//! The BVH benches' inputs: the 100k-triangle torus, coherent camera rays and incoherent
+//! random rays, the `BVH_V1..4` tree specifications of `bvh_layouts`, the 8-wide tree
+//! statistics both print, and the dump of the inputs for `scripts/embree`.
 use glam::{Vec2, Vec3};
-use photonlab::geometry::bvh::{BuildOptions, CollapseCosts};
+#[cfg(feature = "bvh-experiments")]
+use photonlab::geometry::bvh::{BuildOptions, Collapse8, CollapseCosts};
 use photonlab::geometry::{Bvh, Primitive, Ray, Shape};
 use std::f32::consts::TAU;
 
@@ -76,9 +77,11 @@ pub fn random_rays(n: usize, lo: Vec3, hi: Vec3) -> Vec<Ray> {
 /// `bins=32`, `tc=1.0` (binary SAH traversal cost), `leaf=8` (most primitives per binary
 /// leaf), `sah=NODE:BLOCK:MAXBLOCKS` (the SAH-optimal 8-wide collapse with these costs) or
 /// `greedy`, `pairs` (the collapse counts leaf blocks in pairs, as `tuning::PAIR8` tests
-/// them; after `sah`). Unset: v1 `leaf=8,greedy` (the session 5 tree), v2 `greedy` (this
-/// binary tree, greedy collapse), v3 `leaf=8,sah=1:0.5:2`, v4 `bins=32`; anything unset
-/// in a spec is as in `Bvh::build` (`BuildOptions::default`).
+/// them; after `sah`). Unset: v1 `leaf=8,greedy` (leaves of up to 8 primitives, greedy
+/// collapse), v2 `greedy` (the default binary tree, greedy collapse), v3
+/// `leaf=8,sah=1:0.5:2`, v4 `bins=32`; anything unset in a spec is as in `Bvh::build`
+/// (`BuildOptions::default`).
+#[cfg(feature = "bvh-experiments")]
 pub fn variant_options(k: usize) -> (String, BuildOptions) {
     let spec = std::env::var(format!("BVH_V{}", k + 1)).unwrap_or_else(|_| ["leaf=8,greedy", "greedy", "leaf=8,sah=1:0.5:2", "bins=32"][k].to_string());
     let mut o = BuildOptions::default();
@@ -89,16 +92,16 @@ pub fn variant_options(k: usize) -> (String, BuildOptions) {
             "bins" => o.bins = num(val) as usize,
             "tc" => o.traversal_cost = num(val),
             "leaf" => o.max_leaf = num(val) as usize,
-            "greedy" => o.collapse8 = None,
+            "greedy" => o.collapse8 = Collapse8::Greedy,
             "pairs" => {
-                if let Some(c) = o.collapse8.as_mut() {
+                if let Collapse8::Sah(c) = &mut o.collapse8 {
                     c.pairs = true;
                 }
             }
             "sah" => {
                 let p: Vec<f64> = val.split(':').map(num).collect();
                 let d = CollapseCosts::default();
-                o.collapse8 = Some(CollapseCosts {
+                o.collapse8 = Collapse8::Sah(CollapseCosts {
                     node: p.first().copied().unwrap_or(d.node),
                     block: p.get(1).copied().unwrap_or(d.block),
                     max_leaf_blocks: p.get(2).map_or(d.max_leaf_blocks, |&b| b as u32),

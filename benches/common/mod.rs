@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod bvh_input;
+pub mod table;
 
 /// User + system CPU time of this process (Linux `/proc/self/stat`, 100 Hz ticks): on a
 /// shared machine, work per CPU-second is the per-core figure that other processes do

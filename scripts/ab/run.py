@@ -6,8 +6,8 @@
 Each round runs A then B (B then A on odd rounds, so neither always runs first), each as
 its own process with its own `--out` directory, and reads the run's report.json. Prints
 each binary's median wall time and per-stage medians, and the median of the per-round
-ratios B/A. A shared machine's speed drifts by more than most changes (docs/vs_seed.md),
-so this per-round ratio is how the steps in docs/ were measured. Build the two binaries
+ratios B/A. A shared machine's speed drifts by more than most changes (docs/performance.md),
+so the per-round ratio is the figure to read, not either median. Build the two binaries
 first, e.g. `cargo build --release && cp target/release/photonlab /tmp/photonlab.a`.
 """
 import json

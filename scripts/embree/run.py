@@ -1,4 +1,4 @@
-"""photonlab's BVH against Embree on the same machine, mesh and rays (issue #2 / #10 target 3).
+"""photonlab's BVH against Embree on the same machine, mesh and rays (docs/bvh.md).
 
     scripts/embree/run.sh [--rounds 3]
 

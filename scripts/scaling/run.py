@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Per-stage scaling from 1 to 2 threads (issue #10, target 4: each parallel stage >= 1.8x).
+"""Per-stage scaling from 1 to 2 threads: each stage's speed-up on two threads.
 
 Runs one experiment alternately with --threads 1 and --threads 2, N rounds, each run its
 own process, and prints each stage's median seconds per thread count, the ratio of the

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Per-stage 1 -> 2 thread scaling (issue #10 target 4); see run.py.
+# Per-stage 1 -> 2 thread scaling; see run.py and docs/performance.md.
 #   scripts/scaling/run.sh [--rounds 5] [EXPERIMENT] [--set PATH=VALUE ...]
 set -euo pipefail
 cd "$(dirname "$0")/../.."

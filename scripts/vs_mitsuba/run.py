@@ -1,4 +1,4 @@
-"""photonlab vs Mitsuba 3 at equal error (issue 10, target 2). Run through run.sh, which
+"""photonlab vs Mitsuba 3 at equal error. Run through run.sh, which
 makes the venv, finds libLLVM and builds photonlab; see docs/vs_mitsuba.md.
 
 For each scene, back to back so both renderers share the machine's conditions:

@@ -1,4 +1,4 @@
-"""Convert a seed-dialect scene (.obj with extensions, ../../../shared/seed/FORMAT.md) into a
+"""Convert a seed-dialect scene (.obj with extensions, docs/seed_format.md) into a
 Mitsuba 3 scene dict with exactly photonlab's semantics, so both renderers draw the same
 picture and their errors against one reference compare.
 

@@ -1,15 +1,14 @@
 #!/usr/bin/env python3
-"""photonlab against the seed's program (issue #10, target 1): whole-process wall time of
-the settings in experiments/vs_seed.ron, the speed-up over the seed's best build, and the
-error against the converged reference beside the seed's ambient floor.
+"""The seed-comparison settings of experiments/vs_seed.ron: whole-process wall time of
+each, and its error against the converged reference beside the seed's ambient floor.
 
-The seed's program is not in the repository; its times are the ones the issue quotes
-(built with -O2, photon display off, 9 threads on this 2-core machine): reflective ring
-12-15 s, Cornell box with the mirror sphere 16-17.5 s. Its images are not available
-either, so its error cannot be measured. What can be measured is a floor under it: the
-seed added an ambient term 0.1*k_d at every shading point, and the converged reference
-plus that term alone has RMSE `ambient floor` (the `albedo` debug picture's note,
-src/viz/albedo.rs). The seed's image has that error plus its noise and its hard shadows.
+The seed's program is not in the repository, so this script does not time it and prints
+no speed-up over it: a ratio to the seed's times means something only when both programs
+ran side by side on one machine (docs/vs_seed.md quotes such a measurement). What can be
+measured here is a floor under the seed's error: the seed added an ambient term 0.1*k_d
+at every shading point, and the converged reference plus that term alone has RMSE
+`ambient floor` (the `albedo` debug picture's note, src/viz/albedo.rs). The seed's image
+has that error plus its noise and its hard shadows.
 
     scripts/vs_seed/run.sh [--runs 5] [--only ring_sppm_1,...] [--out DIR]
 """
@@ -22,9 +21,6 @@ import subprocess
 import sys
 import tempfile
 import time
-
-# Seed's best build, wall seconds (min, max), per scene, as issue #10 quotes them.
-SEED_SECONDS = {"ring": (12.0, 15.0), "cornell": (16.0, 17.5)}
 
 
 def sweep_runs(root):
@@ -82,7 +78,7 @@ def main():
         floor[scene] = float(note.rsplit("RMSE", 1)[1])
 
     print(f"uptime: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} (1- and 5-min load)")
-    print(f"{'run':24s} {'wall s (median, min-max)':>26s} {'stages s':>9s} {'x seed best':>12s} {'RMSE':>7s} {'floor':>7s}")
+    print(f"{'run':24s} {'wall s (median, min-max)':>26s} {'stages s':>9s} {'RMSE':>7s} {'floor':>7s}")
     for name, scene, sets in runs:
         walls, stages, rmse = [], [], None
         index = [r[0] for r in all_runs].index(name)
@@ -94,12 +90,10 @@ def main():
             stages.append(rep["total_seconds"])
             rmse = rep["error"]["rmse"] if rep.get("error") else float("nan")
         w = statistics.median(walls)
-        lo, hi = SEED_SECONDS[scene]
-        ratio = f"{lo / w:.0f}-{hi / w:.0f}x"
         below = "<" if rmse < floor[scene] else ">="
-        print(f"{name:24s} {w:8.3f} ({min(walls):.3f}-{max(walls):.3f}) {statistics.median(stages):9.3f} {ratio:>12s} {rmse:7.4f} {below}{floor[scene]:.4f}")
-    print("x seed best: the seed's best wall time (ring 12-15 s, Cornell 16-17.5 s) over the median; the 100x")
-    print("target is ring <= 0.12-0.15 s and Cornell <= 0.16-0.175 s, with RMSE below the seed's ambient floor")
+        print(f"{name:24s} {w:8.3f} ({min(walls):.3f}-{max(walls):.3f}) {statistics.median(stages):9.3f} {rmse:7.4f} {below}{floor[scene]:.4f}")
+    print("floor: the RMSE the seed's 0.1*k_d ambient term alone adds to the reference; an image below it")
+    print("is below the seed's error whatever the seed's noise")
     print(f"runs in {out}")
 
 

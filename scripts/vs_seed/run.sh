@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# photonlab against the seed's program (issue #10 target 1; see run.py and docs/vs_seed.md).
+# The seed-comparison settings timed as whole processes (see run.py and docs/vs_seed.md).
 #   scripts/vs_seed/run.sh [--runs 5] [--only ring_sppm_1,cornell_seed_settings] [--out DIR]
 set -euo pipefail
 cd "$(dirname "$0")/../.."

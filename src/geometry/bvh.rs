@@ -4,29 +4,30 @@
 //! [`LinearBvhNode`]s as in pbrt-v4 (§7.3) and kept for inspection ([`Bvh::nodes`]); the
 //! queries run on the same tree collapsed to 4-wide nodes with SIMD box tests and leaves of
 //! [`Tri4`](super::tri4::Tri4) blocks ([`super::bvh4`]): 4x fewer node visits per ray and
-//! 1.1–1.3x the binary traversal's throughput as measured in docs/bvh.md.
+//! 1.1–1.3x the binary traversal's throughput (docs/bvh.md).
 //! On CPUs with AVX2 the queries run instead on an 8-wide tree collapsed from the same
 //! binary tree, over the same blocks ([`super::bvh8`], chosen once per BVH by
 //! [`WidePath`]; the 4-wide SSE tree is the portable fallback). Its nodes, leaf
 //! blocks and primitives live on 2 MiB pages (`huge_pages`), and
 //! [`Bvh::closest_hits`] traces a batch with several rays' traversals interleaved, which
 //! hides most cache misses of incoherent rays (`bvh_stream.rs`). Primitives are
-//! reordered into leaf order and owned by the BVH. The binary traversal stays available
-//! as [`Bvh::binary_reference`] for comparison.
+//! reordered into leaf order and owned by the BVH.
 //!
 //! Queries never allocate. Closest-hit traversal only tracks `(t, primitive)`, breaking
 //! ties in `t` towards the lower *scene* index (the primitive's position in the list given
 //! to [`Bvh::build`], [`Bvh::scene_index`]), so the winner depends neither on the traversal
-//! order nor on the tree (its leaf order): any build gives the same hits (docs/bvh.md,
-//! session 6). The full [`Hit`] is built once, for the winner, by the same code a
-//! brute-force loop over [`shapes::intersect`] runs, so both agree to the bit.
-use super::bvh_binary::BinaryBvh;
-pub use super::bvh_build::BuildOptions;
+//! order nor on the tree (its leaf order): any build gives the same hits (docs/bvh.md).
+//! The full [`Hit`] is built once, for the winner, by the same code a brute-force loop
+//! over [`shapes::intersect`] runs, so both agree to the bit.
+//!
+//! With the `bvh-experiments` feature, `bvh_experiments.rs` adds entry points for
+//! `benches/bvh_layouts.rs`: the binary traversal, the traversal refinements of
+//! [`tuning`] one by one, the other prefetch policy, other stream widths, small pages.
+pub use super::bvh_build::{BuildOptions, Collapse8};
 use super::bvh_build::{BuildPrim, build_nodes};
 use super::bvh4::Bvh4;
 use super::bvh4_build::collapse;
 use super::bvh8::Bvh8;
-use super::bvh8_build::collapse8;
 use super::huge_pages::PageBuf;
 use super::shapes::{self, is_degenerate_shape};
 use super::tri4::{Tri4, Tri4Ray};
@@ -162,28 +163,11 @@ impl Bvh {
         let prims: Vec<Primitive> = scene.iter().map(|&i| prims[i as usize]).collect();
         let wide = collapse(&nodes, &prims, true);
         let wide8 = match &options.collapse8 {
-            None => collapse8(&nodes, &wide.blocks, true),
-            Some(costs) => collapse_sah::collapse8_sah(&nodes, &wide.blocks, costs, true),
+            Collapse8::Sah(costs) => collapse_sah::collapse8_sah(&nodes, &wide.blocks, costs, true),
+            #[cfg(feature = "bvh-experiments")]
+            Collapse8::Greedy => collapse_greedy::collapse8(&nodes, &wide.blocks, true),
         };
         Bvh { nodes, wide, wide8, path: WidePath::detect(), prims: PageBuf::new(&prims, true), in_tree: items.len(), scene, depth }
-    }
-
-    /// A copy of this BVH whose arrays are on ordinary (4 KiB) pages, to measure what huge
-    /// pages gain (`huge_pages`); queries give the same results.
-    #[doc(hidden)]
-    pub fn on_small_pages(&self) -> Bvh {
-        let wide = Bvh4 { nodes: PageBuf::new(&self.wide.nodes, false), blocks: PageBuf::new(&self.wide.blocks, false), root: self.wide.root };
-        let wide8 = Bvh8::new(&self.wide8.nodes, self.wide8.root, false);
-        Bvh {
-            nodes: self.nodes.clone(),
-            wide,
-            wide8,
-            path: self.path,
-            prims: PageBuf::new(&self.prims, false),
-            in_tree: self.in_tree,
-            scene: self.scene.clone(),
-            depth: self.depth,
-        }
     }
 
     /// This BVH with its queries on `path`, or on [`WidePath::Sse4`] when this CPU does not
@@ -240,12 +224,6 @@ impl Bvh {
     /// Number of primitives that can be hit (the first ones of [`Bvh::prims`]).
     pub fn in_tree(&self) -> usize {
         self.in_tree
-    }
-
-    /// The binary traversal of the tree (the layout before the 4-wide one), for benchmarks
-    /// and cross-checks. Builds its own compact triangle copy (allocates).
-    pub fn binary_reference(&self) -> BinaryBvh<'_> {
-        BinaryBvh::new(&self.nodes, &self.prims[..self.in_tree], &self.scene[..self.in_tree])
     }
 
     /// Depth of the tree (1 for a single leaf, 0 when empty).
@@ -310,66 +288,11 @@ impl Bvh {
             // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected (`with_path`, `detect`).
             return unsafe { self.closest_hit8::<{ avx2::SINGLE_NEXT_ONLY }, { avx2::TUNE8 }>(ray, t_max, stats) };
         }
-        self.closest_hit_tuned::<{ tuning::BEST }>(ray, t_max, stats)
+        self.closest_hit4::<{ tuning::BEST }>(ray, t_max, stats)
     }
 
-    /// [`Bvh::closest_hit`] and [`Bvh::closest_hits`] on the 8-wide tree with the other
-    /// prefetch policy than the one they use (see `bvh8::Walk8::step`), for the benchmark;
-    /// the 4-wide queries on [`WidePath::Sse4`]. Same results.
-    #[doc(hidden)]
-    pub fn closest_hits_other_prefetch(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>, stream: bool) {
-        #[cfg(target_arch = "x86_64")]
-        if self.path == WidePath::Avx2x8 {
-            out.clear();
-            if stream {
-                // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected.
-                unsafe { self.closest_hits8::<STREAM_WIDTH, { !avx2::STREAM_NEXT_ONLY }, { avx2::TUNE8 }>(rays, t_max, stats, out) };
-            } else {
-                // SAFETY: as above.
-                out.extend(rays.iter().map(|r| unsafe { self.closest_hit8::<{ !avx2::SINGLE_NEXT_ONLY }, { avx2::TUNE8 }>(r, t_max, stats) }));
-            }
-            return;
-        }
-        if stream {
-            self.closest_hits(rays, t_max, stats, out);
-        } else {
-            out.clear();
-            out.extend(rays.iter().map(|r| self.closest_hit(r, t_max, stats)));
-        }
-    }
-
-    /// On [`WidePath::Avx2x8`], [`Bvh::closest_hit`] per ray (`stream` false) or
-    /// [`Bvh::closest_hits`] (`stream` true) on the 8-wide tree with the [`tuning`] bits
-    /// `TUNE` instead of [`tuning::BEST`], so the benchmark and tests can compare the steps
-    /// of docs/bvh.md in one run; on [`WidePath::Sse4`], `closest_hit_tuned::<TUNE>` per ray
-    /// or the 4-wide stream. Every choice returns the same hits, bit for bit.
-    #[doc(hidden)]
-    pub fn closest_hits_tuned<const TUNE: u32>(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>, stream: bool) {
-        #[cfg(target_arch = "x86_64")]
-        if self.path == WidePath::Avx2x8 {
-            out.clear();
-            if stream {
-                // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected.
-                unsafe { self.closest_hits8::<STREAM_WIDTH, { avx2::STREAM_NEXT_ONLY }, TUNE>(rays, t_max, stats, out) };
-            } else {
-                // SAFETY: as above.
-                out.extend(rays.iter().map(|r| unsafe { self.closest_hit8::<{ avx2::SINGLE_NEXT_ONLY }, TUNE>(r, t_max, stats) }));
-            }
-            return;
-        }
-        if stream {
-            self.closest_hits(rays, t_max, stats, out);
-        } else {
-            out.clear();
-            out.extend(rays.iter().map(|r| self.closest_hit_tuned::<TUNE>(r, t_max, stats)));
-        }
-    }
-
-    /// [`Bvh::closest_hit`] with the traversal refinements of [`tuning`] chosen one by one,
-    /// so the benchmark can measure each step against the previous one in the same run.
-    /// Every choice returns the same hit, bit for bit.
-    #[doc(hidden)]
-    pub fn closest_hit_tuned<const TUNE: u32>(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
+    /// [`Bvh::closest_hit`] on the 4-wide tree with the [`tuning`] bits `TUNE`.
+    pub(super) fn closest_hit4<const TUNE: u32>(&self, ray: &Ray, t_max: f32, stats: &mut TraversalStats) -> Option<Hit> {
         let mut c = Closest::new(ray, t_max);
         stats.nodes_visited += self.wide.traverse::<true, TUNE>(ray, t_max, |blocks, t_cur| {
             c.leaf::<TUNE>(self, blocks, ray, t_max, t_cur);
@@ -445,6 +368,14 @@ pub(super) use closest::Closest;
 #[path = "bvh8_collapse_sah.rs"]
 mod collapse_sah;
 
+#[cfg(feature = "bvh-experiments")]
+#[path = "bvh8_collapse_greedy.rs"]
+mod collapse_greedy;
+
+#[cfg(feature = "bvh-experiments")]
+#[path = "bvh_experiments.rs"]
+mod experiments;
+
 #[path = "bvh_stream.rs"]
 mod stream;
 pub use stream::STREAM_WIDTH;
@@ -454,17 +385,17 @@ pub use stream::STREAM_WIDTH;
 mod avx2;
 
 #[cfg(test)]
-#[path = "bvh_final_tests.rs"]
-mod final_tests;
-
-#[cfg(test)]
-#[path = "bvh_s5_tests.rs"]
-mod s5_tests;
+#[path = "bvh_test_scenes.rs"]
+mod test_scenes;
 
 #[cfg(test)]
 #[path = "bvh_tests.rs"]
 mod tests;
 
 #[cfg(test)]
-#[path = "bvh_s6_tests.rs"]
-mod s6_tests;
+#[path = "bvh_build_options_tests.rs"]
+mod build_options_tests;
+
+#[cfg(all(test, feature = "bvh-experiments"))]
+#[path = "bvh_tuning_tests.rs"]
+mod tuning_tests;

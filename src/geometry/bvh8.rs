@@ -5,10 +5,10 @@
 //! Arbitrary Ray Distributions on the Intel MIC Architecture").
 //!
 //! Why: with the 4-wide tree and interleaved rays (`bvh_stream`), an incoherent ray's time
-//! was no longer spent waiting on loads but spread over box tests, the sort of hit
-//! children, stack traffic and branches, about 10 node steps per ray (docs/bvh.md, session
-//! 3). An 8-wide node halves the node steps again with the same instruction count per step:
-//! one AVX2 slab test covers eight boxes.
+//! is no longer spent waiting on loads but spread over box tests, the sort of hit
+//! children, stack traffic and branches, about 10 node steps per ray (docs/bvh.md). An
+//! 8-wide node halves the node steps again with the same instruction count per step: one
+//! AVX2 slab test covers eight boxes.
 //!
 //! - **Children** are 32-bit references `index << 3 | kind` ([`ChildRef`]): kind
 //!   [`REF_INTERIOR`] for a node, 1..=[`MAX_LEAF_BLOCKS`] for a leaf of that many [`Tri4`]
@@ -28,6 +28,7 @@
 //! called after `is_x86_feature_detected!` ([`super::bvh::WidePath`]); the 4-wide SSE tree of
 //! [`super::bvh4`] stays the portable fallback.
 use super::aabb::gamma;
+#[cfg(feature = "bvh-experiments")]
 use super::bvh8q::QNode8;
 use super::huge_pages::PageBuf;
 use super::tri4::Tri4;
@@ -63,7 +64,7 @@ pub fn decode(r: ChildRef) -> (usize, u32) {
 }
 
 /// Far-distance enlargement of the slab test, as in [`super::Aabb::intersect_range`].
-const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
+pub(in crate::geometry) const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 
 /// Stack entries: a node pushes at most 7, the 8-wide tree is no deeper than the binary one
 /// (≤ [`super::bvh::STACK_SIZE`]), plus 8 lanes of slack for the full-width store.
@@ -109,24 +110,34 @@ pub struct Bvh8 {
     pub nodes: PageBuf<Bvh8Node>,
     /// `nodes` with quantised child boxes ([`super::bvh8q`]), same indices and references:
     /// what the queries traverse with `tuning::QUANT8`.
+    #[cfg(feature = "bvh-experiments")]
     pub qnodes: PageBuf<QNode8>,
     /// A node, a single leaf, or [`REF_EMPTY`].
     pub root: ChildRef,
 }
 
 impl Bvh8 {
-    /// The tree over `nodes` (quantised copies made here), root `root`; huge pages as in
-    /// [`PageBuf::new`].
+    /// The tree over `nodes`, root `root`; huge pages as in [`PageBuf::new`]. (With the
+    /// `bvh-experiments` feature, also the nodes' quantised copies.)
     pub fn new(nodes: &[Bvh8Node], root: ChildRef, huge: bool) -> Bvh8 {
-        let q: Vec<QNode8> = nodes.iter().map(QNode8::new).collect();
-        Bvh8 { nodes: PageBuf::new(nodes, huge), qnodes: PageBuf::new(&q, huge), root }
+        Bvh8 {
+            nodes: PageBuf::new(nodes, huge),
+            #[cfg(feature = "bvh-experiments")]
+            qnodes: PageBuf::new(&nodes.iter().map(QNode8::new).collect::<Vec<_>>(), huge),
+            root,
+        }
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity_bytes() + self.qnodes.capacity_bytes()
+        #[cfg(feature = "bvh-experiments")]
+        return self.nodes.capacity_bytes() + self.qnodes.capacity_bytes();
+        #[cfg(not(feature = "bvh-experiments"))]
+        self.nodes.capacity_bytes()
     }
 }
 
+#[cfg(all(target_arch = "x86_64", feature = "bvh-experiments"))]
+pub(in crate::geometry) use avx2::BoxRay8;
 #[cfg(target_arch = "x86_64")]
 pub use avx2::Walk8;
 
@@ -141,10 +152,10 @@ mod avx2 {
     /// A ray prepared for 8-wide slab tests: splatted origin and reciprocal direction, and
     /// per axis the row of [`Bvh8Node::b`] holding the near planes (Williams et al. 2005).
     #[derive(Clone, Copy)]
-    struct BoxRay8 {
-        o: [__m256; 3],
-        inv_d: [__m256; 3],
-        near: [usize; 3],
+    pub(in crate::geometry) struct BoxRay8 {
+        pub(in crate::geometry) o: [__m256; 3],
+        pub(in crate::geometry) inv_d: [__m256; 3],
+        pub(in crate::geometry) near: [usize; 3],
     }
 
     #[inline]
@@ -172,31 +183,20 @@ mod avx2 {
         (t0, _mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1))
     }
 
-    /// [`slab8`] on a quantised node's decoded boxes ([`super::super::bvh8q::decode`]:
-    /// `origin + q · step`, multiply then add, as the builder checked them), with empty
-    /// slots masked out by their reference.
+    /// The slab test of interior node `idx`: entry distances, hit lanes and the children's
+    /// references; on the node's quantised copy with `tuning::QUANT8` in `TUNE`.
     #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
-    fn slab8q(node: &QNode8, r: &BoxRay8, t_max: f32) -> (__m256, __m256) {
-        let mut t0 = _mm256_setzero_ps();
-        let mut t1 = _mm256_set1_ps(t_max);
-        let scale = _mm256_set1_ps(FAR_SCALE);
-        let bound = |k: usize, a: usize| {
-            // SAFETY: a row is 8 bytes inside the node; unaligned 64-bit load.
-            let q = unsafe { _mm_loadl_epi64(node.q[k].as_ptr().cast()) };
-            let qf = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(q));
-            _mm256_add_ps(_mm256_set1_ps(node.origin[a]), _mm256_mul_ps(qf, _mm256_set1_ps(node.step[a])))
-        };
-        for a in 0..3 {
-            let near = _mm256_mul_ps(_mm256_sub_ps(bound(r.near[a], a), r.o[a]), r.inv_d[a]);
-            let far = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(bound(r.near[a] ^ 1, a), r.o[a]), r.inv_d[a]), scale);
-            t0 = _mm256_max_ps(near, t0);
-            t1 = _mm256_min_ps(far, t1);
+    fn node_test<'a, const TUNE: u32>(tree: &'a Bvh8, idx: usize, r: &BoxRay8, t_max: f32) -> (__m256, __m256, &'a [ChildRef; 8]) {
+        #[cfg(feature = "bvh-experiments")]
+        if TUNE & crate::geometry::bvh::tuning::QUANT8 != 0 {
+            let node = &tree.qnodes[idx];
+            let (t0, hit) = crate::geometry::bvh8q::slab8q(node, r, t_max);
+            return (t0, hit, &node.refs);
         }
-        // SAFETY: `refs` is 8 u32 inside the node.
-        let refs = unsafe { _mm256_loadu_si256(node.refs.as_ptr().cast()) };
-        let empty = _mm256_castsi256_ps(_mm256_cmpeq_epi32(refs, _mm256_setzero_si256()));
-        (t0, _mm256_andnot_ps(empty, _mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)))
+        let node = &tree.nodes[idx];
+        let (t0, hit) = slab8(node, r, t_max);
+        (t0, hit, &node.refs)
     }
 
     /// One compare-exchange layer of the sorting network: `p` holds each lane's partner;
@@ -281,24 +281,16 @@ mod avx2 {
         /// `W − 1` other rays' steps ahead of its use, and subtrees later culled on pop are
         /// never fetched. Both give the same results; docs/bvh.md measures them.
         ///
-        /// With `tuning::QUANT8` in `TUNE`, the node boxes come from [`Bvh8::qnodes`] (2 lines
-        /// a node) instead of [`Bvh8::nodes`] (4 lines); same hits.
+        /// With `tuning::QUANT8` in `TUNE` (`bvh-experiments` feature), the node boxes come
+        /// from the quantised nodes (2 lines a node) instead of [`Bvh8::nodes`] (4 lines);
+        /// same hits.
         #[inline]
         #[target_feature(enable = "avx2,bmi1,popcnt")]
         pub fn step<const NEXT_ONLY: bool, const TUNE: u32>(&mut self, tree: &Bvh8, blocks: &[Tri4], leaf: &mut impl FnMut(&[Tri4], &mut f32) -> bool) -> bool {
-            let quant = TUNE & crate::geometry::bvh::tuning::QUANT8 != 0;
             let (idx, kind) = decode(self.cur);
             if kind == REF_INTERIOR {
                 self.visited += 1;
-                let (t0, hit, node_refs) = if quant {
-                    let node = &tree.qnodes[idx];
-                    let (t0, hit) = slab8q(node, &self.r, self.t_cur);
-                    (t0, hit, &node.refs)
-                } else {
-                    let node = &tree.nodes[idx];
-                    let (t0, hit) = slab8(node, &self.r, self.t_cur);
-                    (t0, hit, &node.refs)
-                };
+                let (t0, hit, node_refs) = node_test::<TUNE>(tree, idx, &self.r, self.t_cur);
                 let mask = _mm256_movemask_ps(hit) as u32;
                 // Ask for every child the ray enters now, so their (mostly missing) loads
                 // overlap (as `bvh4::Walk` with PREFETCH_CHILDREN).
@@ -306,14 +298,14 @@ mod avx2 {
                 while m != 0 {
                     let i = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    prefetch_ref(quant, tree, blocks, node_refs[i]);
+                    prefetch_ref::<TUNE>(tree, blocks, node_refs[i]);
                 }
                 match mask.count_ones() {
                     0 => {}
                     1 => {
                         self.cur = node_refs[mask.trailing_zeros() as usize];
                         if NEXT_ONLY {
-                            prefetch_ref(quant, tree, blocks, self.cur);
+                            prefetch_ref::<TUNE>(tree, blocks, self.cur);
                         }
                         return true;
                     }
@@ -343,7 +335,7 @@ mod avx2 {
                         self.cur = unsafe { self.refs[sp + n - 1].assume_init() };
                         self.sp = sp + n - 1;
                         if NEXT_ONLY {
-                            prefetch_ref(quant, tree, blocks, self.cur);
+                            prefetch_ref::<TUNE>(tree, blocks, self.cur);
                         }
                         return true;
                     }
@@ -359,7 +351,7 @@ mod avx2 {
                 if t <= self.t_cur {
                     self.cur = r;
                     if NEXT_ONLY {
-                        prefetch_ref(quant, tree, blocks, self.cur);
+                        prefetch_ref::<TUNE>(tree, blocks, self.cur);
                     }
                     return true;
                 }
@@ -368,17 +360,20 @@ mod avx2 {
         }
     }
 
-    /// Prefetch a child's data: the node's four lines (its two quantised lines when
-    /// `quant`), or the leaf's first two blocks (three lines each).
+    /// Prefetch a child's data: the node's four lines (its two quantised lines with
+    /// `tuning::QUANT8` in `TUNE`), or the leaf's first two blocks (three lines each).
     #[inline(always)]
-    fn prefetch_ref(quant: bool, tree: &Bvh8, blocks: &[Tri4], r: ChildRef) {
+    fn prefetch_ref<const TUNE: u32>(tree: &Bvh8, blocks: &[Tri4], r: ChildRef) {
         let (idx, kind) = decode(r);
         if kind == REF_INTERIOR {
-            if quant {
+            #[cfg(feature = "bvh-experiments")]
+            if TUNE & crate::geometry::bvh::tuning::QUANT8 != 0 {
                 if let Some(n) = tree.qnodes.get(idx) {
                     prefetch_bytes(n, &[0, 64]);
                 }
-            } else if let Some(n) = tree.nodes.get(idx) {
+                return;
+            }
+            if let Some(n) = tree.nodes.get(idx) {
                 prefetch_bytes(n, &[0, 64, 128, 192]);
             }
         } else if let Some(b) = blocks.get(idx) {
@@ -402,6 +397,7 @@ mod tests {
     #[test]
     fn network_sorts_descending() {
         if !crate::geometry::WidePath::Avx2x8.supported() {
+            eprintln!("network_sorts_descending: not run, this CPU lacks AVX2, BMI1 or POPCNT");
             return;
         }
         let sort = |k: [u32; 8]| -> [u32; 8] {

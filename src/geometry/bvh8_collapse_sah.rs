@@ -2,10 +2,10 @@
 //! dynamic programming over the binary tree (Ylitie, Karras & Laine 2017, "Efficient
 //! Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", §3.1).
 //!
-//! Why (docs/bvh.md, session 6): the greedy collapse (`bvh8_build`: open the interior child
-//! of largest area until eight children) stops opening when only leaves are left, which
-//! left 38% of the torus tree's slots empty, and never weighs "one more node step" against
-//! "a bigger leaf". The DP picks, for every binary subtree, the cheapest way to spend up to
+//! Why (docs/bvh.md): a greedy collapse (open the interior child of largest area until
+//! eight children, `bvh8_collapse_greedy.rs` with the `bvh-experiments` feature) stops
+//! opening when only leaves are left, which leaves 38% of the torus tree's slots empty,
+//! and never weighs "one more node step" against "a bigger leaf". The DP picks, for every binary subtree, the cheapest way to spend up to
 //! eight slots on it under the SAH with our traversal's two costs: one 8-wide node step
 //! (`node`) and one [`Tri4`] block test (`block`).
 //!
@@ -28,8 +28,7 @@
 //!
 //! (Included from `bvh.rs` as `bvh::collapse_sah`.)
 use crate::geometry::bvh::LinearBvhNode;
-use crate::geometry::bvh8::{Bvh8, Bvh8Node, ChildRef, MAX_LEAF_BLOCKS, REF_EMPTY, interior_ref};
-use crate::geometry::bvh8_build::{first_block, leaf_chunks};
+use crate::geometry::bvh8::{Bvh8, Bvh8Node, ChildRef, MAX_LEAF_BLOCKS, REF_EMPTY, interior_ref, leaf_ref};
 use crate::geometry::tri4::Tri4;
 
 /// Children per wide node.
@@ -47,21 +46,32 @@ pub struct CollapseCosts {
     pub max_leaf_blocks: u32,
     /// Count a leaf's cost in block *pairs* (`⌈blocks/2⌉`), as the traversal with
     /// `tuning::PAIR8` tests them (one 8-lane test per pair).
+    #[cfg(feature = "bvh-experiments")]
     pub pairs: bool,
 }
 
 impl CollapseCosts {
     /// `C_leaf / A(n)` for a leaf of `blocks` blocks.
     fn leaf(&self, blocks: u32) -> f64 {
-        self.block * if self.pairs { blocks.div_ceil(2) } else { blocks } as f64
+        #[cfg(feature = "bvh-experiments")]
+        if self.pairs {
+            return self.block * blocks.div_ceil(2) as f64;
+        }
+        self.block * blocks as f64
     }
 }
 
 impl Default for CollapseCosts {
     fn default() -> CollapseCosts {
-        // Measured (docs/bvh.md, session 6): a block test costs about as much as a node
-        // step or more, and merging leaves did not pay on the torus bench.
-        CollapseCosts { node: 1.0, block: 2.0, max_leaf_blocks: 1, pairs: false }
+        // On the torus bench (docs/bvh.md) a block test costs about as much as a node step
+        // or more, and leaves merged from several binary leaves did not pay.
+        CollapseCosts {
+            node: 1.0,
+            block: 2.0,
+            max_leaf_blocks: 1,
+            #[cfg(feature = "bvh-experiments")]
+            pairs: false,
+        }
     }
 }
 
@@ -150,7 +160,7 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     /// The reference for binary node `i` in one slot: a leaf of its subtree's blocks, or a
-    /// new wide node (depth first, parents before children, as the greedy collapse).
+    /// new wide node (depth first, parents before children).
     fn emit(&self, i: usize, nodes: &mut Vec<Bvh8Node>) -> ChildRef {
         let n = &self.bin[i];
         if n.n_prims > 0 || self.plans[i].how[0] == How::Leaf {
@@ -185,5 +195,77 @@ impl Ctx<'_> {
             }
             _ => self.gather(i, slots - 1, out),
         }
+    }
+}
+
+/// The index of the block whose lane 0 is primitive `first_prim` (blocks are sorted by
+/// first primitive, and every leaf starts a block).
+pub(super) fn first_block(blocks: &[Tri4], first_prim: u32) -> u32 {
+    let k = blocks.partition_point(|b| b.first < first_prim);
+    // An internal invariant of `bvh4_build::leaf_blocks`, not an input property.
+    assert!(blocks.get(k).is_some_and(|b| b.first == first_prim), "no leaf block starts at primitive {first_prim}");
+    k as u32
+}
+
+/// A leaf of `count` blocks from `first`: one reference when it fits
+/// ([`MAX_LEAF_BLOCKS`]), else a node whose slots split the blocks (every slot with the
+/// leaf's box). The builder's leaves hold at most `MAX_LEAF` = 8 primitives (2 blocks), so
+/// this only guards the encoding.
+pub(super) fn leaf_chunks(leaf: &LinearBvhNode, first: u32, count: u32, nodes: &mut Vec<Bvh8Node>) -> ChildRef {
+    if count <= MAX_LEAF_BLOCKS {
+        return leaf_ref(first, count);
+    }
+    let me = nodes.len();
+    nodes.push(Bvh8Node::empty());
+    let per = count.div_ceil(WIDTH as u32);
+    for (slot, start) in (0..count).step_by(per as usize).enumerate() {
+        let r = leaf_chunks(leaf, first + start, per.min(count - start), nodes);
+        nodes[me].set_child(slot, &leaf.bounds(), r);
+    }
+    interior_ref(me as u32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::bvh4_build::collapse;
+    use crate::geometry::bvh8::{REF_INTERIOR, decode};
+    use crate::geometry::{Aabb, Primitive, Shape};
+    use glam::{Vec2, Vec3};
+
+    /// A leaf too large for one reference (the builder never makes one, but the encoding
+    /// must not silently truncate it): split over slots, every block referenced once.
+    #[test]
+    fn oversized_leaf_is_split_into_slots() {
+        let n = 60usize; // 15 blocks > MAX_LEAF_BLOCKS
+        let prims: Vec<Primitive> = (0..n)
+            .map(|i| {
+                let o = Vec3::new(i as f32, 0.0, 0.0);
+                Primitive { shape: Shape::Triangle { p: [o, o + Vec3::X, o + Vec3::Y], uv: [Vec2::ZERO; 3], two_sided: true }, material: 0 }
+            })
+            .collect();
+        let b = Aabb { min: Vec3::ZERO, max: Vec3::new(n as f32 + 1.0, 1.0, 0.0) };
+        let bin = [LinearBvhNode::new(&b, 0, n as u16, 0)];
+        let w4 = collapse(&bin, &prims, false);
+        let w8 = collapse8_sah(&bin, &w4.blocks, &CollapseCosts::default(), false);
+        let mut seen = vec![0; w4.blocks.len()];
+        let mut stack = vec![w8.root];
+        while let Some(r) = stack.pop() {
+            let (i, kind) = decode(r);
+            if kind == REF_INTERIOR {
+                let node = &w8.nodes[i];
+                for s in 0..8 {
+                    if node.refs[s] != REF_EMPTY {
+                        assert_eq!(node.bounds(s), b);
+                        stack.push(node.refs[s]);
+                    }
+                }
+            } else {
+                assert!((1..=MAX_LEAF_BLOCKS).contains(&kind));
+                seen[i..i + kind as usize].iter_mut().for_each(|s| *s += 1);
+            }
+        }
+        assert_eq!(w4.blocks.len(), 15);
+        assert!(seen.iter().all(|&s| s == 1), "{seen:?}");
     }
 }

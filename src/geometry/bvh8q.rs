@@ -3,9 +3,11 @@
 //! lines) instead of 256 (Ylitie, Karras & Laine 2017, "Efficient Incoherent Ray Traversal
 //! on GPUs Using Compressed Wide BVHs", §3.1; Embree's compressed `QBVH8`).
 //!
-//! Why: with interleaved rays the 8-wide traversal is limited by the lines it fetches (each
-//! ray ~7 nodes × 4 lines + ~2.5 leaf blocks × 3 lines, docs/bvh.md session 4); halving the
-//! node lines cuts the largest part of that.
+//! Why it was tried: with interleaved rays the 8-wide traversal is limited by the lines it
+//! fetches (each ray ~7 nodes × 4 lines + ~2.5 leaf blocks × 3 lines, docs/bvh.md), and
+//! halving the node lines cuts the largest part of that. Measured no faster on the torus
+//! bench (the decode costs what the lines save), so the queries do not use it; built only
+//! with the `bvh-experiments` feature (`tuning::QUANT8`, `benches/bvh_layouts.rs`).
 //!
 //! **Conservative**: a child's quantised box contains its exact box. The decoded bound is
 //! `origin + q · step`, evaluated in f32 as multiply then add (the product is exact, a
@@ -107,6 +109,43 @@ fn round_up(origin: f32, step: f32, v: f32) -> u8 {
         q += 1;
     }
     q as u8
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(in crate::geometry) use avx2::slab8q;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::QNode8;
+    use crate::geometry::bvh8::{BoxRay8, FAR_SCALE};
+    use std::arch::x86_64::*;
+
+    /// The 8-wide slab test on a quantised node's decoded boxes ([`super::decode`]:
+    /// `origin + q · step`, multiply then add, as the builder checked them), with empty
+    /// slots masked out by their reference.
+    #[inline]
+    #[target_feature(enable = "avx2,bmi1,popcnt")]
+    pub(in crate::geometry) fn slab8q(node: &QNode8, r: &BoxRay8, t_max: f32) -> (__m256, __m256) {
+        let mut t0 = _mm256_setzero_ps();
+        let mut t1 = _mm256_set1_ps(t_max);
+        let scale = _mm256_set1_ps(FAR_SCALE);
+        let bound = |k: usize, a: usize| {
+            // SAFETY: a row is 8 bytes inside the node; unaligned 64-bit load.
+            let q = unsafe { _mm_loadl_epi64(node.q[k].as_ptr().cast()) };
+            let qf = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(q));
+            _mm256_add_ps(_mm256_set1_ps(node.origin[a]), _mm256_mul_ps(qf, _mm256_set1_ps(node.step[a])))
+        };
+        for a in 0..3 {
+            let near = _mm256_mul_ps(_mm256_sub_ps(bound(r.near[a], a), r.o[a]), r.inv_d[a]);
+            let far = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(bound(r.near[a] ^ 1, a), r.o[a]), r.inv_d[a]), scale);
+            t0 = _mm256_max_ps(near, t0);
+            t1 = _mm256_min_ps(far, t1);
+        }
+        // SAFETY: `refs` is 8 u32 inside the node.
+        let refs = unsafe { _mm256_loadu_si256(node.refs.as_ptr().cast()) };
+        let empty = _mm256_castsi256_ps(_mm256_cmpeq_epi32(refs, _mm256_setzero_si256()));
+        (t0, _mm256_andnot_ps(empty, _mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)))
+    }
 }
 
 #[cfg(test)]

@@ -7,15 +7,14 @@ use super::super::bvh8::Walk8;
 use super::{Bvh, Closest, DEFER_BATCH, TraversalStats, tuning};
 
 use crate::geometry::tri4::{Tri4, Tri4Ray};
-use crate::geometry::tri8::closest_in_pair;
 use crate::geometry::triangle::{TriangleHit, WatertightRay};
 use crate::geometry::{Hit, Ray, shapes};
 
 /// The [`tuning`] bits the public queries use on this path.
 pub(super) const TUNE8: u32 = tuning::BEST;
-/// The [`Walk8::step`] prefetch policy the public queries use (docs/bvh.md, session 4):
-/// every entered child, for single rays and in ray streams (next-only measured no better
-/// in streams and 0.8–0.9x for single rays).
+/// The [`Walk8::step`] prefetch policy the public queries use: every entered child, for
+/// single rays and in ray streams (next-only is no faster in streams and 0.8–0.9x for
+/// single rays on the torus bench, docs/bvh.md).
 pub(super) const SINGLE_NEXT_ONLY: bool = false;
 pub(super) const STREAM_NEXT_ONLY: bool = false;
 
@@ -84,7 +83,7 @@ impl Bvh {
         stats.prim_tests += tests;
     }
 
-    /// [`Bvh::closest_hits_width`] on the 8-wide tree: `W` walks interleaved round robin,
+    /// `Bvh::interleaved` on the 8-wide tree: `W` walks interleaved round robin,
     /// one node or leaf per turn, exactly as in `bvh_stream.rs`.
     #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]
@@ -181,47 +180,19 @@ impl Bvh {
 }
 
 impl Closest {
-    /// [`Closest::leaf`] on the 8-wide path: with [`tuning::PAIR8`], the leaf's blocks two
-    /// at a time through one 8-lane test reduced to its closest lane
-    /// ([`crate::geometry::tri8::closest_in_pair`]), then the same update under the same tie
-    /// rule (so the same winner); without it, [`Closest::leaf`].
+    /// [`Closest::leaf`] on the 8-wide path, or with [`tuning`]`::PAIR8` (the
+    /// `bvh-experiments` feature) the leaf's blocks tested in pairs (`tri8.rs`).
     ///
     /// `inline(always)`, so it cannot carry `target_feature`: it is only called from the
     /// AVX2 traversal functions of this file, inlined into them. (An `#[inline]`
     /// `target_feature` version was left out of line by LLVM, one call per leaf.)
     #[inline(always)]
     fn leaf8<const TUNE: u32>(&mut self, bvh: &Bvh, blocks: &[Tri4], ray: &Ray, t_max: f32, t_cur: &mut f32) {
-        if TUNE & tuning::PAIR8 == 0 {
-            return self.leaf::<TUNE>(bvh, blocks, ray, t_max, t_cur);
+        #[cfg(feature = "bvh-experiments")]
+        if TUNE & tuning::PAIR8 != 0 {
+            return self.leaf_pairs::<TUNE>(bvh, blocks, ray, t_max, t_cur);
         }
-        for pair in blocks.chunks(2) {
-            let lo = &pair[0];
-            let (hi, hi_used) = match pair.get(1) {
-                Some(hi) => (hi, true),
-                None => (lo, false),
-            };
-            self.tests += (lo.lanes + if hi_used { hi.lanes } else { 0 }) as u64;
-            // SAFETY: only reached on `WidePath::Avx2x8` (the callers are this file's AVX2
-            // traversals), where AVX2, BMI1 and POPCNT were detected.
-            let key = |l: u32| bvh.scene_index(if l < 4 { lo.first + l } else { hi.first + l - 4 });
-            if let Some((l, h)) = unsafe { closest_in_pair(lo, hi, hi_used, &self.r4, t_max, self.t_best, key) } {
-                let i = if l < 4 { lo.first + l } else { hi.first + l - 4 };
-                self.offer::<TUNE>(bvh, i, h.t, Some(h));
-            }
-            for b in &pair[..1 + hi_used as usize] {
-                let mut other = b.other_mask();
-                while other != 0 {
-                    let i = b.first + other.trailing_zeros();
-                    other &= other - 1;
-                    if let Some(t) = shapes::hit_t(&bvh.prims[i as usize].shape, ray, &self.r4.wt, t_max)
-                        && t <= self.t_best
-                    {
-                        self.offer::<TUNE>(bvh, i, t, None);
-                    }
-                }
-            }
-        }
-        *t_cur = self.t_best;
+        self.leaf::<TUNE>(bvh, blocks, ray, t_max, t_cur)
     }
 }
 

@@ -15,11 +15,11 @@ pub const MAX_BINS: usize = 64;
 /// [`BuildOptions::max_leaf`], 4 by default, lowers it).
 pub const MAX_LEAF: usize = 8;
 
-/// Choices of the build, for the benchmark and tests to compare trees (docs/bvh.md,
-/// session 6); [`BuildOptions::default`] is what `Bvh::build` uses: leaves of at most 4
-/// primitives (one block: 1.05x on the incoherent torus bench against 8, with 28% fewer
-/// lanes tested per ray) and the SAH-optimal 8-wide collapse. Every choice gives the same
-/// query results, bit for bit (ties go by scene index, not leaf order).
+/// Choices of the build, for the benchmark and tests to compare trees (docs/bvh.md);
+/// [`BuildOptions::default`] is what `Bvh::build` uses: leaves of at most 4 primitives
+/// (one block: 1.05x on the incoherent torus bench against 8, with 28% fewer lanes tested
+/// per ray) and the SAH-optimal 8-wide collapse. Every choice gives the same query
+/// results, bit for bit (ties go by scene index, not leaf order).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BuildOptions {
     /// Bins per axis of the binned SAH, 2..=[`MAX_BINS`]. 16 is where Wald 2007 found
@@ -29,14 +29,24 @@ pub struct BuildOptions {
     pub traversal_cost: f64,
     /// Most primitives in a binary leaf, 1..=[`MAX_LEAF`].
     pub max_leaf: usize,
-    /// The 8-wide tree: `None` for the greedy collapse (`bvh8_build`), else the SAH-optimal
-    /// one with these costs (`bvh8_collapse_sah`).
-    pub collapse8: Option<super::bvh::CollapseCosts>,
+    /// How the 8-wide tree is collapsed from the binary one.
+    pub collapse8: Collapse8,
+}
+
+/// How [`BuildOptions`] collapses the binary tree into the 8-wide one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Collapse8 {
+    /// SAH-optimal, with these costs (`bvh8_collapse_sah.rs`).
+    Sah(super::bvh::CollapseCosts),
+    /// Greedy: open the largest interior child until eight children
+    /// (`bvh8_collapse_greedy.rs`).
+    #[cfg(feature = "bvh-experiments")]
+    Greedy,
 }
 
 impl Default for BuildOptions {
     fn default() -> BuildOptions {
-        BuildOptions { bins: 16, traversal_cost: 1.0, max_leaf: 4, collapse8: Some(super::bvh::CollapseCosts::default()) }
+        BuildOptions { bins: 16, traversal_cost: 1.0, max_leaf: 4, collapse8: Collapse8::Sah(super::bvh::CollapseCosts::default()) }
     }
 }
 

@@ -1,5 +1,5 @@
 //! The closest-hit search state of one ray and its tie rule (included from `bvh.rs` as
-//! `bvh::closest`; moved out of it in session 6 to keep files under ~500 lines).
+//! `bvh::closest`).
 use super::Bvh;
 use super::TraversalStats;
 use super::tuning;

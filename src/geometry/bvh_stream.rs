@@ -32,14 +32,12 @@ impl Bvh {
     /// rays. `out` is cleared first; reuse it across calls to avoid allocation. Sequential:
     /// callers split large batches over the rayon pool themselves (e.g. `par_chunks`).
     pub fn closest_hits(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>) {
-        self.closest_hits_width::<STREAM_WIDTH>(rays, t_max, stats, out);
+        self.interleaved::<STREAM_WIDTH>(rays, t_max, stats, out);
     }
 
-    /// [`Bvh::closest_hits`] with `W` rays in flight, to measure the choice of
-    /// [`STREAM_WIDTH`]; the same results for every `W ≥ 1`. On [`super::WidePath::Avx2x8`]
-    /// the walks are the 8-wide ones (`bvh_avx2.rs`).
-    #[doc(hidden)]
-    pub fn closest_hits_width<const W: usize>(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>) {
+    /// [`Bvh::closest_hits`] with `W` rays in flight; the same results for every `W ≥ 1`.
+    /// On [`super::WidePath::Avx2x8`] the walks are the 8-wide ones (`bvh_avx2.rs`).
+    pub(super) fn interleaved<const W: usize>(&self, rays: &[Ray], t_max: f32, stats: &mut TraversalStats, out: &mut Vec<Option<Hit>>) {
         #[cfg(target_arch = "x86_64")]
         if self.path == super::WidePath::Avx2x8 {
             // SAFETY: `path` is `Avx2x8` only when AVX2, BMI1 and POPCNT were detected.

@@ -6,7 +6,7 @@ use crate::geometry::test_util::{Rng, random_prim};
 use crate::geometry::{Shape, triangle::WatertightRay};
 use glam::{Vec2, Vec3};
 
-use super::final_tests::brute_closest;
+use super::test_scenes::brute_closest;
 
 fn brute_all(bvh: &Bvh, ray: &Ray, t_max: f32) -> Vec<Hit> {
     let wt = WatertightRay::new(ray.o, ray.d);
@@ -367,10 +367,12 @@ pub(super) fn check_wide8(bvh: &Bvh) {
     assert!(seen.iter().all(|&s| s == 1), "a primitive is not in exactly one lane of the 8-wide tree");
 }
 
-/// The wide traversal and the binary reference find the same closest distance on a
-/// tessellated sphere (a closed mesh, many rays through shared edges).
+/// Both wide traversals find brute force's closest hit on a tessellated sphere (a closed
+/// mesh, many rays through shared edges), and the 8-wide tree visits fewer nodes than the
+/// 4-wide one (with `bvh-experiments`: the binary traversal finds the same distances and
+/// visits more nodes than either).
 #[test]
-fn wide_and_binary_traversals_agree() {
+fn wide_traversals_agree_on_a_closed_mesh() {
     let (nu, nv) = (40, 20);
     let pos = |i: usize, j: usize| {
         let (u, v) = (std::f32::consts::TAU * (i % nu) as f32 / nu as f32, std::f32::consts::PI * j as f32 / nv as f32);
@@ -388,22 +390,29 @@ fn wide_and_binary_traversals_agree() {
     check_wide(&built);
     check_wide8(&built);
     let paths = on_both_paths(built);
+    #[cfg(feature = "bvh-experiments")]
     let bin = paths[1].binary_reference();
     let (mut st8, mut st4) = (TraversalStats::default(), TraversalStats::default());
     for (p, bvh) in paths.iter().enumerate() {
         let mut rng = Rng(31);
-        let (mut st, mut st_bin) = (TraversalStats::default(), TraversalStats::default());
+        let mut st = TraversalStats::default();
+        #[cfg(feature = "bvh-experiments")]
+        let mut st_bin = TraversalStats::default();
         for k in 0..4000 {
             let o = if k % 2 == 0 { rng.cube() * 0.5 } else { rng.unit() * 3.0 };
             let ray = Ray::new(o, if k % 2 == 0 { rng.unit() } else { (rng.cube() * 0.5 - o).normalize() });
             let wide = bvh.closest_hit(&ray, f32::INFINITY, &mut st);
-            let binary = bin.closest_hit(&ray, f32::INFINITY, &mut st_bin);
-            assert_eq!(wide.map(|h| h.t.to_bits()), binary.map(|b| b.0.to_bits()), "ray {k}");
+            #[cfg(feature = "bvh-experiments")]
+            {
+                let binary = bin.closest_hit(&ray, f32::INFINITY, &mut st_bin);
+                assert_eq!(wide.map(|h| h.t.to_bits()), binary.map(|b| b.0.to_bits()), "ray {k}");
+            }
             // A closed two-sided mesh: every ray from inside, or aimed inside, hits it.
             assert!(wide.is_some(), "ray {k} leaked through the mesh");
-            assert_eq!(wide, brute_closest(&bvh, &ray, f32::INFINITY));
+            assert_eq!(wide, brute_closest(bvh, &ray, f32::INFINITY));
         }
         // The wide tree visits fewer nodes (each of them a 4- or 8-box test).
+        #[cfg(feature = "bvh-experiments")]
         assert!(st.nodes_visited < st_bin.nodes_visited, "{} vs {}", st.nodes_visited, st_bin.nodes_visited);
         if p == 0 { st8 = st } else { st4 = st }
     }
@@ -468,6 +477,7 @@ fn stream_matches_single_rays_and_brute_force() {
                 assert_eq!(out, single, "scene {scene} batch {batch}");
                 assert_eq!((st1.nodes_visited, st1.prim_tests), (st2.nodes_visited, st2.prim_tests), "scene {scene} batch {batch}");
                 // The other prefetch policy of the 8-wide walk (bench rows wide8pf, stream8pf).
+                #[cfg(feature = "bvh-experiments")]
                 for stream in [false, true] {
                     let (mut st3, mut other) = (TraversalStats::default(), Vec::new());
                     bvh.closest_hits_other_prefetch(&rays, t_max, &mut st3, &mut other, stream);

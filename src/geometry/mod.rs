@@ -1,10 +1,16 @@
 //! Geometry: rays, shapes and their intersection, the BVH.
 //!
+//! The BVH's ray queries run on an 8-wide tree on CPUs with AVX2 and on a 4-wide SSE tree
+//! elsewhere (or with `PHOTONLAB_BVH=sse4`); docs/bvh.md describes both. Layouts measured
+//! against them and not used (quantised nodes, `tri8`, the greedy collapse, the binary
+//! traversal) are built only with the `bvh-experiments` feature, for
+//! `benches/bvh_layouts.rs`.
+//!
 //! Conventions every stage relies on:
 //! - `Ray::d` is unit length.
 //! - [`Hit::ng`] is the unit geometric normal turned to face the incoming ray
 //!   (`ng · ray.d < 0`); [`Hit::front`] says whether that is the surface's own outward side.
-//! - Faces marked one-sided are invisible from behind for every ray (FORMAT.md).
+//! - Faces marked one-sided are invisible from behind for every ray (docs/seed_format.md).
 //! - New rays leave a surface from [`offset_ray_origin`], never from `p + ε·d`.
 use glam::{Vec2, Vec3};
 
@@ -13,8 +19,9 @@ pub mod bvh;
 pub mod bvh4;
 mod bvh4_build;
 pub mod bvh8;
-mod bvh8_build;
+#[cfg(feature = "bvh-experiments")]
 pub mod bvh8q;
+#[cfg(feature = "bvh-experiments")]
 pub mod bvh_binary;
 mod bvh_build;
 pub mod huge_pages;
@@ -24,6 +31,7 @@ pub mod shapes;
 #[cfg(test)]
 mod test_util;
 pub mod tri4;
+#[cfg(feature = "bvh-experiments")]
 pub mod tri8;
 pub mod triangle;
 

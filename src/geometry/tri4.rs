@@ -78,8 +78,8 @@ impl Tri4 {
 
     /// [`Tri4::intersect`] that also keeps what the scalar test returns besides `t` — the
     /// barycentrics `u·(1/det), v·(1/det), w·(1/det)` and the side (`det > 0`) — so the
-    /// winner's [`super::Hit`] is built without re-running the test (docs/bvh.md, session 4
-    /// round 2). Each lane's values are those of [`intersect_triangle`], bit for bit: the
+    /// winner's [`super::Hit`] is built without re-running the test (`tuning::LANE_HIT`,
+    /// docs/bvh.md). Each lane's values are those of [`intersect_triangle`], bit for bit: the
     /// same products of the same operands (unused outputs are dead code for the callers
     /// that only need `t`).
     #[inline(always)]

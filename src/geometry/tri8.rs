@@ -3,10 +3,12 @@
 //! et al. 2014, "Embree: A Kernel Framework for Efficient CPU Ray Tracing", §4.2, test 8
 //! triangles per AVX instruction; the reduction is Embree's `select_min`).
 //!
-//! Why (docs/bvh.md, session 5): the 8-wide tree's leaves hold up to 8 primitives in one or
-//! two blocks; testing them block by block costs two 4-wide tests and a branchy loop over
-//! each block's hit lanes (one closure call per hit), where one 8-wide test and a
-//! branch-free minimum do.
+//! Why it was tried: the 8-wide tree's leaves hold up to 8 primitives in one or two
+//! blocks; testing them block by block costs two 4-wide tests and a branchy loop over each
+//! block's hit lanes (one closure call per hit), where one 8-wide test and a branch-free
+//! minimum do. Measured within noise of the block-by-block test on the torus bench
+//! (docs/bvh.md), so the queries do not use it; built only with the `bvh-experiments`
+//! feature (`tuning::PAIR8`, `benches/bvh_layouts.rs`).
 //!
 //! **Bit-identical**: lane `l` runs exactly the operations of [`Tri4::intersect_bary`] (and so
 //! of the scalar [`intersect_triangle`]) in the same order, on 256-bit registers; Rust never
@@ -129,6 +131,53 @@ mod avx2 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+impl crate::geometry::bvh::Closest {
+    /// [`crate::geometry::bvh::Closest::leaf`] with the leaf's blocks two at a time through
+    /// one 8-lane test reduced to its closest lane ([`closest_in_pair`]), then the same update
+    /// under the same tie rule (so the same winner): the 8-wide traversal's leaf test with
+    /// `tuning::PAIR8`. Only for the AVX2 traversals (see `bvh_avx2.rs` `leaf8`).
+    #[inline(always)]
+    pub(in crate::geometry) fn leaf_pairs<const TUNE: u32>(
+        &mut self,
+        bvh: &crate::geometry::Bvh,
+        blocks: &[crate::geometry::tri4::Tri4],
+        ray: &crate::geometry::Ray,
+        t_max: f32,
+        t_cur: &mut f32,
+    ) {
+        use crate::geometry::shapes;
+        for pair in blocks.chunks(2) {
+            let lo = &pair[0];
+            let (hi, hi_used) = match pair.get(1) {
+                Some(hi) => (hi, true),
+                None => (lo, false),
+            };
+            self.tests += (lo.lanes + if hi_used { hi.lanes } else { 0 }) as u64;
+            // SAFETY: only reached on `WidePath::Avx2x8` (the callers are the AVX2
+            // traversals of `bvh_avx2.rs`), where AVX2, BMI1 and POPCNT were detected.
+            let key = |l: u32| bvh.scene_index(if l < 4 { lo.first + l } else { hi.first + l - 4 });
+            if let Some((l, h)) = unsafe { closest_in_pair(lo, hi, hi_used, &self.r4, t_max, self.t_best, key) } {
+                let i = if l < 4 { lo.first + l } else { hi.first + l - 4 };
+                self.offer::<TUNE>(bvh, i, h.t, Some(h));
+            }
+            for b in &pair[..1 + hi_used as usize] {
+                let mut other = b.other_mask();
+                while other != 0 {
+                    let i = b.first + other.trailing_zeros();
+                    other &= other - 1;
+                    if let Some(t) = shapes::hit_t(&bvh.prims()[i as usize].shape, ray, &self.r4.wt, t_max)
+                        && t <= self.t_best
+                    {
+                        self.offer::<TUNE>(bvh, i, t, None);
+                    }
+                }
+            }
+        }
+        *t_cur = self.t_best;
+    }
+}
+
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
@@ -145,6 +194,7 @@ mod tests {
     #[test]
     fn pair_equals_scalar_lanes() {
         if !WidePath::Avx2x8.supported() {
+            eprintln!("pair_equals_scalar_lanes: not run, this CPU lacks AVX2, BMI1 or POPCNT");
             return;
         }
         let mut rng = Rng(0x7718);

@@ -1,6 +1,6 @@
 //! The process's resident memory, read from Linux's `/proc/self/status`, for the run
-//! report's peak-memory figures (issue #3: peak process memory per photon ≤ 128 B while
-//! photons are also ECS entities).
+//! report's peak-memory figures (peak bytes per stored photon, with photons that are also
+//! ECS entities while they are cast).
 //!
 //! `VmHWM` is the peak resident set since the process started or since the peak was last
 //! reset; writing `5` to `/proc/self/clear_refs` resets it (Linux ≥ 4.0,

@@ -8,8 +8,8 @@
 //! which a distance test uses a third; `perf record -e cpu-clock` put about half the
 //! kNN time on those position loads (docs/kdtree.md). Dense 12-byte positions put the
 //! same leaf in 6 lines. The split costs nothing in memory — 12 + 24 = 36 bytes per
-//! photon, as before — which keeps the shading-time map under the 40 B/photon budget
-//! of issue #3 (a 12-byte copy beside whole photons would have been 48). It is the
+//! photon, as whole photons take — which keeps the shading-time map under 40 B per photon
+//! (a 12-byte copy beside whole photons would take 48). It is the
 //! layout of kiddo's leaves (per-axis point arrays beside a separate item array) and
 //! of pbrt-v4's SoA containers.
 //!

@@ -1,20 +1,32 @@
-//! Tests of session 6 (docs/bvh.md): the tie rule by scene index, which makes every tree
-//! give the same hits, and the trees it allows — the SAH-optimal 8-wide collapse
-//! (`bvh8_collapse_sah`) and the other binary-build choices of [`BuildOptions`].
-use super::final_tests::{bits, brute_closest, brute_closest_scene, in_scene, scenes};
+//! Tests of the tie rule by scene index, which makes every tree give the same hits, and of
+//! the trees it allows: the SAH-optimal 8-wide collapse (`bvh8_collapse_sah`) and the other
+//! build choices of [`BuildOptions`].
+use super::test_scenes::{bits, brute_closest, brute_closest_scene, in_scene, scenes};
 use super::tests::{check_tree, check_wide8};
 use super::*;
 use crate::geometry::bvh8::{REF_EMPTY, REF_INTERIOR, decode};
 
-/// The build choices compared: the default, the session 5 tree, SAH collapses with a cheap, an even and a
-/// dear block test and with big leaves, more and fewer bins, small leaves, a dear binary
-/// traversal step. Each gives another tree (another leaf order for the binary ones).
+/// SAH collapse costs (with `bvh-experiments`, leaves of 6 blocks counted in pairs).
+fn sah(node: f64, block: f64, max_leaf_blocks: u32) -> Collapse8 {
+    Collapse8::Sah(CollapseCosts {
+        node,
+        block,
+        max_leaf_blocks,
+        #[cfg(feature = "bvh-experiments")]
+        pairs: max_leaf_blocks == 6,
+    })
+}
+
+/// The build choices compared: the default, SAH collapses with a cheap, an even and a dear
+/// block test and with big leaves, more and fewer bins, small leaves, a dear binary
+/// traversal step (and with `bvh-experiments` the greedy collapse over leaves of up to 8).
+/// Each gives another tree (another leaf order for the binary ones).
 fn variants() -> Vec<BuildOptions> {
     let d = BuildOptions::default();
-    let sah = |node: f64, block: f64, max_leaf_blocks: u32| Some(CollapseCosts { node, block, max_leaf_blocks, pairs: max_leaf_blocks == 6 });
     vec![
         d,
-        BuildOptions { max_leaf: 8, collapse8: None, ..d },
+        #[cfg(feature = "bvh-experiments")]
+        BuildOptions { max_leaf: 8, collapse8: Collapse8::Greedy, ..d },
         BuildOptions { max_leaf: 8, collapse8: sah(1.0, 0.5, 2), ..d },
         BuildOptions { collapse8: sah(1.0, 0.2, 6), ..d },
         BuildOptions { collapse8: sah(1.0, 2.0, 1), ..d },
@@ -25,7 +37,7 @@ fn variants() -> Vec<BuildOptions> {
     ]
 }
 
-/// The session's scenes, each also with its primitives in a scrambled scene order (so
+/// The shared test scenes, each also with its primitives in a scrambled scene order (so
 /// that leaf order and scene order disagree on which of two tied triangles comes first:
 /// the grid in row order is nearly in leaf order already).
 fn scenes_and_scrambled() -> Vec<(Vec<Primitive>, Vec<Ray>)> {
@@ -40,8 +52,8 @@ fn scenes_and_scrambled() -> Vec<(Vec<Primitive>, Vec<Ray>)> {
     out
 }
 
-/// Every tree of [`variants`] on both paths, single rays, streams and the binary
-/// reference, returns the hit of a brute-force loop over the scene in *scene* order (ties to
+/// Every tree of [`variants`] on both paths, single rays, streams (and with
+/// `bvh-experiments` the binary traversal), returns the hit of a brute-force loop over the scene in *scene* order (ties to
 /// the lower scene index), every field's bits equal once `prim` is mapped back to the scene
 /// index. On the triangle grid many rays hit two or more triangles at exactly the same `t`
 /// and the trees order their leaves differently (and, scrambled, unlike the scene), so
@@ -56,11 +68,14 @@ fn every_tree_gives_the_same_hits_as_scene_order_brute_force() {
             check_tree(&built);
             check_wide8(&built);
             orders.insert(built.scene.clone());
-            let bin = built.binary_reference();
             let mut st = TraversalStats::default();
-            for (k, r) in rays.iter().enumerate() {
-                let got = bin.closest_hit(r, f32::INFINITY, &mut st).map(|(t, i)| (t.to_bits(), built.scene_index(i)));
-                assert_eq!(got, want[k].map(|w| (w.0, w.6)), "binary reference, ray {k}, {opts:?}");
+            #[cfg(feature = "bvh-experiments")]
+            {
+                let bin = built.binary_reference();
+                for (k, r) in rays.iter().enumerate() {
+                    let got = bin.closest_hit(r, f32::INFINITY, &mut st).map(|(t, i)| (t.to_bits(), built.scene_index(i)));
+                    assert_eq!(got, want[k].map(|w| (w.0, w.6)), "binary reference, ray {k}, {opts:?}");
+                }
             }
             for bvh in [built.clone().with_path(WidePath::Avx2x8), built.with_path(WidePath::Sse4)] {
                 let mut out = Vec::new();
@@ -103,8 +118,9 @@ fn all_hits_do_not_depend_on_the_tree() {
 
 /// The SAH collapse's tree: every slot filled or empty as encoded, leaves within
 /// `max_leaf_blocks` unless a binary leaf is bigger, nodes not deeper than the binary tree,
-/// and far fewer empty slots than the greedy collapse on a big mesh; hits equal to brute
-/// force (in BVH order, `brute_closest`) with `t_max` limits.
+/// under 20% empty slots on a torus (and with `bvh-experiments` under half the greedy
+/// collapse's); hits equal to brute force (in BVH order, `brute_closest`) with `t_max`
+/// limits.
 #[test]
 fn sah_collapse_fills_slots_and_matches_brute_force() {
     let mut rng = crate::geometry::test_util::Rng(0x5a11);
@@ -124,17 +140,19 @@ fn sah_collapse_fills_slots_and_matches_brute_force() {
     }
     let empty_slots = |b: &Bvh| b.wide8().nodes.iter().flat_map(|n| n.refs).filter(|&r| r == REF_EMPTY).count();
     let base = BuildOptions { max_leaf: 8, ..BuildOptions::default() };
-    let greedy = Bvh::build_with(torus.clone(), &BuildOptions { collapse8: None, ..base });
-    for costs in
-        [CollapseCosts { node: 1.0, block: 0.5, max_leaf_blocks: 2, pairs: false }, CollapseCosts { node: 1.0, block: 0.2, max_leaf_blocks: 6, pairs: true }]
-    {
-        let sah = Bvh::build_with(torus.clone(), &BuildOptions { collapse8: Some(costs), ..base });
+    #[cfg(feature = "bvh-experiments")]
+    let greedy = Bvh::build_with(torus.clone(), &BuildOptions { collapse8: Collapse8::Greedy, ..base });
+    for (max_leaf_blocks, collapse8) in [(2, sah(1.0, 0.5, 2)), (6, sah(1.0, 0.2, 6))] {
+        let sah = Bvh::build_with(torus.clone(), &BuildOptions { collapse8, ..base });
         check_wide8(&sah);
-        // Same binary tree, same primitive order: only the 8-wide nodes differ.
-        assert_eq!(sah.scene, greedy.scene);
         let slots = 8 * sah.wide8().nodes.len();
         assert!(empty_slots(&sah) * 100 < slots * 20, "{} of {slots} slots empty", empty_slots(&sah));
-        assert!(empty_slots(&sah) < empty_slots(&greedy) / 2, "{} vs greedy {}", empty_slots(&sah), empty_slots(&greedy));
+        #[cfg(feature = "bvh-experiments")]
+        {
+            // Same binary tree, same primitive order: only the 8-wide nodes differ.
+            assert_eq!(sah.scene, greedy.scene);
+            assert!(empty_slots(&sah) < empty_slots(&greedy) / 2, "{} vs greedy {}", empty_slots(&sah), empty_slots(&greedy));
+        }
         let mut depth = 0;
         let mut stack = vec![(sah.wide8().root, 1usize)];
         while let Some((r, d)) = stack.pop() {
@@ -145,7 +163,7 @@ fn sah_collapse_fills_slots_and_matches_brute_force() {
                 assert!(n.refs.iter().filter(|&&r| r != REF_EMPTY).count() >= 2, "a node with fewer than two children");
                 stack.extend(n.refs.iter().filter(|&&r| r != REF_EMPTY).map(|&r| (r, d + 1)));
             } else if kind != 0 {
-                assert!(kind <= costs.max_leaf_blocks.max(2), "leaf of {kind} blocks");
+                assert!(kind <= max_leaf_blocks.max(2), "leaf of {kind} blocks");
             }
         }
         assert!(depth <= sah.depth() && depth <= STACK_SIZE, "8-wide depth {depth}, binary {}", sah.depth());
@@ -167,7 +185,7 @@ fn sah_collapse_fills_slots_and_matches_brute_force() {
 #[test]
 fn sah_collapse_degenerate_scenes() {
     use crate::geometry::Shape;
-    let opts = BuildOptions { collapse8: Some(CollapseCosts::default()), ..BuildOptions::default() };
+    let opts = BuildOptions { collapse8: Collapse8::Sah(CollapseCosts::default()), ..BuildOptions::default() };
     let tri = |o: glam::Vec3| Primitive {
         shape: Shape::Triangle { p: [o, o + glam::Vec3::X, o + glam::Vec3::Y], uv: [glam::Vec2::ZERO; 3], two_sided: true },
         material: 0,

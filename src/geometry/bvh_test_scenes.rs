@@ -1,6 +1,5 @@
-//! Tests of session 4 round 2 (docs/bvh.md): the winner's `Hit` built from its leaf lane
-//! instead of a re-run scalar test, and the quantised 8-wide nodes, against the previous
-//! code paths and brute force, bit for bit.
+//! What the BVH tests share: hits compared bit for bit, brute-force closest hits (in BVH
+//! and in scene order), and scenes with every shape kind and with exact ties.
 use super::*;
 use crate::geometry::Shape;
 use crate::geometry::shapes::intersect;
@@ -96,79 +95,4 @@ pub(super) fn scenes() -> Vec<(Vec<Primitive>, Vec<Ray>)> {
         (0..=4 * n).flat_map(|i| (0..=4 * n).step_by(3).map(move |j| Ray::new(Vec3::new(i as f32 * 0.0625, 2.0, j as f32 * 0.0625), Vec3::NEG_Y))).collect();
     out.push((grid, rays));
     out
-}
-
-/// The BVH as built and forced to the 4-wide SSE path.
-fn both_paths(prims: Vec<Primitive>) -> [Bvh; 2] {
-    let bvh = Bvh::build(prims);
-    [bvh.clone().with_path(WidePath::Avx2x8), bvh.with_path(WidePath::Sse4)]
-}
-
-/// The `Hit` built from the winning lane's kept result equals, bit for bit, the one built
-/// by re-running the scalar test (the previous finalisation) and brute force's, and the
-/// quantised nodes give the same hits as the exact ones, on single rays and streams, on
-/// both paths.
-#[test]
-fn lane_hit_and_quantised_nodes_match_previous_paths() {
-    // out[0]: lane hit + quantised nodes, [1]: round 1 (neither), [2]: lane hit on exact
-    // nodes, [3]: quantised nodes with the re-run scalar test.
-    const BOTH: u32 = tuning::BEST | tuning::QUANT8;
-    const R1: u32 = tuning::BEST & !tuning::LANE_HIT;
-    const LANE: u32 = tuning::BEST;
-    const QUANT: u32 = R1 | tuning::QUANT8;
-    let (mut hits, mut ties) = (0, 0);
-    for (prims, rays) in scenes() {
-        for bvh in both_paths(prims) {
-            for stream in [false, true] {
-                let mut st = [TraversalStats::default(); 4];
-                let mut out: [Vec<Option<Hit>>; 4] = Default::default();
-                bvh.closest_hits_tuned::<BOTH>(&rays, f32::INFINITY, &mut st[0], &mut out[0], stream);
-                bvh.closest_hits_tuned::<R1>(&rays, f32::INFINITY, &mut st[1], &mut out[1], stream);
-                bvh.closest_hits_tuned::<LANE>(&rays, f32::INFINITY, &mut st[2], &mut out[2], stream);
-                bvh.closest_hits_tuned::<QUANT>(&rays, f32::INFINITY, &mut st[3], &mut out[3], stream);
-                // Quantised boxes only grow: never fewer nodes visited than with exact ones.
-                assert!(st[0].nodes_visited >= st[2].nodes_visited && st[3].nodes_visited >= st[1].nodes_visited);
-                assert!(st[0].nodes_visited <= st[2].nodes_visited * 5 / 4 + 8, "{} vs {}", st[0].nodes_visited, st[2].nodes_visited);
-                for (k, r) in rays.iter().enumerate() {
-                    let want = bits(&brute_closest(&bvh, r, f32::INFINITY));
-                    for (v, o) in out.iter().enumerate() {
-                        assert_eq!(bits(&o[k]), want, "ray {k} stream {stream} variant {v}");
-                    }
-                    assert_eq!(bits(&bvh.closest_hit(r, f32::INFINITY, &mut st[0])), want);
-                    hits += out[0][k].is_some() as usize;
-                    // Rays exactly through a grid vertex or edge: the f64 tie-break lanes.
-                    ties += (r.d == Vec3::NEG_Y && out[0][k].is_some_and(|h| h.p.x.rem_euclid(0.25) == 0.0 || h.p.z.rem_euclid(0.25) == 0.0)) as usize;
-                }
-            }
-        }
-    }
-    assert!(hits > 4000 && ties > 100, "hits {hits} ties {ties}");
-}
-
-/// Every quantised child box of the 8-wide tree contains the child's exact box, on random
-/// scenes of every shape kind, a huge-coordinate scene and a flat grid.
-#[test]
-fn quantised_tree_boxes_contain_exact_boxes() {
-    let mut checked = 0;
-    let mut rng = Rng(0x0b0c);
-    let huge: Vec<Primitive> = (0..300)
-        .map(|i| {
-            let c = rng.cube() * 1e37;
-            random_prim(&mut rng, i, c, 1e36)
-        })
-        .collect();
-    for prims in scenes().into_iter().map(|s| s.0).chain([huge]) {
-        let bvh = Bvh::build(prims);
-        let w = bvh.wide8();
-        assert_eq!(w.nodes.len(), w.qnodes.len());
-        for (n, q) in w.nodes.iter().zip(w.qnodes.iter()) {
-            assert_eq!(n.refs, q.refs);
-            for i in (0..8).filter(|&i| n.refs[i] != super::super::bvh8::REF_EMPTY) {
-                let (exact, quant) = (n.bounds(i), q.bounds(i));
-                assert!(quant.min.cmple(exact.min).all() && quant.max.cmpge(exact.max).all(), "{quant:?} does not contain {exact:?}");
-                checked += 1;
-            }
-        }
-    }
-    assert!(checked > 500, "{checked}");
 }
