@@ -15,7 +15,7 @@
 //! the torus and both ray sets as raw little-endian f32 for `scripts/embree/run.py`, then
 //! stop.
 mod common;
-use common::bvh_input::{camera_rays, random_rays, torus, wide8_stats};
+use common::bvh_input::{camera_rays, random_rays, torus};
 use common::table::{Row, anon_huge_kb, count_hits, pick_rows, pools, trace_chunks};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use photonlab::geometry::{Bvh, Ray, TraversalStats, WidePath};
@@ -69,14 +69,7 @@ fn bench(c: &mut Criterion) {
     let bvh = Bvh::build(prims.clone());
     let build = t0.elapsed();
     let b = bvh.bounds();
-    println!(
-        "torus: {n_tris} triangles, BVH build {:.1} ms (all threads), {} nodes, depth {}, {:.1} MB",
-        build.as_secs_f64() * 1e3,
-        bvh.node_count(),
-        bvh.depth(),
-        bvh.memory_bytes() as f64 / 1e6
-    );
-    println!("{}", wide8_stats(&bvh));
+    println!("torus: {n_tris} triangles, BVH build {:.1} ms (all threads), {:.1} MB", build.as_secs_f64() * 1e3, bvh.memory_bytes() as f64 / 1e6);
     let trees = Trees { sse: bvh.clone().with_path(WidePath::Sse4), avx2: bvh.with_path(WidePath::Avx2x8) };
     if trees.avx2.path() != WidePath::Avx2x8 {
         println!("no AVX2 on this CPU: the wide8/stream8 rows run the 4-wide SSE path");

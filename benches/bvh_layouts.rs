@@ -1,6 +1,6 @@
 //! The BVH layouts and traversal choices the default queries were chosen against, measured
 //! side by side on the `bvh` bench's torus and rays: the binary traversal, then the 4-wide
-//! tree with each refinement of `photonlab::geometry::tuning` added in turn, ending with
+//! tree with each refinement of `photonlab::geometry::bvh::tuning` added in turn, ending with
 //! `Bvh::closest_hit` and `Bvh::closest_hits` on the 4-wide SSE path and both on the
 //! 8-wide AVX2 path; then, on request (`BVH_LAYOUTS`), the alternatives that lost
 //! (quantised nodes, leaf pairs, the other prefetch policy, other stream widths, other
@@ -14,8 +14,8 @@
 mod common;
 use common::bvh_input::{camera_rays, random_rays, torus, variant_options, wide8_stats};
 use common::table::{Row, anon_huge_kb, count_hits, pick_rows, pools, trace_chunks};
+use photonlab::geometry::bvh::tuning::*;
 use photonlab::geometry::bvh_binary::BinaryBvh;
-use photonlab::geometry::tuning::*;
 use photonlab::geometry::{Bvh, Ray, TraversalStats, WidePath};
 use std::time::Instant;
 

@@ -1,10 +1,12 @@
 //! The BVH benches' inputs: the 100k-triangle torus, coherent camera rays and incoherent
-//! random rays, the `BVH_V1..4` tree specifications of `bvh_layouts`, the 8-wide tree
-//! statistics both print, and the dump of the inputs for `scripts/embree`.
+//! random rays, the dump of the inputs for `scripts/embree`, and for `bvh_layouts` the
+//! `BVH_V1..4` tree specifications and the 8-wide tree statistics it prints.
 use glam::{Vec2, Vec3};
 #[cfg(feature = "bvh-experiments")]
+use photonlab::geometry::Bvh;
+#[cfg(feature = "bvh-experiments")]
 use photonlab::geometry::bvh::{BuildOptions, Collapse8, CollapseCosts};
-use photonlab::geometry::{Bvh, Primitive, Ray, Shape};
+use photonlab::geometry::{Primitive, Ray, Shape};
 use std::f32::consts::TAU;
 
 /// Torus around +y, major radius 1, minor 0.35, `nu × nv × 2` one-sided outward triangles.
@@ -115,6 +117,7 @@ pub fn variant_options(k: usize) -> (String, BuildOptions) {
 }
 
 /// Node and slot statistics of a tree's 8-wide nodes.
+#[cfg(feature = "bvh-experiments")]
 pub fn wide8_stats(bvh: &Bvh) -> String {
     let mut by_kind = [0usize; 8];
     for n in bvh.wide8().nodes.iter() {

@@ -1,4 +1,5 @@
-//! Axis-aligned bounding boxes and the ray–box slab test used by BVH traversal.
+//! Axis-aligned bounding boxes, and the scalar ray–box slab test that the SIMD box tests
+//! of the wide BVH nodes (`bvh4`, `bvh8`) compute lane by lane.
 //!
 //! The slab test follows Williams et al. 2005, "An Efficient and Robust Ray–Box
 //! Intersection Algorithm": the ray carries its reciprocal direction and the sign of each
@@ -9,7 +10,9 @@
 //! keep the old bound when the new one is NaN: such a slab imposes no constraint, which is
 //! the right answer for a ray running inside the plane. As in pbrt-v4's
 //! `Bounds3::IntersectP`, the far distance is enlarged by `1 + 2γ(3)` so that rounding never
-//! rejects a box the exact ray would touch.
+//! rejects a box the exact ray would touch. The scalar form ([`Aabb::intersect_range`]) is
+//! built for the tests and for the binary traversal of the `bvh-experiments` feature; the
+//! queries run its SIMD forms.
 use glam::Vec3;
 
 /// Conservative rounding-error factor γ(n) = nε/(1 − nε) with ε = 2⁻²⁴ (pbrt-v4 §6.8.1).
@@ -19,6 +22,7 @@ pub const fn gamma(n: i32) -> f32 {
 }
 
 /// Far-distance enlargement of the slab test (pbrt-v4 `IntersectP`).
+#[cfg(any(test, feature = "bvh-experiments"))]
 const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 
 /// An axis-aligned box. The empty box has `min = +∞`, `max = −∞`, so that `union` and
@@ -31,6 +35,7 @@ pub struct Aabb {
 
 /// A ray prepared for many slab tests: origin, reciprocal direction, and for each axis
 /// whether the direction is negative (Williams et al. 2005).
+#[cfg(any(test, feature = "bvh-experiments"))]
 #[derive(Clone, Copy, Debug)]
 pub struct RayInv {
     pub o: Vec3,
@@ -38,6 +43,7 @@ pub struct RayInv {
     pub neg: [bool; 3],
 }
 
+#[cfg(any(test, feature = "bvh-experiments"))]
 impl RayInv {
     /// Zero components give ±∞ reciprocals (keeping the sign of the zero), which the slab
     /// test relies on.
@@ -49,12 +55,14 @@ impl RayInv {
 }
 
 /// `max(a, b)` that returns `a` when `b` is NaN (and compiles to one `maxss`).
+#[cfg(any(test, feature = "bvh-experiments"))]
 #[inline(always)]
 fn max_keep(a: f32, b: f32) -> f32 {
     if b > a { b } else { a }
 }
 
 /// `min(a, b)` that returns `a` when `b` is NaN.
+#[cfg(any(test, feature = "bvh-experiments"))]
 #[inline(always)]
 fn min_keep(a: f32, b: f32) -> f32 {
     if b < a { b } else { a }
@@ -68,10 +76,6 @@ impl Aabb {
 
     pub fn from_point(p: Vec3) -> Aabb {
         Aabb { min: p, max: p }
-    }
-
-    pub fn from_points(a: Vec3, b: Vec3) -> Aabb {
-        Aabb { min: a.min(b), max: a.max(b) }
     }
 
     /// True when the box contains no point (some `min > max`).
@@ -102,14 +106,8 @@ impl Aabb {
         if self.is_empty() { Vec3::ZERO } else { self.max - self.min }
     }
 
-    /// Surface area, the SAH's measure of hit probability (MacDonald & Booth 1990). Zero for
-    /// the empty box.
-    pub fn surface_area(&self) -> f32 {
-        let d = self.diagonal();
-        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
-    }
-
-    /// Surface area in f64, for SAH costs of boxes whose f32 area would overflow.
+    /// Surface area, the SAH's measure of hit probability (MacDonald & Booth 1990), in f64
+    /// so that boxes whose f32 area would overflow still compare. Zero for the empty box.
     pub fn surface_area_f64(&self) -> f64 {
         let d = self.diagonal().as_dvec3();
         2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
@@ -126,11 +124,18 @@ impl Aabb {
             2
         }
     }
+}
 
+#[cfg(test)]
+impl Aabb {
     pub fn contains(&self, p: Vec3) -> bool {
         p.cmpge(self.min).all() && p.cmple(self.max).all()
     }
+}
 
+/// The scalar slab test (see the module doc).
+#[cfg(any(test, feature = "bvh-experiments"))]
+impl Aabb {
     /// Slab test: the parametric range `[t0, t1]` of the ray inside the box, clipped to
     /// `[0, t_max]`, or `None` when it is empty. A ray lying in a face plane counts as
     /// inside (see the module documentation).
@@ -166,6 +171,10 @@ impl Default for Aabb {
 mod tests {
     use super::*;
 
+    fn from_points(a: Vec3, b: Vec3) -> Aabb {
+        Aabb { min: a.min(b), max: a.max(b) }
+    }
+
     /// Tiny xorshift generator so tests need no extra crate and are reproducible.
     struct Rng(u64);
     impl Rng {
@@ -182,19 +191,19 @@ mod tests {
 
     #[test]
     fn empty_is_union_identity() {
-        let b = Aabb::from_points(Vec3::new(-1.0, 2.0, 3.0), Vec3::new(4.0, -5.0, 6.0));
+        let b = from_points(Vec3::new(-1.0, 2.0, 3.0), Vec3::new(4.0, -5.0, 6.0));
         assert_eq!(Aabb::empty().union(&b), b);
         assert!(Aabb::empty().is_empty());
-        assert_eq!(Aabb::empty().surface_area(), 0.0);
+        assert_eq!(Aabb::empty().surface_area_f64(), 0.0);
         assert_eq!(b.grow(Vec3::new(10.0, 0.0, 0.0)).max.x, 10.0);
-        assert_eq!(b.surface_area(), 2.0 * (5.0 * 7.0 + 7.0 * 3.0 + 3.0 * 5.0));
+        assert_eq!(b.surface_area_f64(), 2.0 * (5.0 * 7.0 + 7.0 * 3.0 + 3.0 * 5.0));
         assert_eq!(b.largest_axis(), 1);
         assert_eq!(b.centroid(), Vec3::new(1.5, -1.5, 4.5));
     }
 
     #[test]
     fn huge_box_centroid_is_finite() {
-        let b = Aabb::from_points(Vec3::splat(f32::MAX), Vec3::splat(f32::MAX * 0.9));
+        let b = from_points(Vec3::splat(f32::MAX), Vec3::splat(f32::MAX * 0.9));
         assert!(b.centroid().is_finite());
         assert!(b.surface_area_f64().is_finite());
     }
@@ -204,7 +213,7 @@ mod tests {
     #[test]
     fn slab_test_matches_sampling() {
         let mut rng = Rng(0x9e3779b97f4a7c15);
-        let b = Aabb::from_points(Vec3::splat(-1.0), Vec3::new(1.0, 0.5, 2.0));
+        let b = from_points(Vec3::splat(-1.0), Vec3::new(1.0, 0.5, 2.0));
         let big = Aabb { min: b.min - 0.01, max: b.max + 0.01 };
         let small = Aabb { min: b.min + 0.01, max: b.max - 0.01 };
         let mut checked = 0;
@@ -230,7 +239,7 @@ mod tests {
     /// Axis-parallel rays, including rays lying exactly in a face plane (the `0 · ∞` case).
     #[test]
     fn zero_direction_components() {
-        let b = Aabb::from_points(Vec3::ZERO, Vec3::ONE);
+        let b = from_points(Vec3::ZERO, Vec3::ONE);
         for (o, d, expect) in [
             (Vec3::new(0.5, 0.5, -1.0), Vec3::Z, true),
             (Vec3::new(0.0, 0.5, -1.0), Vec3::Z, true), // in the x = min plane

@@ -1,8 +1,8 @@
 //! Bounding volume hierarchy over the scene's primitives, and its ray queries.
 //!
 //! Built as a binary SAH tree (`bvh_build`), flattened depth first into 32-byte
-//! [`LinearBvhNode`]s as in pbrt-v4 (§7.3) and kept for inspection ([`Bvh::nodes`]); the
-//! queries run on the same tree collapsed to 4-wide nodes with SIMD box tests and leaves of
+//! [`LinearBvhNode`]s as in pbrt-v4 (§7.3); the queries run on the same tree collapsed to
+//! 4-wide nodes with SIMD box tests and leaves of
 //! [`Tri4`](super::tri4::Tri4) blocks ([`super::bvh4`]): 4x fewer node visits per ray and
 //! 1.1–1.3x the binary traversal's throughput (docs/bvh.md).
 //! On CPUs with AVX2 the queries run instead on an 8-wide tree collapsed from the same
@@ -118,8 +118,12 @@ impl LinearBvhNode {
 
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
-    /// The binary tree, for inspection and reports; queries use `wide`.
+    /// The binary tree the wide trees were collapsed from: kept only for the tests and the
+    /// `bvh-experiments` feature (the queries never read it).
+    #[cfg(any(test, feature = "bvh-experiments"))]
     nodes: Vec<LinearBvhNode>,
+    /// Bounds of everything that can be hit.
+    bounds: Aabb,
     wide: Bvh4,
     /// The 8-wide tree over `wide`'s blocks, traversed when `path` is [`WidePath::Avx2x8`].
     wide8: Bvh8,
@@ -127,10 +131,13 @@ pub struct Bvh {
     /// Leaf order; then the primitives that can never be hit (degenerate), outside the tree.
     prims: PageBuf<Primitive>,
     /// Number of primitives in the tree (the first `in_tree` of `prims`).
+    #[cfg(any(test, feature = "bvh-experiments"))]
     in_tree: usize,
     /// `scene[i]`: the index in the list given to [`Bvh::build`] of `prims[i]`; exact-`t`
     /// ties go to the lower one, whatever the leaf order. Read only on ties.
     scene: Vec<u32>,
+    /// Depth of the binary tree.
+    #[cfg(any(test, feature = "bvh-experiments"))]
     depth: usize,
 }
 
@@ -167,7 +174,20 @@ impl Bvh {
             #[cfg(feature = "bvh-experiments")]
             Collapse8::Greedy => collapse_greedy::collapse8(&nodes, &wide.blocks, true),
         };
-        Bvh { nodes, wide, wide8, path: WidePath::detect(), prims: PageBuf::new(&prims, true), in_tree: items.len(), scene, depth }
+        Bvh {
+            bounds: nodes.first().map_or(Aabb::empty(), |n| n.bounds()),
+            #[cfg(any(test, feature = "bvh-experiments"))]
+            nodes,
+            wide,
+            wide8,
+            path: WidePath::detect(),
+            prims: PageBuf::new(&prims, true),
+            #[cfg(any(test, feature = "bvh-experiments"))]
+            in_tree: items.len(),
+            scene,
+            #[cfg(any(test, feature = "bvh-experiments"))]
+            depth,
+        }
     }
 
     /// This BVH with its queries on `path`, or on [`WidePath::Sse4`] when this CPU does not
@@ -180,11 +200,6 @@ impl Bvh {
     /// The wide tree the queries traverse.
     pub fn path(&self) -> WidePath {
         self.path
-    }
-
-    /// The 8-wide tree (traversed on [`WidePath::Avx2x8`]).
-    pub fn wide8(&self) -> &Bvh8 {
-        &self.wide8
     }
 
     /// The primitives in BVH order; [`Hit::prim`] indexes this.
@@ -206,39 +221,19 @@ impl Bvh {
         self.scene_index(a) < self.scene_index(b)
     }
 
-    /// The binary SAH tree the wide tree was collapsed from.
-    pub fn nodes(&self) -> &[LinearBvhNode] {
-        &self.nodes
-    }
-
-    /// Nodes of the binary tree (see [`Bvh::nodes`]).
-    pub fn node_count(&self) -> usize {
-        self.nodes.len()
-    }
-
-    /// The 4-wide tree (traversed on [`WidePath::Sse4`]); its blocks are the leaves of both.
-    pub fn wide(&self) -> &Bvh4 {
-        &self.wide
-    }
-
-    /// Number of primitives that can be hit (the first ones of [`Bvh::prims`]).
-    pub fn in_tree(&self) -> usize {
-        self.in_tree
-    }
-
-    /// Depth of the tree (1 for a single leaf, 0 when empty).
-    pub fn depth(&self) -> usize {
-        self.depth
-    }
-
-    /// Heap bytes held: binary and wide nodes, primitives and the leaf blocks.
+    /// Heap bytes held: wide nodes, leaf blocks, primitives and scene indices (and the
+    /// binary nodes where they are kept).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<LinearBvhNode>() + self.prims.capacity_bytes() + self.wide.memory_bytes() + self.wide8.memory_bytes()
+        let bytes = self.prims.capacity_bytes() + self.scene.capacity() * size_of::<u32>() + self.wide.memory_bytes() + self.wide8.memory_bytes();
+        #[cfg(any(test, feature = "bvh-experiments"))]
+        return bytes + self.nodes.capacity() * size_of::<LinearBvhNode>();
+        #[cfg(not(any(test, feature = "bvh-experiments")))]
+        bytes
     }
 
     /// Bounds of everything that can be hit (empty for an empty scene).
     pub fn bounds(&self) -> Aabb {
-        self.nodes.first().map_or(Aabb::empty(), |n| n.bounds())
+        self.bounds
     }
 
     /// Calls `hit(prim, t, lane)` for every primitive of `blocks` hit in `(0, t_max)` with
@@ -355,10 +350,38 @@ impl Bvh {
     }
 }
 
-/// Sort by distance, ties by primitive index, so results are deterministic (for hits of
-/// one primitive list; [`Bvh::sort_hits`] orders a BVH's hits independently of its tree).
-pub fn sort_hits(hits: &mut [Hit]) {
-    hits.sort_unstable_by(|a, b| a.t.total_cmp(&b.t).then(a.prim.cmp(&b.prim)));
+/// Inspection of the trees, for the tests and `benches/bvh_layouts.rs`.
+#[cfg(any(test, feature = "bvh-experiments"))]
+impl Bvh {
+    /// The binary SAH tree the wide trees were collapsed from.
+    pub fn nodes(&self) -> &[LinearBvhNode] {
+        &self.nodes
+    }
+
+    /// Nodes of the binary tree (see [`Bvh::nodes`]).
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Depth of the binary tree (1 for a single leaf, 0 when empty).
+    pub fn depth(&self) -> usize {
+        self.depth
+    }
+
+    /// The 4-wide tree (traversed on [`WidePath::Sse4`]); its blocks are the leaves of both.
+    pub fn wide(&self) -> &Bvh4 {
+        &self.wide
+    }
+
+    /// The 8-wide tree (traversed on [`WidePath::Avx2x8`]).
+    pub fn wide8(&self) -> &Bvh8 {
+        &self.wide8
+    }
+
+    /// Number of primitives that can be hit (the first ones of [`Bvh::prims`]).
+    pub fn in_tree(&self) -> usize {
+        self.in_tree
+    }
 }
 
 #[path = "bvh_closest.rs"]

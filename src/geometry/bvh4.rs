@@ -59,6 +59,8 @@ impl Bvh4Node {
         }
     }
 
+    /// Child `i`'s box (for the tests).
+    #[cfg(test)]
     pub fn bounds(&self, i: usize) -> super::Aabb {
         let v = |k: usize| Vec3::new(self.b[k][i], self.b[k + 2][i], self.b[k + 4][i]);
         super::Aabb { min: v(0), max: v(1) }

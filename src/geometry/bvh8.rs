@@ -97,6 +97,8 @@ impl Bvh8Node {
         self.refs[i] = r;
     }
 
+    /// Child `i`'s box (for the tests and `bvh-experiments`).
+    #[cfg(any(test, feature = "bvh-experiments"))]
     pub fn bounds(&self, i: usize) -> super::Aabb {
         let v = |k: usize| Vec3::new(self.b[k][i], self.b[k + 2][i], self.b[k + 4][i]);
         super::Aabb { min: v(0), max: v(1) }

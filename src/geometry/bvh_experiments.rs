@@ -27,6 +27,7 @@ impl Bvh {
         let wide8 = Bvh8::new(&self.wide8.nodes, self.wide8.root, false);
         Bvh {
             nodes: self.nodes.clone(),
+            bounds: self.bounds,
             wide,
             wide8,
             path: self.path,

@@ -37,7 +37,6 @@ pub mod triangle;
 
 pub use aabb::Aabb;
 pub use bvh::WidePath;
-pub use bvh::tuning;
 pub use bvh::{Bvh, TraversalStats};
 pub use offset::offset_ray_origin;
 

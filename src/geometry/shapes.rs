@@ -11,6 +11,7 @@ use super::{Aabb, Hit, Primitive, Ray, Shape};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
+#[cfg(test)]
 pub use super::triangle::triangle_normal;
 
 /// Distance to the closest hit with `shape` for `t ∈ (0, t_max)`, without building the
@@ -35,7 +36,9 @@ pub fn hit_t(shape: &Shape, ray: &Ray, wt: &WatertightRay, t_max: f32) -> Option
 /// [`Hit`] filled as `geometry/mod.rs` documents: `ng` is the unit geometric normal turned
 /// to face the ray, `front` whether the ray met the side the shape's own normal points to,
 /// `prim = prim_index`. One-sided triangles are missed from behind; everything else is
-/// two-sided. Degenerate or invalid shapes are never hit.
+/// two-sided. Degenerate or invalid shapes are never hit. (The tests' brute-force
+/// reference; the BVH calls [`intersect_with`].)
+#[cfg(test)]
 pub fn intersect(prim: &Primitive, prim_index: u32, ray: &Ray, t_max: f32) -> Option<Hit> {
     let wt = WatertightRay::new(ray.o, ray.d);
     intersect_with(prim, prim_index, ray, &wt, t_max)

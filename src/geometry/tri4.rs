@@ -67,17 +67,10 @@ impl Tri4 {
         std::array::from_fn(|j| Vec3::new(self.v[3 * j][l], self.v[3 * j + 1][l], self.v[3 * j + 2][l]))
     }
 
-    /// The watertight test on all four lanes for `t ∈ (0, t_max)` and `t ≤ t_best`: the
-    /// hit distances and the bit mask of lanes that hit. Equal, lane by lane, to
-    /// [`intersect_triangle`] with the same limits.
-    #[inline(always)]
-    pub fn intersect(&self, r: &Tri4Ray, t_max: f32, t_best: f32) -> (Vec4, u32) {
-        let h = self.intersect_bary(r, t_max, t_best);
-        (h.t, h.mask)
-    }
-
-    /// [`Tri4::intersect`] that also keeps what the scalar test returns besides `t` — the
-    /// barycentrics `u·(1/det), v·(1/det), w·(1/det)` and the side (`det > 0`) — so the
+    /// The watertight test on all four lanes for `t ∈ (0, t_max)` and `t ≤ t_best` (the hit
+    /// distances and the bit mask of lanes that hit, equal lane by lane to
+    /// [`intersect_triangle`] with the same limits), keeping what the scalar test returns
+    /// besides `t` — the barycentrics `u·(1/det), v·(1/det), w·(1/det)` and the side (`det > 0`) — so the
     /// winner's [`super::Hit`] is built without re-running the test (`tuning::LANE_HIT`,
     /// docs/bvh.md). Each lane's values are those of [`intersect_triangle`], bit for bit: the
     /// same products of the same operands (unused outputs are dead code for the callers
@@ -224,8 +217,8 @@ mod tests {
             let wt = WatertightRay::new(o, d);
             let t_max = if i % 5 == 0 { rng.range(0.0, 6.0) } else { f32::INFINITY };
             let t_best = if i % 7 == 0 { rng.range(0.0, 6.0) } else { f32::INFINITY };
-            let (t, mask) = block.intersect(&Tri4Ray::new(wt), t_max, t_best);
             let full = block.intersect_bary(&Tri4Ray::new(wt), t_max, t_best);
+            let (t, mask) = (full.t, full.mask);
             for l in 0..4 {
                 let want = intersect_triangle(&tris[l], two_sided ^ (l == 3), &wt, t_max).filter(|h| h.t <= t_best);
                 let got = (mask >> l & 1 == 1).then_some(t[l]);
@@ -258,8 +251,8 @@ mod tests {
         block.set_other(1);
         assert_eq!((block.lanes, block.other_mask()), (2, 0b10));
         let wt = WatertightRay::new(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
-        let (t, mask) = block.intersect(&Tri4Ray::new(wt), f32::INFINITY, f32::INFINITY);
-        assert_eq!((mask, t[0]), (1, 1.0));
+        let h = block.intersect_bary(&Tri4Ray::new(wt), f32::INFINITY, f32::INFINITY);
+        assert_eq!((h.mask, h.t[0]), (1, 1.0));
         assert_eq!(block.triangle(0), p);
     }
 }

@@ -129,7 +129,9 @@ pub fn is_degenerate(p: &[Vec3; 3]) -> bool {
     !(n2 > lim)
 }
 
-/// Unit geometric normal `normalize((p1 − p0) × (p2 − p1))`; zero for a degenerate triangle.
+/// Unit geometric normal `normalize((p1 − p0) × (p2 − p1))`; zero for a degenerate triangle
+/// (the tests' reference for the normal the shapes compute).
+#[cfg(test)]
 pub fn triangle_normal(p: &[Vec3; 3]) -> Vec3 {
     if is_degenerate(p) {
         return Vec3::ZERO;
