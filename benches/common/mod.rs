@@ -1,4 +1,4 @@
-//! Helpers the benches share (each bench is its own crate and includes this module).
+//! Code the benches share (each bench is its own crate and includes this module).
 #![allow(dead_code)]
 
 pub mod bvh_input;

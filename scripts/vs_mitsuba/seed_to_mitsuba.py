@@ -237,7 +237,7 @@ class MitsubaScene:
         self.near_clip = near_clip_for(seed, width / height)
 
     def _check_normals(self):
-        # Verify the annulus winding once (the helper's comment is the contract).
+        # Verify the annulus winding once (the annulus function's comment is the contract).
         pos, tris = annulus((0.0, 0.0), 0.0, 1.0, 2.0, up=True, segments=8)
         a, b, c = pos[tris[0, 0]], pos[tris[0, 1]], pos[tris[0, 2]]
         n = np.cross(b - a, c - b)

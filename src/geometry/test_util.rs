@@ -1,4 +1,4 @@
-//! Test helpers shared by the geometry tests: a reproducible RNG and random shapes.
+//! Test utilities shared by the geometry tests: a reproducible RNG and random shapes.
 use super::{Primitive, Shape};
 use glam::{Vec2, Vec3};
 
