@@ -10,7 +10,7 @@
 //! keep the old bound when the new one is NaN: such a slab imposes no constraint, which is
 //! the right answer for a ray running inside the plane. As in pbrt-v4's
 //! `Bounds3::IntersectP`, the far distance is enlarged by `1 + 2γ(3)` so that rounding never
-//! rejects a box the exact ray would touch. The scalar form ([`Aabb::intersect_range`]) is
+//! rejects a box the exact ray would touch. The scalar form (`Aabb::intersect_range`) is
 //! built for the tests and for the binary traversal of the `bvh-experiments` feature; the
 //! queries run its SIMD forms.
 use glam::Vec3;
@@ -154,7 +154,7 @@ impl Aabb {
         if t0 <= t1 { Some((t0, t1)) } else { None }
     }
 
-    /// Boolean slab test against `[0, t_max]`; see [`Aabb::intersect_range`].
+    /// Boolean slab test against `[0, t_max]`; see `Aabb::intersect_range`.
     #[inline(always)]
     pub fn intersect_p(&self, r: &RayInv, t_max: f32) -> bool {
         self.intersect_range(r, t_max).is_some()

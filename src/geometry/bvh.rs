@@ -3,7 +3,7 @@
 //! Built as a binary SAH tree (`bvh_build`), flattened depth first into 32-byte
 //! [`LinearBvhNode`]s as in pbrt-v4 (§7.3); the queries run on the same tree collapsed to
 //! 4-wide nodes with SIMD box tests and leaves of
-//! [`Tri4`](super::tri4::Tri4) blocks ([`super::bvh4`]): 4x fewer node visits per ray and
+//! [`Tri4`] blocks ([`super::bvh4`]): 4x fewer node visits per ray and
 //! 1.1–1.3x the binary traversal's throughput (docs/bvh.md).
 //! On CPUs with AVX2 the queries run instead on an 8-wide tree collapsed from the same
 //! binary tree, over the same blocks ([`super::bvh8`], chosen once per BVH by
@@ -18,7 +18,7 @@
 //! to [`Bvh::build`], [`Bvh::scene_index`]), so the winner depends neither on the traversal
 //! order nor on the tree (its leaf order): any build gives the same hits (docs/bvh.md).
 //! The full [`Hit`] is built once, for the winner, by the same code a brute-force loop
-//! over [`shapes::intersect`] runs, so both agree to the bit.
+//! over [`shapes::intersect_with`] runs, so both agree to the bit.
 //!
 //! With the `bvh-experiments` feature, `bvh_experiments.rs` adds entry points for
 //! `benches/bvh_layouts.rs`: the binary traversal, the traversal refinements of

@@ -23,7 +23,7 @@ use std::mem::MaybeUninit;
 /// many [`Tri4`] blocks (0: an empty slot, whose box is empty).
 pub const INTERIOR: u32 = u32::MAX;
 
-/// Far-distance enlargement of the slab test, as in [`super::Aabb::intersect_range`]
+/// Far-distance enlargement of the slab test, as in `Aabb::intersect_range`
 /// (pbrt-v4 `IntersectP`): rounding never rejects a box the exact ray touches.
 const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 
@@ -66,7 +66,7 @@ impl Bvh4Node {
         super::Aabb { min: v(0), max: v(1) }
     }
 
-    /// The slab test of [`super::Aabb::intersect_range`] on all four children at once:
+    /// The slab test of `Aabb::intersect_range` on all four children at once:
     /// entry distances and the mask of children whose range within `[0, t_max]` is not empty.
     /// `max`/`min` keep the old bound when the new one is NaN (a ray lying in a slab plane),
     /// as the scalar test does: `_mm_max_ps(a, b)` returns `b` unless `a > b`.

@@ -19,7 +19,7 @@
 //!   then stored to the stack eight lanes at a time; the nearest is visited next. The key
 //!   drops the distance's 3 low mantissa bits, which only rounds it *down*, so popped
 //!   subtrees are culled against the closest hit conservatively.
-//! - **Slab test**: the same operations as [`super::Aabb::intersect_range`] (subtract, then
+//! - **Slab test**: the same operations as `Aabb::intersect_range` (subtract, then
 //!   multiply by the reciprocal; `max`/`min` keep the old bound when the new one is NaN;
 //!   far distance × (1+2γ₃)). No FMA: `b·(1/d) − o·(1/d)` would round `o·(1/d)` and could
 //!   reject a box the ray touches by more than the γ₃ bound covers.
@@ -63,7 +63,7 @@ pub fn decode(r: ChildRef) -> (usize, u32) {
     ((r >> KIND_BITS) as usize, r & KIND_MASK)
 }
 
-/// Far-distance enlargement of the slab test, as in [`super::Aabb::intersect_range`].
+/// Far-distance enlargement of the slab test, as in `Aabb::intersect_range`.
 pub(in crate::geometry) const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 
 /// Stack entries: a node pushes at most 7, the 8-wide tree is no deeper than the binary one
@@ -168,7 +168,7 @@ mod avx2 {
     }
 
     /// Entry distances and the lanes (all bits set) whose range within `[0, t_max]` is not
-    /// empty: [`super::super::Aabb::intersect_range`] on eight boxes. `_mm256_max_ps(a, b)`
+    /// empty: `Aabb::intersect_range` on eight boxes. `_mm256_max_ps(a, b)`
     /// returns `b` unless `a > b`, so a NaN bound (a ray in a slab plane) keeps the old one.
     #[inline]
     #[target_feature(enable = "avx2,bmi1,popcnt")]

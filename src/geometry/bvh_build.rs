@@ -22,12 +22,12 @@ pub const MAX_LEAF: usize = 8;
 /// results, bit for bit (ties go by scene index, not leaf order).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BuildOptions {
-    /// Bins per axis of the binned SAH, 2..=[`MAX_BINS`]. 16 is where Wald 2007 found
+    /// Bins per axis of the binned SAH, 2..=64 (`MAX_BINS`). 16 is where Wald 2007 found
     /// binned SAH as good as the full sweep.
     pub bins: usize,
     /// Cost of a binary traversal step relative to one leaf-block test (SAH `C_trav`).
     pub traversal_cost: f64,
-    /// Most primitives in a binary leaf, 1..=[`MAX_LEAF`].
+    /// Most primitives in a binary leaf, 1..=8 (`MAX_LEAF`).
     pub max_leaf: usize,
     /// How the 8-wide tree is collapsed from the binary one.
     pub collapse8: Collapse8,

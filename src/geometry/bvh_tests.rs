@@ -419,6 +419,8 @@ fn wide_traversals_agree_on_a_closed_mesh() {
     // Same rays: the 8-wide tree visits fewer nodes than the 4-wide one.
     if paths[0].path() == WidePath::Avx2x8 {
         assert!(st8.nodes_visited < st4.nodes_visited, "{} vs {}", st8.nodes_visited, st4.nodes_visited);
+    } else {
+        eprintln!("wide_traversals_agree_on_a_closed_mesh: no AVX2 on this CPU, the 8-wide node count is not compared");
     }
 }
 

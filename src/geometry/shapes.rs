@@ -2,9 +2,9 @@
 //!
 //! Intersection is split in two, as in pbrt-v4's `Intersect` vs `InteractionFromIntersection`:
 //! [`hit_t`] finds only the distance (what BVH traversal needs for every candidate) and
-//! [`intersect`] also builds the full [`Hit`] (done once per ray for the winner). Both run
-//! exactly the same arithmetic, so a BVH and a brute-force loop over [`intersect`] agree to
-//! the bit.
+//! [`intersect_with`] also builds the full [`Hit`] (done once per ray for the winner). Both
+//! run exactly the same arithmetic, so a BVH and a brute-force loop over [`intersect_with`]
+//! agree to the bit.
 use super::quadrics::{annulus_surface, annulus_t, cylinder_roots, cylinder_surface, cylinder_t, cylinder_y_ok, sphere_roots, sphere_surface, sphere_t};
 use super::triangle::{TriangleHit, WatertightRay, interpolate, intersect_triangle, is_degenerate, triangle_area, triangle_cross_f64};
 use super::{Aabb, Hit, Primitive, Ray, Shape};
@@ -32,19 +32,20 @@ pub fn hit_t(shape: &Shape, ray: &Ray, wt: &WatertightRay, t_max: f32) -> Option
     }
 }
 
-/// Closest intersection of `prim` with `ray` for `t ∈ (0, t_max)`, with every field of
-/// [`Hit`] filled as `geometry/mod.rs` documents: `ng` is the unit geometric normal turned
-/// to face the ray, `front` whether the ray met the side the shape's own normal points to,
-/// `prim = prim_index`. One-sided triangles are missed from behind; everything else is
-/// two-sided. Degenerate or invalid shapes are never hit. (The tests' brute-force
-/// reference; the BVH calls [`intersect_with`].)
+/// [`intersect_with`] with the ray's watertight constants computed here: the tests'
+/// brute-force reference.
 #[cfg(test)]
 pub fn intersect(prim: &Primitive, prim_index: u32, ray: &Ray, t_max: f32) -> Option<Hit> {
     let wt = WatertightRay::new(ray.o, ray.d);
     intersect_with(prim, prim_index, ray, &wt, t_max)
 }
 
-/// [`intersect`] with the per-ray watertight constants already computed.
+/// Closest intersection of `prim` with `ray` for `t ∈ (0, t_max)`, with every field of
+/// [`Hit`] filled as `geometry/mod.rs` documents: `ng` is the unit geometric normal turned
+/// to face the ray, `front` whether the ray met the side the shape's own normal points to,
+/// `prim = prim_index`. One-sided triangles are missed from behind; everything else is
+/// two-sided. Degenerate or invalid shapes are never hit. `wt` holds the ray's watertight
+/// constants (computed once per ray).
 #[inline]
 pub fn intersect_with(prim: &Primitive, prim_index: u32, ray: &Ray, wt: &WatertightRay, t_max: f32) -> Option<Hit> {
     match prim.shape {
@@ -64,7 +65,7 @@ pub fn intersect_with(prim: &Primitive, prim_index: u32, ray: &Ray, wt: &Waterti
 
 /// The [`Hit`] of a triangle from its watertight-test result `h` (the scalar
 /// [`intersect_triangle`]'s, or a `Tri4` lane's, which is the same to the bit). `p` must not
-/// be degenerate (callers have checked, so the normal skips [`triangle_normal`]'s check).
+/// be degenerate (callers have checked, so the normal skips `triangle_normal`'s check).
 #[inline]
 fn triangle_surface(p: &[Vec3; 3], uv: &[Vec2; 3], material: u32, prim_index: u32, h: TriangleHit) -> Hit {
     let (pos, uv) = interpolate(p, uv, h.b);

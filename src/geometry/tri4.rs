@@ -147,7 +147,7 @@ impl Tri4Hits {
     }
 }
 
-/// A ray prepared for [`Tri4::intersect`]: the scalar watertight constants and their
+/// A ray prepared for [`Tri4::intersect_bary`]: the scalar watertight constants and their
 /// four-lane splats.
 #[derive(Clone, Copy, Debug)]
 pub struct Tri4Ray {
