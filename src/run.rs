@@ -1,15 +1,18 @@
 //! Running an experiment: load the scene, plan the stages, run them on a rayon pool of the
 //! requested size, measure the image against the reference, write the run directory.
 use crate::ecs::builtin::{assemble_film, spawn_pixels};
-use crate::ecs::{Counters, DebugImages, DebugRequests, FilmRes, MemoryUsage, Notes, Pipeline, PlanContext, RunSettings, SceneRes, Stage};
+use crate::ecs::{
+    ChosenSlot, Counters, DebugImages, DebugRequests, FilmRes, MemoryUsage, Notes, Pipeline, PlanContext, RunSettings, SceneRes, ShaderReads, Stage,
+};
 use crate::experiment::{DirectLight, Experiment, LightSampling};
 use crate::film::{self, Film};
-use crate::metrics::compare;
 use crate::metrics::report::{ErrorReport, ImageStats, PlannedSlot, Report};
+use crate::metrics::{compare, perceptual};
 use crate::scene::Scene;
 use crate::trace::Tracer;
+use crate::warnings::Warnings;
 use anyhow::{Context, Result, bail};
-use bevy_ecs::prelude::{IntoScheduleConfigs, World};
+use bevy_ecs::prelude::World;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -34,15 +37,18 @@ pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
     let t0 = Instant::now();
     let path = &exp.scene;
     let desc = if path.exists() {
-        crate::scene::load::load_scene(path)?
+        crate::scene::load::load_scene_with_defines(path, &exp.scene_defines)?
     } else if let Some((_, text)) = EMBEDDED_SCENES.iter().find(|(n, _)| path == Path::new(n)) {
-        let mut d = crate::scene::seed::parse_seed(text, path, Path::new("."))?;
+        let mut d = crate::scene::load::load_scene_bytes(text.as_bytes(), path)?;
         d.warnings.push(format!("scene file {} not found: rendered the copy built into the binary", path.display()));
         d
     } else {
         bail!("scene file {} not found", path.display());
     };
     let mut scene = Scene::build(desc);
+    if let Some(w) = crate::scene::load::camera_sees_nothing(&scene, exp.resolution.0, exp.resolution.1, path) {
+        scene.warnings.push(w);
+    }
     light_options(exp).apply(&mut scene.lights);
     Ok((Arc::new(scene), t0.elapsed().as_secs_f64()))
 }
@@ -52,6 +58,13 @@ pub fn load_scene(exp: &Experiment) -> Result<(Arc<Scene>, f64)> {
 pub struct RunOptions {
     /// Show progress bars.
     pub progress: bool,
+    /// Warnings found before the run (a command-line override a sweep replaced, ...);
+    /// the scene's own are added, and all go to `report.json` `warnings`. Under
+    /// `--strict` any of them stops the run before it starts.
+    pub warnings: Warnings,
+    /// Set from another thread to stop the run at its next row or photon batch
+    /// ([`crate::ecs::cancel`]); the run then returns [`crate::ecs::Cancelled`].
+    pub cancel: crate::ecs::Cancel,
 }
 
 /// What a run produced.
@@ -62,6 +75,9 @@ pub struct RunOutcome {
     /// The experiment's reference image, read once for the error and kept for the
     /// error map (`None` without a reference).
     pub reference: Option<Film>,
+    /// The FLIP error map behind `report.error.flip`: measured by [`write_outputs`] (with
+    /// SSIM, on the output threads) or by [`perceptual::add`] for a run kept in memory.
+    pub flip: Option<crate::metrics::flip::FlipError>,
 }
 
 pub fn resolve_threads(requested: usize) -> usize {
@@ -81,17 +97,15 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
     world.insert_resource(DebugRequests(exp.output.debug.clone()));
     world.resource_mut::<MemoryUsage>().set("bvh", scene.bvh.memory_bytes() as u64);
     let mut p = Pipeline::new(world);
-    p.schedule(Stage::Setup, "pixels").1.add_systems(spawn_pixels.in_set(Stage::Setup));
+    p.schedule(Stage::Setup, "pixels").1.add_systems(spawn_pixels);
     let slots = exp.stages.slots();
-    let chosen: Vec<(&'static str, &'static str)> = slots.iter().map(|s| (s.slot, s.variant)).collect();
+    // Each variant's answers about itself: the planner decides from these, not from names.
+    let chosen: Vec<ChosenSlot> = slots.iter().map(|s| ChosenSlot { slot: s.slot, variant: s.variant, capabilities: s.system.capabilities(&scene) }).collect();
+    let shade = chosen.iter().find(|s| s.slot == "shade").map(|s| s.capabilities).unwrap_or_default();
+    p.world.insert_resource(ShaderReads(shade.reads_maps));
     let mut skipped: Vec<&'static str> = Vec::new();
     for s in &slots {
         let ctx = PlanContext { scene: &scene, chosen: &chosen, skipped: &skipped };
-        if s.variant == "off" {
-            p.skip(s.slot, s.variant, "turned off in the experiment".into());
-            skipped.push(s.slot);
-            continue;
-        }
         if let Some(reason) = s.system.skip_reason(&ctx) {
             p.skip(s.slot, s.variant, reason);
             skipped.push(s.slot);
@@ -112,7 +126,7 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
     if let Some(note) = direct_light_note(exp, &scene) {
         p.world.resource_mut::<Notes>().0.push(note);
     }
-    p.schedule(Stage::Output, "film").1.add_systems(assemble_film.in_set(Stage::Output));
+    p.schedule(Stage::Output, "film").1.add_systems(assemble_film);
     crate::viz::install(&mut p, &exp.output.debug);
     p
 }
@@ -196,6 +210,9 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         Err(shared) if options.matches(&shared.lights) => shared,
         Err(_) => bail!("the shared scene was built for another light_sampling or direct_light; load it with this experiment (run::load_scene)"),
     };
+    let mut warnings = opts.warnings.fresh();
+    warnings.extend(scene.warnings.iter().chain(opts.warnings.items()).cloned());
+    warnings.check()?;
     let threads = resolve_threads(exp.threads);
     let settings = RunSettings {
         width: exp.resolution.0,
@@ -221,8 +238,13 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         })
     });
     let memory_at_start = crate::metrics::process_memory::reset_peak();
-    let pool =
-        rayon::ThreadPoolBuilder::new().num_threads(threads).thread_name(|i| format!("photonlab-worker-{i}")).build().context("starting the worker threads")?;
+    let cancel = opts.cancel.clone();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("photonlab-worker-{i}"))
+        .start_handler(move |_| crate::ecs::cancel::attach_to_thread(cancel.clone()))
+        .build()
+        .context("starting the worker threads")?;
     let out = pool.install(|| pipeline.run())?;
     let world = &mut pipeline.world;
     let film = world.remove_resource::<FilmRes>().map(|f| f.0).context("the output stage produced no image")?;
@@ -242,6 +264,9 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
                     relmse: m.relmse,
                     mean_abs_pct: m.mean_abs_pct,
                     mean_bias_pct: m.mean_bias_pct,
+                    // Measured with the outputs (`write_outputs`), or `perceptual::add`.
+                    flip: None,
+                    ssim: None,
                 }),
                 Some(reference),
             )
@@ -268,12 +293,20 @@ pub fn execute(exp: &Experiment, scene: Arc<Scene>, load_seconds: f64, opts: &Ru
         total_seconds: load_seconds + stage_seconds,
         image: ImageStats { mean_rgb: [mean.x as f64, mean.y as f64, mean.z as f64], nan_pixels: nan, inf_pixels: inf },
         error,
-        warnings: scene.warnings.clone(),
+        warnings: warnings.items().to_vec(),
         notes: std::mem::take(&mut world.resource_mut::<Notes>().0),
         error_curve,
     };
     let debug_images = std::mem::take(&mut world.resource_mut::<DebugImages>().0);
-    Ok(RunOutcome { film, report, debug_images, reference })
+    Ok(RunOutcome { film, report, debug_images, reference, flip: None })
+}
+
+/// Runs an experiment without writing anything (no run directory, no trace): loads its
+/// scene and executes it. What an embedder calls, e.g. the Python package's
+/// `photonlab.run(..., out=None)`; [`run_to_dir`] is the same run plus its files.
+pub fn run_in_memory(exp: &Experiment, opts: &RunOptions) -> Result<RunOutcome> {
+    let (scene, load_seconds) = load_scene(exp)?;
+    execute(exp, scene, load_seconds, opts)
 }
 
 /// The stages' own memory figures plus the process's: resident set when the stages
@@ -360,26 +393,44 @@ fn utc_stamp() -> String {
 /// experiment.ron, report.json, trace.json and any debug pictures.
 pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Option<&Tracer>, opts: &RunOptions) -> Result<(PathBuf, RunOutcome)> {
     check_reference_size(exp)?;
+    let (scene, load_seconds) = load_scene(exp)?;
+    run_loaded_to_dir(exp, scene, load_seconds, root, name, tracer, opts)
+}
+
+/// [`run_to_dir`] with the scene already loaded. The scene is loaded before the run
+/// directory exists, so a file that is not a scene, and under `--strict` any warning
+/// (printed here otherwise), writes nothing; `trace.json` starts with the stages.
+pub fn run_loaded_to_dir(
+    exp: &Experiment,
+    scene: Arc<Scene>,
+    load_seconds: f64,
+    root: &Path,
+    name: Option<&str>,
+    tracer: Option<&Tracer>,
+    opts: &RunOptions,
+) -> Result<(PathBuf, RunOutcome)> {
+    check_reference_size(exp)?;
+    let mut warnings = opts.warnings.clone();
+    warnings.extend(scene.warnings.iter().cloned());
+    warnings.checkpoint()?;
     let root_existed = root.exists();
     let dir = create_run_dir(root, name, exp.name())?;
     let tracing_on = exp.output.trace && tracer.is_some();
+    let info = crate::trace::RunInfo::of(exp);
     if let (true, Some(t)) = (tracing_on, tracer) {
-        t.start_run(&dir.join("trace.json"))?;
+        t.start_run(&dir.join("trace.json"), &info)?;
     }
-    let result = (|| {
-        let (scene, load_seconds) = {
-            let _s = tracing::info_span!("stage", name = "load").entered();
-            load_scene(exp)?
-        };
+    let result = {
+        let _run = info.span().entered();
         execute(exp, scene, load_seconds, opts)
-    })();
+    };
     let trace_done = match (tracing_on, tracer) {
         (true, Some(t)) => t.finish_run(),
         _ => Ok(()),
     };
-    let written = result.and_then(|outcome| {
+    let written = result.and_then(|mut outcome| {
         trace_done?;
-        write_outputs(&dir, exp, &outcome)?;
+        write_outputs(&dir, exp, &mut outcome)?;
         Ok(outcome)
     });
     match written {
@@ -397,30 +448,44 @@ pub fn run_to_dir(exp: &Experiment, root: &Path, name: Option<&str>, tracer: Opt
     }
 }
 
-/// Writes the run directory's files. The encoders (EXR, the PNGs, the error map) are
-/// independent and each single-threaded, so they run side by side, on the run's thread
-/// count.
-pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &RunOutcome) -> Result<()> {
+/// Writes the run directory's files and measures FLIP and SSIM into the report. The
+/// encoders (EXR, the PNGs, the error maps) and FLIP are independent and each
+/// single-threaded, so they run side by side, on the run's thread count; `report.json` is
+/// written last (a run is finished when it exists).
+pub fn write_outputs(dir: &Path, exp: &Experiment, outcome: &mut RunOutcome) -> Result<()> {
     use rayon::prelude::*;
     type Job<'a> = Box<dyn Fn() -> Result<()> + Send + Sync + 'a>;
-    // Longest first; each job is its own task (`with_max_len(1)`), so an idle thread
-    // takes the next job instead of waiting on a half of the list.
-    let mut jobs: Vec<Job> = vec![Box::new(|| film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure))];
-    if let Some(reference) = &outcome.reference {
-        jobs.push(Box::new(move || crate::metrics::error_map::write_error_map(&outcome.film, reference, &dir.join("error_map.png"))));
+    let seen = std::sync::OnceLock::new();
+    {
+        let outcome = &*outcome;
+        // Longest first (FLIP); each job is its own task (`with_max_len(1)`), so an idle
+        // thread takes the next job instead of waiting on a half of the list.
+        let mut jobs: Vec<Job> = Vec::new();
+        if let Some(reference) = &outcome.reference {
+            jobs.push(Box::new(|| {
+                let p = perceptual::measure(&outcome.film, reference, exp.output.exposure)?;
+                p.flip.write_picture(&dir.join("flip_map.png"))?;
+                let _ = seen.set(p);
+                Ok(())
+            }));
+        }
+        jobs.push(Box::new(|| film::write_png(&outcome.film, &dir.join("image.png"), exp.output.exposure)));
+        if let Some(reference) = &outcome.reference {
+            jobs.push(Box::new(move || crate::metrics::error_map::write_error_map(&outcome.film, reference, &dir.join("error_map.png"))));
+        }
+        jobs.push(Box::new(|| film::write_exr(&outcome.film, &dir.join("image.exr"))));
+        jobs.push(Box::new(|| film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))));
+        for (name, img) in &outcome.debug_images {
+            jobs.push(Box::new(move || film::write_png(img, &dir.join(format!("{name}.png")), 0.0)));
+        }
+        let _s = tracing::info_span!("write_outputs").entered();
+        // On as many threads as the run was given (not rayon's global pool, which has one per core).
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(outcome.report.threads.max(1)).build().context("starting the output threads")?;
+        pool.install(|| jobs.par_iter().with_max_len(1).map(|job| job()).collect::<Result<Vec<()>>>())?;
     }
-    jobs.push(Box::new(|| film::write_exr(&outcome.film, &dir.join("image.exr"))));
-    jobs.push(Box::new(|| {
-        let json = serde_json::to_string_pretty(&outcome.report)?;
-        film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))
-    }));
-    jobs.push(Box::new(|| film::io::write_atomically(&dir.join("experiment.ron"), |p| Ok(std::fs::write(p, exp.to_ron())?))));
-    for (name, img) in &outcome.debug_images {
-        jobs.push(Box::new(move || film::write_png(img, &dir.join(format!("{name}.png")), 0.0)));
+    if let Some(p) = seen.into_inner() {
+        perceptual::apply(outcome, p);
     }
-    let _s = tracing::info_span!("write_outputs").entered();
-    // On as many threads as the run was given (not rayon's global pool, which has one per core).
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(outcome.report.threads.max(1)).build().context("starting the output threads")?;
-    pool.install(|| jobs.par_iter().with_max_len(1).map(|job| job()).collect::<Result<Vec<()>>>())?;
-    Ok(())
+    let json = serde_json::to_string_pretty(&outcome.report)?;
+    film::io::write_atomically(&dir.join("report.json"), |p| Ok(std::fs::write(p, json)?))
 }

@@ -2,6 +2,7 @@
 pub mod commands;
 pub mod sweep_cmds;
 
+use crate::sweep::records::Metric;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -38,11 +39,14 @@ pub enum Command {
         /// one cell of a sweep file instead of being overridden by every run's own `set`).
         #[arg(long, conflicts_with_all = ["task", "resume"])]
         no_sweep: bool,
+        /// Sweeps: the error the error-against-time plot shows (ssim: as 1 - SSIM).
+        #[arg(long, value_enum, default_value_t = Metric::Rmse)]
+        metric: Metric,
     },
     /// Render one scene file (seed dialect .obj, RON scene or plain OBJ) with the default
     /// stages, overridden by flags.
     Render {
-        /// The scene file.
+        /// The scene file: `.obj` (the seed dialect or Wavefront OBJ + MTL) or `.ron`.
         scene: PathBuf,
         #[command(flatten)]
         common: Common,
@@ -57,6 +61,10 @@ pub enum Command {
         /// Time budget in seconds instead of --spp (equal-time path tracing).
         #[arg(long, value_name = "S")]
         seconds: Option<f64>,
+        /// Render a Mitsuba 3 XML scene with Mitsuba's own path tracer (Python package
+        /// `mitsuba`; $PHOTONLAB_PYTHON names the interpreter) instead of photonlab's.
+        #[arg(long)]
+        mitsuba: bool,
         #[command(flatten)]
         common: Common,
     },
@@ -77,14 +85,28 @@ pub enum Command {
     },
     /// (Re)build a sweep's results.csv, table.md, plots and report.html from the finished
     /// runs in DIR (merging runs that several tasks wrote there).
-    Report { dir: PathBuf },
-    /// Write a Slurm job-array script that runs a sweep, one run per array task.
+    Report {
+        dir: PathBuf,
+        /// The error the error-against-time plot shows (ssim: as 1 - SSIM).
+        #[arg(long, value_enum, default_value_t = Metric::Rmse)]
+        metric: Metric,
+    },
+    /// Write a Slurm job-array script that runs a sweep, one run per array task, and
+    /// print the line that submits it with a job that merges the runs. Runs already
+    /// finished in OUT/NAME are left out of the submit line (re-run this after a failure).
     Slurm {
         /// The sweep experiment file.
         experiment: PathBuf,
         /// Where to write the script (default OUT/NAME.sbatch).
         #[arg(long, value_name = "FILE")]
         script: Option<PathBuf>,
+        /// CPUs every task asks for, in one array. Default: one array per thread count
+        /// among the runs, each task asking for its run's `threads` (a 1-thread run does not
+        /// hold a core it leaves idle, and a 2-thread run gets its two), and runs with
+        /// `threads: 0` ("every core": the cores Slurm lets the task use) asking for the
+        /// site's default.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        cpus_per_task: Option<u32>,
         #[command(flatten)]
         common: Common,
     },
@@ -124,9 +146,16 @@ pub struct Common {
     /// Do not write trace.json.
     #[arg(long)]
     pub no_trace: bool,
+    /// A Mitsuba XML scene's parameter: `$NAME` in the file takes VALUE. Repeatable.
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    pub define: Vec<String>,
     /// No progress bars or summary table.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Every warning is an error (a file's skipped lines, a scene without a light source,
+    /// a --set that a sweep replaces, ...), raised before any output directory is made.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 impl Common {
@@ -143,6 +172,8 @@ impl Common {
             ("--shade", self.shade.is_some()),
             ("--spp", self.spp.is_some()),
             ("--no-trace", self.no_trace),
+            ("--strict", self.strict),
+            ("-D", !self.define.is_empty()),
         ];
         flags.into_iter().filter(|f| f.1).map(|f| f.0).collect()
     }

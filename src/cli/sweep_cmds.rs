@@ -1,13 +1,18 @@
 //! The research commands: sweeps (`run` of a file with a `sweep`, `--task`, `--resume`),
 //! `report`, `slurm`, `reference` and `compare`.
 use super::Common;
-use super::commands::apply_common;
+use super::commands::{apply_common, command_line_overrides};
 use crate::experiment::Experiment;
 use crate::run::create_run_dir;
+use crate::sweep::origin::scene_error;
+use crate::sweep::overridden::replaced_overrides;
+use crate::sweep::records::Metric;
 use crate::sweep::reference::{Budget, make_reference};
-use crate::sweep::runner::plan_runs;
-use crate::sweep::{SweepOptions, build_report};
+use crate::sweep::report::build_report_by;
+use crate::sweep::runner::{check_same_run, plan_runs};
+use crate::sweep::{SweepOptions, prepare_sweep};
 use crate::trace::Tracer;
+use crate::warnings::Warnings;
 use anyhow::{Context, Result, bail};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -17,23 +22,32 @@ fn root_of(common: &Common) -> PathBuf {
 }
 
 /// `photonlab run SWEEP.ron [--task I | --resume DIR]`.
-pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<usize>, resume: Option<&Path>) -> Result<()> {
+pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<usize>, resume: Option<&Path>, metric: Metric) -> Result<()> {
     if task.is_some() && resume.is_some() {
         bail!("--task and --resume do not go together (a task always skips a finished run)");
     }
+    if let Some(d) = resume.filter(|d| !d.is_dir()) {
+        bail!("--resume {}: no such sweep directory", d.display());
+    }
+    if let (Some(_), Some(n)) = (task, &common.name) {
+        crate::run::check_run_name(n)?;
+    }
+    let opts = SweepOptions {
+        task,
+        resume: resume.is_some(),
+        progress: !common.quiet && std::io::stderr().is_terminal(),
+        verbose: !common.quiet,
+        command_line: command_line_overrides(common),
+        warnings: Warnings::new(common.strict, true),
+    };
+    // Every scene is loaded, and every warning found (under --strict: refused), before
+    // the sweep's directory is made.
+    let prepared = prepare_sweep(exp, file, &opts)?;
     let root_existed = root_of(common).exists();
     let dir = match (resume, task) {
-        (Some(d), _) => {
-            if !d.is_dir() {
-                bail!("--resume {}: no such sweep directory", d.display());
-            }
-            d.to_path_buf()
-        }
+        (Some(d), _) => d.to_path_buf(),
         (None, Some(_)) => {
             // Every task of a job array must agree on the directory: no time stamp.
-            if let Some(n) = &common.name {
-                crate::run::check_run_name(n)?;
-            }
             let d = root_of(common).join(common.name.as_deref().unwrap_or(exp.name()));
             std::fs::create_dir_all(&d).with_context(|| format!("creating the shared sweep directory {}", d.display()))?;
             d
@@ -41,12 +55,10 @@ pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<us
         (None, None) => create_run_dir(&root_of(common), common.name.as_deref(), exp.name())?,
     };
     let tracer = if exp.output.trace { Tracer::init() } else { None };
-    let opts = SweepOptions { task, resume: resume.is_some(), progress: !common.quiet && std::io::stderr().is_terminal(), verbose: !common.quiet };
-    let out = match crate::sweep::run_sweep(exp, file, &dir, &opts, tracer.as_ref()) {
+    let out = match prepared.run(&dir, tracer.as_ref()) {
         Ok(out) => out,
         Err(e) => {
-            // A sweep refused before any run finished (a bad `set` or `grid`, a scene that
-            // does not load) leaves no directory of its own behind.
+            // A sweep refused before any run finished leaves no directory of its own behind.
             if resume.is_none() && task.is_none() && !holds_a_finished_run(&dir) {
                 let _ = std::fs::remove_dir_all(&dir);
                 if !root_existed {
@@ -59,7 +71,7 @@ pub fn run_sweep(exp: &Experiment, file: &Path, common: &Common, task: Option<us
     if task.is_some() {
         println!("task done in {}; when every task has finished: photonlab report {}", dir.display(), dir.display());
     } else {
-        let s = build_report(&dir)?;
+        let s = build_report_by(&dir, metric)?;
         if !common.quiet {
             println!("{} runs finished, {} skipped (already done), {} failed", out.finished.len(), out.skipped.len(), out.failed.len());
         }
@@ -80,11 +92,14 @@ fn holds_a_finished_run(dir: &Path) -> bool {
 }
 
 /// `photonlab report DIR`.
-pub fn report(dir: &Path) -> Result<()> {
-    let s = build_report(dir)?;
+pub fn report(dir: &Path, metric: Metric) -> Result<()> {
+    let s = build_report_by(dir, metric)?;
     println!("{} finished run(s) in {}", s.runs, dir.display());
     if !s.missing.is_empty() {
         println!("not finished ({}): {}", s.missing.len(), s.missing.join(", "));
+        // Run names start with their index, which is the run's array index.
+        let indices: Vec<usize> = s.missing.iter().filter_map(|n| n.split('-').next()?.parse().ok()).collect();
+        println!("their array indices: {} (photonlab slurm with the same arguments submits only these)", crate::sweep::slurm::index_list(&indices));
     }
     for f in &s.files {
         println!("wrote {}", f.display());
@@ -120,6 +135,9 @@ fn forwarded_flags(c: &Common) -> Vec<String> {
     if c.no_trace {
         a.push("--no-trace".into());
     }
+    if c.strict {
+        a.push("--strict".into());
+    }
     a
 }
 
@@ -128,15 +146,40 @@ fn absolute(p: &Path) -> PathBuf {
 }
 
 /// `photonlab slurm SWEEP.ron`.
-pub fn slurm(file: &Path, script: Option<&Path>, common: &Common) -> Result<()> {
+pub fn slurm(file: &Path, script: Option<&Path>, cpus_per_task: Option<u32>, common: &Common) -> Result<()> {
     let mut exp = Experiment::load(file)?;
     apply_common(&mut exp, common)?;
     let runs = plan_runs(&exp, file)?;
+    let command_line = command_line_overrides(common);
+    let mut warnings = Warnings::new(common.strict, true);
+    for r in replaced_overrides(&command_line, &runs) {
+        warnings.push(r.summary(runs.len()));
+    }
+    // Every scene is read here, once: a path that is not a scene fails now, not in each
+    // task after the queue.
+    let mut seen = std::collections::HashSet::new();
+    for (run, e) in runs.iter().filter(|(_, e)| seen.insert(e.scene.clone())) {
+        let desc = crate::scene::load_scene(&e.scene).map_err(|err| scene_error(err, &e.scene, file, &run.set, &command_line))?;
+        warnings.extend(desc.warnings);
+    }
+    warnings.checkpoint()?;
     let out = absolute(&root_of(common));
     let name = common.name.clone().unwrap_or_else(|| exp.name().to_string());
-    let threads: Vec<usize> = runs.iter().map(|(_, e)| e.threads).collect();
-    let cpus = if threads.iter().all(|&t| t > 0) { threads.iter().copied().max() } else { None };
-    std::fs::create_dir_all(out.join(&name)).with_context(|| format!("creating {}", out.join(&name).display()))?;
+    crate::run::check_run_name(&name)?;
+    let dir = out.join(&name);
+    // A run finished in the sweep directory (an earlier submission) is left out, if it
+    // ran these settings.
+    let mut todo: Vec<(usize, usize)> = Vec::new();
+    for (r, e) in &runs {
+        let d = dir.join(&r.name);
+        if d.join("report.json").is_file() {
+            check_same_run(&d, r)?;
+        } else {
+            todo.push((r.index, e.threads));
+        }
+    }
+    let groups = crate::sweep::slurm::array_groups(&todo, cpus_per_task.map(|c| c as usize));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let script_path = script.map_or_else(|| out.join(format!("{name}.sbatch")), absolute);
     let exe = std::env::current_exe().context("finding the photonlab binary")?;
     let cwd = std::env::current_dir().context("the working directory")?;
@@ -149,32 +192,59 @@ pub fn slurm(file: &Path, script: Option<&Path>, common: &Common) -> Result<()> 
         out: &out,
         name: &name,
         runs: runs.len(),
-        cpus,
+        groups: &groups,
         extra_args: &extra,
         script_path: &script_path,
     };
     crate::film::io::write_atomically(&script_path, |p| Ok(std::fs::write(p, crate::sweep::slurm::script(&job))?))?;
-    println!("wrote {} ({} tasks into {})", script_path.display(), runs.len(), out.join(&name).display());
-    println!(
-        "submit: jid=$(sbatch --parsable {}) && sbatch --dependency=afterany:$jid --wrap '{} report {}'",
-        script_path.display(),
-        exe.display(),
-        out.join(&name).display()
-    );
+    println!("wrote {} ({} tasks into {})", script_path.display(), runs.len(), dir.display());
+    if todo.len() < runs.len() {
+        println!("{} of {} runs are finished in {}: the submit line covers the {} others", runs.len() - todo.len(), runs.len(), dir.display(), todo.len());
+    }
+    match crate::sweep::slurm::submit_line(&job) {
+        Some(line) => println!("submit: {line}"),
+        None => println!("every run is finished; merge them with: {} report {}", exe.display(), dir.display()),
+    }
     Ok(())
 }
 
 /// `photonlab reference SCENE --spp N | --seconds S`.
-pub fn reference(mut exp: Experiment, seconds: Option<f64>, common: &Common) -> Result<()> {
+pub fn reference(mut exp: Experiment, seconds: Option<f64>, mitsuba: bool, common: &Common) -> Result<()> {
     exp.set("shade=path")?;
     exp.output.trace = false;
     apply_common(&mut exp, common)?;
+    super::commands::apply_scene_hints(&mut exp, common)?;
+    if mitsuba {
+        let spp = match (seconds, common.spp) {
+            (None, Some(n)) => n,
+            _ => bail!("photonlab reference --mitsuba needs --spp N (and no --seconds)"),
+        };
+        let out = common.out.clone().unwrap_or_else(|| PathBuf::from("refs/cache"));
+        let r = crate::sweep::reference::mitsuba::make_mitsuba_reference(&exp, spp, &out, common.name.as_deref())?;
+        let m = &r.meta;
+        println!(
+            "{} {} ({} spp, {}, est. RMSE {:.5}, relMSE {:.6})",
+            if r.cached { "cached:" } else { "wrote" },
+            r.path.display(),
+            m.spp,
+            m.integrator,
+            m.est_ref_rmse,
+            m.est_ref_relmse
+        );
+        return Ok(());
+    }
     let budget = match (seconds, common.spp) {
         (Some(_), Some(_)) => bail!("give --spp N or --seconds S, not both"),
         (Some(s), None) => Budget::Seconds(s),
         (None, Some(n)) => Budget::Spp(n),
         (None, None) => bail!("photonlab reference needs a budget: --spp N (total samples per pixel) or --seconds S"),
     };
+    // The scene's warnings (under --strict: refused) before hours of path tracing.
+    let (scene, _) = crate::run::load_scene(&exp)?;
+    let mut warnings = Warnings::new(common.strict, true);
+    warnings.extend(scene.warnings.iter().cloned());
+    warnings.checkpoint()?;
+    drop(scene);
     let out = common.out.clone().unwrap_or_else(|| PathBuf::from("refs/cache"));
     let r = make_reference(&exp, budget, &out, common.name.as_deref())?;
     let m = &r.meta;
@@ -204,6 +274,7 @@ pub fn compare(a: &Path, b: &Path, out: Option<&Path>, name: Option<&str>, expos
         "  RMSE {:.6}  relMSE {:.6}  mean abs % (r, g, b) {:.3} {:.3} {:.3}  mean bias % {:+.3} {:+.3} {:+.3}",
         m.rmse, m.relmse, m.mean_abs_pct[0], m.mean_abs_pct[1], m.mean_abs_pct[2], m.mean_bias_pct[0], m.mean_bias_pct[1], m.mean_bias_pct[2]
     );
-    println!("wrote {} (side_by_side.png: A | B | error map)", dir.display());
+    println!("  FLIP {:.6}  SSIM {}", c.flip, c.ssim.map_or("- (image under 11x11)".to_string(), |s| format!("{s:.6}")));
+    println!("wrote {} (side_by_side.png: A | B | error map | FLIP map)", dir.display());
     Ok(())
 }

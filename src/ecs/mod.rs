@@ -6,14 +6,16 @@
 //! themselves with rayon over contiguous arrays built from the components. See README
 //! "Who owns the cores".
 pub mod builtin;
+pub mod cancel;
 pub mod components;
 pub mod pipeline;
 pub mod resources;
 pub mod rows;
 pub mod stage;
 
+pub use cancel::{Cancel, Cancelled};
 pub use components::*;
 pub use pipeline::{Pipeline, PipelineOutput};
 pub use resources::*;
 pub use rows::{RayCounters, is_row_major, par_row_iter, par_rows, progress_bar};
-pub use stage::{Off, PlanContext, Stage, StageSystem};
+pub use stage::{Capabilities, ChosenSlot, MapReads, Off, PlanContext, Stage, StageSystem, Suite, SuiteBudget};

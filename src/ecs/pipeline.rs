@@ -73,7 +73,8 @@ impl Pipeline {
             if names.is_empty() {
                 continue;
             }
-            let span = tracing::info_span!("stage", name = stage.name(), system = names.join("+").as_str());
+            // Shown as `photons: standard` (see trace/slices.rs).
+            let span = tracing::info_span!("stage", name = %stage.name(), system = %names.join("+"));
             let _enter = span.enter();
             let t0 = Instant::now();
             schedule.run(&mut self.world);
@@ -85,6 +86,9 @@ impl Pipeline {
             let errors = std::mem::take(&mut self.world.resource_mut::<StageErrors>().0);
             if !errors.is_empty() {
                 bail!("stage {} failed: {}", stage.name(), errors.join("; "));
+            }
+            if super::cancel::requested() {
+                return Err(super::Cancelled.into());
             }
         }
         Ok(PipelineOutput { timings })

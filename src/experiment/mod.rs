@@ -11,10 +11,11 @@
 //!     stages: (shade: path(spp: 64)),
 //! )
 //! ```
+pub mod catalogue;
 pub mod overrides;
 pub mod stages_macro;
 
-pub use crate::systems::registry::Stages;
+pub use crate::systems::Stages;
 
 use crate::ecs::{Stage, StageSystem};
 use crate::error::ParseError;
@@ -105,6 +106,10 @@ pub struct Experiment {
     /// Optional sweep: several runs of this experiment with overrides (see [`Sweep`]).
     #[serde(default)]
     pub sweep: Option<Sweep>,
+    /// Values of a Mitsuba XML scene's `$name` parameters (`-D name=value`), which win over
+    /// the file's `<default>`s.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub scene_defines: std::collections::BTreeMap<String, String>,
 }
 
 /// Light sampling at shading points (see [`Experiment::light_sampling`]).
@@ -313,7 +318,7 @@ pub const MAX_MEMORY_BUDGET_MIB: u64 = 1 << 30;
 
 /// 1-based (line, column) of the first `name:` in `text` that starts an identifier (a
 /// field of the experiment), for errors found after parsing.
-fn field_position(text: &str, name: &str) -> Option<(usize, usize)> {
+pub(crate) fn field_position(text: &str, name: &str) -> Option<(usize, usize)> {
     let ident = |c: char| c.is_alphanumeric() || c == '_';
     let at = text
         .match_indices(name)
@@ -323,7 +328,7 @@ fn field_position(text: &str, name: &str) -> Option<(usize, usize)> {
 }
 
 /// 1-based (line, column in characters) of byte offset `at` in `text`.
-fn line_col(text: &str, at: usize) -> (usize, usize) {
+pub(crate) fn line_col(text: &str, at: usize) -> (usize, usize) {
     let before = text.get(..at).unwrap_or(text);
     (before.matches('\n').count() + 1, before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1)
 }

@@ -1,6 +1,6 @@
 //! The seed project's scene dialect: Wavefront-OBJ-like text with material blocks,
 //! spheres, rings and a camera block. Every keyword and its physical meaning is specified
-//! in `shared/seed/FORMAT.md`; this parser follows that page line by line.
+//! in docs/seed_format.md; this parser follows it line by line.
 //!
 //! Design choices the page leaves open, made here on purpose:
 //! - Faces are stored as vertex indices and turned into triangles at the end of the file,
@@ -367,10 +367,6 @@ impl<'a> Parser<'a> {
         if self.camera_line.is_none() {
             let c = CameraDesc::default();
             self.scene.warnings.push(format!("{}: no camera block: using the default camera {c:?}", self.file.display()));
-        }
-        let emits = self.scene.triangles.iter().any(|t| self.scene.materials.get(t.material as usize).is_some_and(|m| m.emitted.max_element() > 0.0));
-        if !emits {
-            self.scene.warnings.push(format!("{}: no face uses an emitting material: the scene is unlit", self.file.display()));
         }
         self.scene
     }

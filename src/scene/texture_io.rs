@@ -1,7 +1,7 @@
 //! Reading albedo textures into linear RGB [`Texture`]s.
 //!
 //! The seed's textures are binary PPM (P6) files holding **sRGB-encoded** 8-bit values
-//! (FORMAT.md, "Materials"). Rendering works in linear RGB, so every texel goes through the
+//! (docs/seed_format.md, "Materials"). Rendering works in linear RGB, so every texel goes through the
 //! exact sRGB electro-optical transfer function (IEC 61966-2-1) once, at load time, rather
 //! than on every lookup. Rows are flipped so that row 0 is the bottom of the image (t = 0),
 //! which is what [`Texture::lookup`] expects.
@@ -91,7 +91,7 @@ pub fn parse_ppm(bytes: &[u8], name: &str) -> Result<Texture> {
             *texel = Vec3::new(sample(i), sample(i + 1), sample(i + 2));
         }
     }
-    Ok(Texture { name: name.to_string(), width, height, texels: out })
+    Ok(Texture::new(name, width, height, out))
 }
 
 /// Skips whitespace and `#` comments, then returns the next header token.
@@ -140,7 +140,7 @@ fn decode_with_image(bytes: &[u8], name: &str) -> Result<Texture> {
             out[dst_row * w + x] = if linear_input { c } else { srgb_to_linear_rgb(c) };
         }
     }
-    Ok(Texture { name: name.to_string(), width, height, texels: out })
+    Ok(Texture::new(name, width, height, out))
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! Tests of the seed-dialect parser: the shipped scenes, the keyword semantics of
-//! FORMAT.md, and that every malformed input is an error at the right line and column.
+//! docs/seed_format.md, and that every malformed input is an error at the right line and column.
 use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};
@@ -162,7 +162,6 @@ fn defaults_and_comments() {
     assert_eq!(s.background, Vec3::ONE);
     assert_eq!(s.camera, CameraDesc::default());
     assert!(s.warnings.iter().any(|w| w.contains("no camera")));
-    assert!(s.warnings.iter().any(|w| w.contains("unlit")));
 }
 
 #[test]
