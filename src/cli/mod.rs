@@ -43,10 +43,11 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = Metric::Rmse)]
         metric: Metric,
     },
-    /// Render one scene file (seed dialect .obj, RON scene or plain OBJ) with the default
-    /// stages, overridden by flags.
+    /// Render one scene file (seed dialect .obj, RON scene, plain OBJ or Mitsuba 3 XML)
+    /// with the default stages, overridden by flags.
     Render {
-        /// The scene file: `.obj` (the seed dialect or Wavefront OBJ + MTL) or `.ron`.
+        /// The scene file: `.obj` (the seed dialect or Wavefront OBJ + MTL), `.ron` or
+        /// `.xml` (Mitsuba 3; `$name` parameters from -D).
         scene: PathBuf,
         #[command(flatten)]
         common: Common,
