@@ -221,12 +221,13 @@ fn shadow_rays_picture_marks_the_penumbra_only() {
     assert!(blue > 0 && blue < img.pixels.len() / 2, "{blue} blue pixels of {}", img.pixels.len());
 }
 
-/// Antiphoton casting feeds the shadow test (issue 6, part 3): with `shadow_test: full`
+/// Antiphoton casting feeds the shadow test: with `shadow_test: full`
 /// its deposits behind the light rays' first hits play the shadow photons' part, so the
 /// same image is made with fewer shadow rays, within the +1 % relMSE bound the shadow test
 /// keeps with shadow photons. On the ring, whose small light casts an umbra, points are
-/// found fully shadowed too. (Deposits behind the first hit of a *bounced* path used to
-/// count as shadow photons: every point was a penumbra point and 3 % of the rays were saved.)
+/// found fully shadowed too. (Only a light path's own first hit counts: counting deposits
+/// behind the first hit of a *bounced* path made every point a penumbra point, and saved
+/// 3 % of the rays.)
 #[test]
 fn antiphotons_drive_the_shadow_test() {
     for (scene, reference, umbra) in [
@@ -273,8 +274,8 @@ fn antiphotons_drive_the_shadow_test() {
 
 /// The shadow test under the ratio estimator (`direct_light: ratio`): a point the shadow
 /// photons call lit takes the closed-form unshadowed light with no ray, so the test
-/// saves rays as it does under MIS, and the error stays within the issue's +1 % of the
-/// ratio estimator without the test (on both Cornell boxes).
+/// saves rays as it does under MIS, and the error stays within +1 % of the ratio
+/// estimator's without the test (the bound the shadow test keeps; on both Cornell boxes).
 #[test]
 fn the_shadow_test_under_the_ratio_estimator() {
     for (scene, reference) in [

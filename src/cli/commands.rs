@@ -116,7 +116,7 @@ fn merged(a: &Common, b: &Common) -> Common {
 
 pub fn main_with(cli: Cli) -> Result<()> {
     // `stages`, `compare` and `report` take none of the run flags: given before them, they
-    // used to be ignored silently (`photonlab --out X compare a b` still wrote to runs/).
+    // are an error rather than ignored (`photonlab --out X compare a b` would write to runs/).
     if matches!(&cli.command, Some(Command::Stages | Command::Compare { .. } | Command::Report { .. })) {
         let given = cli.common.given();
         if !given.is_empty() {

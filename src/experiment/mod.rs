@@ -224,8 +224,8 @@ impl Experiment {
                 crate::sweep::range::grid_values(v).map_err(|m| ("grid", format!("sweep grid `{path}`: {m}")))?;
             }
         }
-        // A shading variant with `spp` renders at least one sample: 0 used to be taken
-        // as 1 silently while the report and experiment.ron said 0 (a time budget,
+        // A shading variant with `spp` renders at least one sample, so 0 is refused rather
+        // than taken as 1 while the report and experiment.ron say 0 (a time budget,
         // `seconds` > 0, replaces spp and may leave it 0).
         let shade = self.stages.shade.params_ron();
         let field = |name: &str| param_value(&shade, name);

@@ -72,8 +72,8 @@ fn set_enum_and_nested_params() {
     assert!(err.contains("triangle") && err.contains("epanechnikov"), "{err}");
 }
 
-/// Debug picture names are checked against the pictures a run can draw (a typo used to be
-/// ignored silently), in the file with its position and from `--set`.
+/// Debug picture names are checked against the pictures a run can draw (a typo is an
+/// error, not a picture silently missing), in the file with its position and from `--set`.
 #[test]
 fn unknown_debug_pictures_are_refused_with_the_valid_names() {
     let err = parse("(\n  scene: \"a.obj\",\n  output: (debug: [\"photons\", \"fotons\"]),\n)").unwrap_err().to_string();
@@ -86,7 +86,8 @@ fn unknown_debug_pictures_are_refused_with_the_valid_names() {
 }
 
 /// A wrong `--set SLOT.PARAM=VALUE` names the path as typed, the slot's variant and its
-/// parameters (it used to say `direct.sppp` for `shade.sppp` and `Params` for the struct).
+/// parameters (`shade.sppp`, not a variant's module path such as `direct.sppp`, and not
+/// the struct name `Params`).
 #[test]
 fn set_param_errors_name_the_slot_variant_and_parameters() {
     let mut e = parse("(scene: \"a.obj\", stages: (shade: direct()))").unwrap();
@@ -130,8 +131,8 @@ fn reference_none_clears_the_reference() {
     assert_eq!(e.reference.as_deref(), Some(Path::new("b.exr")));
 }
 
-/// `spp: 0` is refused (it used to be rendered as 1 while the report said 0), unless a
-/// time budget replaces it.
+/// `spp: 0` is refused (rendering it as 1 would make the report disagree with the image),
+/// unless a time budget replaces it.
 #[test]
 fn zero_samples_per_pixel_is_refused() {
     let err = parse("(\n  scene: \"a.obj\",\n  stages: (shade: path(spp: 0)),\n)").unwrap_err().to_string();
