@@ -1,10 +1,9 @@
 //! The ECS side of a run: components, resources, the stages and the pipeline that runs
 //! them in order.
 //!
-//! One run = one `World`. Stages run one after another (each stage is a `Schedule` whose
-//! systems sit in that stage's [`Stage`] system set); heavy stages parallelise inside
-//! themselves with rayon over contiguous arrays built from the components. See README
-//! "Who owns the cores".
+//! One run = one `World`. Stages run one after another, each its own `Schedule` on the
+//! single-threaded executor; heavy stages parallelise inside themselves with rayon over
+//! the component columns. Why stages are schedules: docs/architecture.md.
 pub mod builtin;
 pub mod cancel;
 pub mod components;

@@ -41,7 +41,7 @@ impl Pipeline {
             .map(|&s| {
                 let mut sched = Schedule::new(StageLabel(s));
                 // Systems of a stage run one after another on this thread; parallelism
-                // lives inside them (rayon). See README "Who owns the cores".
+                // lives inside them (rayon); docs/architecture.md says why.
                 sched.set_executor(SingleThreadedExecutor::new());
                 (s, sched, Vec::new())
             })

@@ -13,8 +13,8 @@
 //! and output photons plus 4-B indices, is then the run's peak: 76 B per photon).
 //!
 //! Photons are entities for the time of their batch: the casting systems spawn them
-//! with their map markers (`Global`, `Caustic`, `Direct`, `CausticPath`, `ShadowPhoton`)
-//! exactly as before, and [`drain_photon_entities`] turns the markers into
+//! with their map markers (`Global`, `Caustic`, `Direct`, `CausticPath`, `ShadowPhoton`),
+//! and [`drain_photon_entities`] turns the markers into
 //! [`MapPhoton`] flags. The stages after casting (cache, tree build) read the store.
 
 use bevy_ecs::prelude::*;
