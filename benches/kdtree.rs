@@ -1,6 +1,7 @@
 //! Photon-map kd-trees: build time and k = 50 nearest-neighbour throughput on photons
 //! lying on surfaces (the six faces of a box plus a sphere), next to kiddo 6.3's
-//! `ImmutableKdTree` on the same points and queries in the same run.
+//! `ImmutableKdTree` on the same points and queries in the same run. Every `photon_tree`
+//! variant in the registry (`systems/registry.rs`) takes part, with its default parameters.
 //!
 //! A plain timed `main` (harness = false) so the whole run stays around two minutes on
 //! a shared 2-core machine: `cargo bench --bench kdtree`. Environment:
@@ -20,9 +21,9 @@ use std::num::NonZero;
 use std::time::Instant;
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use photonlab::experiment::Stages;
 use photonlab::photon_map::synthetic::{self, Rng};
-use photonlab::photon_map::{KnnHeap, MapPhoton, PhotonFilter, PhotonTree, QueryStats};
-use photonlab::systems::photon_tree::{hash_grid, left_balanced, median, midpoint};
+use photonlab::photon_map::{KnnHeap, PhotonFilter, PhotonTree, QueryStats};
 use rayon::prelude::*;
 
 const K: usize = 50;
@@ -39,30 +40,30 @@ fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
     (best, out.expect("runs >= 1"))
 }
 
-type Builder = fn(Vec<MapPhoton>) -> Box<dyn PhotonTree>;
-
-/// `KDTREE_LEAF=N` overrides the bucket trees' leaf size (default: their `Params`).
-fn leaf_size(default: usize) -> usize {
-    std::env::var("KDTREE_LEAF").ok().and_then(|s| s.parse().ok()).unwrap_or(default)
-}
-
-fn builders() -> Vec<(&'static str, Builder)> {
-    vec![
-        ("midpoint", |p| {
-            let leaf_size = leaf_size(midpoint::Params::default().leaf_size);
-            Box::new(midpoint::build(p, &midpoint::Params { leaf_size }))
-        }),
-        ("median", |p| {
-            let leaf_size = leaf_size(median::Params::default().leaf_size);
-            Box::new(median::build(p, &median::Params { leaf_size }))
-        }),
-        ("left_balanced", |p| Box::new(left_balanced::build(p, &Default::default()))),
-        // `KDTREE_CELL=S` overrides the hash grid's cell size (default: automatic).
-        ("hash_grid", |p| {
-            let cell_size = std::env::var("KDTREE_CELL").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
-            Box::new(hash_grid::build(p, &hash_grid::Params { cell_size }))
-        }),
-    ]
+/// Every `photon_tree` variant of the registry (so a new tree is benched the moment it is
+/// registered), with the environment's overrides applied to the variants that have the
+/// parameter: `KDTREE_LEAF=N` sets `leaf_size` (default: each variant's own),
+/// `KDTREE_CELL=S` sets `cell_size` (the hash grid's cell; default automatic).
+fn trees() -> Vec<(&'static str, Stages)> {
+    let overrides = [("KDTREE_LEAF", "leaf_size"), ("KDTREE_CELL", "cell_size")];
+    let names = Stages::variants_of("photon_tree").expect("the registry has a photon_tree slot");
+    names
+        .iter()
+        .map(|&name| {
+            let mut stages = Stages::default();
+            stages.set("photon_tree", None, name).unwrap_or_else(|e| panic!("photon_tree={name}: {e:#}"));
+            for (var, param) in overrides {
+                let Ok(value) = std::env::var(var) else { continue };
+                if stages.photon_tree.params_ron().contains(&format!("{param}:")) {
+                    stages.set("photon_tree", Some(param), &value).unwrap_or_else(|e| panic!("{var}={value} for photon_tree `{name}`: {e:#}"));
+                }
+            }
+            if stages.photon_tree.system().as_tree().is_none() {
+                panic!("photon_tree variant `{name}` builds no tree (as_tree is None)");
+            }
+            (name, stages)
+        })
+        .collect()
 }
 
 fn pool(threads: usize) -> rayon::ThreadPool {
@@ -195,7 +196,9 @@ fn main() {
     println!("\n## build: median over alternating 1-thread / 2-thread rounds (wall ms); ns/(n log2 n) must stay flat");
     println!("{:<14} {:>9} {:>9} {:>9} {:>8} {:>10} {:>6} {:>8}", "tree", "photons", "1 thr ms", "2 thr ms", "speedup", "ns/nlog2n", "depth", "B/photon");
     let mut big: Vec<Box<dyn PhotonTree>> = Vec::new();
-    for (name, build) in builders() {
+    for (name, stages) in trees() {
+        let Some(variant) = stages.photon_tree.system().as_tree() else { continue };
+        let build = |photons| variant.build_tree(photons);
         for &n in &sizes {
             let r = build_rounds(n, rounds);
             let (mut t1, mut t2) = (vec![], vec![]);
