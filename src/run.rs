@@ -114,6 +114,9 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
         for (what, reason) in s.system.partial_skips(&ctx) {
             p.skip(s.slot, &what, reason);
         }
+        if let Some(missed) = s.system.unsampled_transport(&scene) {
+            p.world.resource_mut::<Notes>().0.push(format!("{} `{}` cannot sample {missed}", s.slot, s.variant));
+        }
         let (world, schedule) = p.schedule(s.stage, s.variant);
         s.system.install(world, schedule);
     }
@@ -124,6 +127,9 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
         p.world.resource_mut::<Notes>().0.push(NO_LIGHTS_NOTE.into());
     }
     if let Some(note) = direct_light_note(exp, &scene) {
+        p.world.resource_mut::<Notes>().0.push(note);
+    }
+    if let Some(note) = caustic_note(&scene) {
         p.world.resource_mut::<Notes>().0.push(note);
     }
     p.schedule(Stage::Output, "film").1.add_systems(assemble_film);
@@ -138,8 +144,26 @@ pub fn plan(exp: &Experiment, scene: Arc<Scene>, settings: RunSettings) -> Pipel
 pub fn direct_light_note(exp: &Experiment, scene: &Scene) -> Option<String> {
     use crate::render::direct_light_ratio::RATIO_MAX_TRIS;
     let n = scene.lights.tris.len();
-    (exp.direct_light == DirectLight::Ratio && n > RATIO_MAX_TRIS)
-        .then(|| format!("direct_light: ratio needs at most {RATIO_MAX_TRIS} emitting triangles and this scene has {n}: direct light used the MIS estimator"))
+    if exp.direct_light != DirectLight::Ratio {
+        return None;
+    }
+    if n > RATIO_MAX_TRIS {
+        return Some(format!("direct_light: ratio needs at most {RATIO_MAX_TRIS} emitting triangles and this scene has {n}: direct light used the MIS estimator"));
+    }
+    (!scene.sources.area_only()).then(|| {
+        "direct_light: ratio applies to the emissive triangles only: the point, spot and directional lights take one shadow ray each (a delta light has nothing to take a ratio over), the environment its MIS estimator".to_string()
+    })
+}
+
+/// What the report says about the scene's caustics: which surfaces make them, so that a
+/// reader knows the caustic map (or an estimator that samples L S+ D paths) is needed.
+pub fn caustic_note(scene: &Scene) -> Option<String> {
+    let f = &scene.features;
+    if !f.has_specular || !f.caustic_reachable || !f.has_diffuse {
+        return None;
+    }
+    let what = if f.has_transmission { "glass (a transmitting surface)" } else { "a mirror, glossy or metal surface" };
+    Some(format!("the scene has {what} lit by a light: caustics (L S+ D paths) are present; the caustic map or a photon-casting shader estimates them"))
 }
 
 /// The report's note for a scene without an emitting face.

@@ -159,6 +159,12 @@ pub trait StageSystem: Send + Sync {
     fn partial_skips(&self, _ctx: &PlanContext) -> Vec<(String, String)> {
         Vec::new()
     }
+    /// Light transport of this scene that the variant cannot sample at all (a path
+    /// tracer and a point light seen only through glass: L S+ D from a delta light), said
+    /// in the report so that a missing caustic is not taken for a converged image.
+    fn unsampled_transport(&self, _scene: &Scene) -> Option<String> {
+        None
+    }
     /// Adds the variant's systems to `schedule` (the schedule of its stage) and/or its
     /// resources to `world`.
     fn install(&self, world: &mut World, schedule: &mut Schedule);

@@ -60,7 +60,7 @@ impl Conductor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::microfacet::tests::integrate_sphere;
+    use crate::material::microfacet::tests::integrate_sphere_about;
     use crate::sampling::{Rng, StreamKey};
 
     fn mirror(alpha: f32) -> Conductor {
@@ -78,10 +78,11 @@ mod tests {
             let c = mirror(alpha);
             for theta in [0.0f32, 0.6, 1.2] {
                 let wo = Vec3::new(theta.sin(), 0.0, theta.cos());
-                let n = if alpha < 0.1 { 3000 } else { 1000 };
-                let total = integrate_sphere(|wi| c.eval(wo, wi).1 as f64, n);
+                let n = if alpha < 0.1 { 1500 } else { 600 };
+                let axis = Vec3::new(-wo.x, -wo.y, wo.z); // the mirror direction
+                let total = integrate_sphere_about(axis, |wi| c.eval(wo, wi).1 as f64, n);
                 assert!((total - 1.0).abs() < 0.02, "α {alpha} θ {theta}: ∫ pdf {total}");
-                let albedo = integrate_sphere(|wi| (c.eval(wo, wi).0.x * wi.z.max(0.0)) as f64, n);
+                let albedo = integrate_sphere_about(axis, |wi| (c.eval(wo, wi).0.x * wi.z.max(0.0)) as f64, n);
                 let (mut mean, m) = (0.0f64, 50_000);
                 for _ in 0..m {
                     if let Some(s) = c.sample(wo, rng.vec2()) {

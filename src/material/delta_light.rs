@@ -182,9 +182,10 @@ mod tests {
         let p = Vec3::new(0.0, -1.0, 0.0);
         assert!((l.incidence(p).unwrap().irradiance.x - 1.0).abs() < 1e-6);
         assert!(l.incidence(Vec3::new(1.0, -1.0, 0.0)).is_none(), "45° is outside a 30° cutoff");
-        // ∫ falloff sin θ dθ: ∫_0^b sin + ∫_b^c (c − θ)/(c − b) sin dθ, closed form.
+        // ∫ falloff sin θ dθ: ∫_0^b sin + ∫_b^c (c − θ)/(c − b) sin dθ, the second by parts
+        // [(c − b) cos b − (sin c − sin b)] / (c − b).
         let (b, c) = (20f64.to_radians(), 30f64.to_radians());
-        let ramp = (c - b - (c.sin() - b.sin())) / (c - b);
+        let ramp = b.cos() - (c.sin() - b.sin()) / (c - b);
         let want = 2.0 * std::f64::consts::PI * ((1.0 - b.cos()) + ramp);
         assert!((l.power(1.0).x as f64 - want).abs() < 1e-4 * want, "{} vs {want}", l.power(1.0).x);
         // The photons' mean power is the light's power.

@@ -156,7 +156,7 @@ pub fn eval_rough(wo: Vec3, wi: Vec3, eta: f32, ggx: &Ggx, tints: &Tints, mode: 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::microfacet::tests::integrate_sphere;
+    use crate::material::microfacet::tests::integrate_sphere_about;
     use crate::sampling::{Rng, StreamKey};
 
     const WHITE: Tints = Tints { reflect: Vec3::ONE, transmit: Vec3::ONE };
@@ -210,8 +210,20 @@ mod tests {
             for eta in [1.5f32, 1.0 / 1.5] {
                 for theta in [0.3f32, 1.0] {
                     let wo = Vec3::new(theta.sin(), 0.0, theta.cos());
-                    let total = integrate_sphere(|wi| eval_rough(wo, wi, eta, &ggx, &WHITE, Transport::Importance).1 as f64, 1500);
-                    assert!(total < 1.01 && total > 0.9, "α {alpha} η {eta} θ {theta}: ∫ pdf = {total}");
+                    // The two lobes separately, each on a grid crowded about its own centre.
+                    let pdf = |wi: Vec3| eval_rough(wo, wi, eta, &ggx, &WHITE, Transport::Importance).1 as f64;
+                    let up = integrate_sphere_about(Vec3::new(-wo.x, -wo.y, wo.z), |wi| if wi.z > 0.0 { pdf(wi) } else { 0.0 }, 800);
+                    let axis_t = crate::material::fresnel::refract(wo, Vec3::Z, eta).map_or(-Vec3::Z, |r| r.0);
+                    let down = integrate_sphere_about(axis_t, |wi| if wi.z < 0.0 { pdf(wi) } else { 0.0 }, 800);
+                    // What the sampler rejects (a reflection below the surface, a
+                    // refraction above it) is its only loss; measured by the sampler itself.
+                    let (mut valid, m) = (0usize, 20_000);
+                    for _ in 0..m {
+                        valid += sample_rough(wo, eta, &ggx, &WHITE, rng.f32(), rng.vec2(), Transport::Importance).is_some() as usize;
+                    }
+                    let kept = valid as f64 / m as f64;
+                    let total = up + down;
+                    assert!((total - kept).abs() < 0.02, "α {alpha} η {eta} θ {theta}: ∫ pdf = {total}, sampler keeps {kept}");
                     for _ in 0..2000 {
                         let Some(s) = sample_rough(wo, eta, &ggx, &WHITE, rng.f32(), rng.vec2(), Transport::Radiance) else { continue };
                         let (f, pdf) = eval_rough(wo, s.wi, eta, &ggx, &WHITE, Transport::Radiance);

@@ -178,9 +178,9 @@ mod tests {
                 let sin_t = (wt.x * wt.x + wt.y * wt.y).sqrt();
                 assert!((theta.sin() - eta * sin_t).abs() < 1e-5, "Snell {eta} {theta}");
                 assert!(wt.x <= 0.0, "the refracted ray continues across the normal");
-                // And back: from inside along -wt leaves along -wo... reversed.
-                let (back, e2) = refract(-wt, n, eta).unwrap();
-                assert!((back - (-wo)).length() < 1e-4 && (e2 - 1.0 / eta).abs() < 1e-6, "{back} vs {}", -wo);
+                // Reversible: `wt`, seen from the inside, refracts back to `wo`.
+                let (back, e2) = refract(wt, n, eta).unwrap();
+                assert!((back - wo).length() < 1e-4 && (e2 - 1.0 / eta).abs() < 1e-6, "{back} vs {wo}");
             }
         }
         let crit = (1.0f32 / 1.5).asin();

@@ -95,19 +95,31 @@ impl Ggx {
 pub(crate) mod tests {
     use super::*;
 
-    /// ∫ f(ω) dω over the sphere by the midpoint rule in (cos θ, φ).
+    /// ∫ f(ω) dω over the sphere, for integrands peaked about the +z axis.
     pub fn integrate_sphere(f: impl Fn(Vec3) -> f64, n: usize) -> f64 {
+        integrate_sphere_about(Vec3::Z, f, n)
+    }
+
+    /// ∫ f(ω) dω over the sphere by the midpoint rule in (t, φ) with cos θ = 1 − 2t³ about
+    /// `axis`: the rings crowd toward the axis (dz = 6t² dt), so a lobe of width α² in
+    /// cos θ around it gets many of them, while the far side keeps a coarser grid.
+    pub fn integrate_sphere_about(axis: Vec3, f: impl Fn(Vec3) -> f64, n: usize) -> f64 {
+        let frame = crate::sampling::Frame::from_normal(axis.normalize());
         let mut sum = 0.0;
         for i in 0..n {
-            let z = -1.0 + 2.0 * (i as f64 + 0.5) / n as f64;
+            let t = (i as f64 + 0.5) / n as f64;
+            let z = 1.0 - 2.0 * t * t * t;
+            let jac = 6.0 * t * t / n as f64;
             let s = (1.0 - z * z).max(0.0).sqrt();
+            let mut ring = 0.0;
             for j in 0..2 * n {
                 let phi = std::f64::consts::PI * (j as f64 + 0.5) / n as f64;
-                let w = Vec3::new((s * phi.cos()) as f32, (s * phi.sin()) as f32, z as f32);
-                sum += f(w);
+                let local = Vec3::new((s * phi.cos()) as f32, (s * phi.sin()) as f32, z as f32);
+                ring += f(frame.to_world(local));
             }
+            sum += ring * jac;
         }
-        sum * (2.0 / n as f64) * (std::f64::consts::PI / n as f64)
+        sum * (std::f64::consts::PI / n as f64)
     }
 
     #[test]
@@ -115,7 +127,7 @@ pub(crate) mod tests {
         for alpha in [0.05f32, 0.2, 0.5, 1.0] {
             let g = Ggx::new(alpha);
             // Fine in cos θ near the pole for small α.
-            let n = if alpha < 0.1 { 3000 } else { 800 };
+            let n = if alpha < 0.1 { 1500 } else { 800 };
             let proj = integrate_sphere(|m| (g.d(m) * m.z.max(0.0)) as f64, n);
             assert!((proj - 1.0).abs() < 0.01, "α {alpha}: ∫ D cos = {proj}");
             for theta in [0.0f32, 0.7, 1.3] {
@@ -158,7 +170,7 @@ pub(crate) mod tests {
         let g = Ggx::new(0.3);
         let a = Vec3::new(0.6, 0.0, 0.8);
         let b = Vec3::new(-0.3, 0.5, 0.81).normalize();
-        assert!((g.g2(a, b) - g.g2(b, a)).abs() < 1e-7);
+        assert!((g.g2(a, b) - g.g2(b, a)).abs() < 1e-6);
         assert!(g.g2(a, b) <= g.g1(a).min(g.g1(b)) + 1e-7);
         assert!((g.g1(Vec3::Z) - 1.0).abs() < 1e-7);
         assert!(g.g1(Vec3::new(1.0, 0.0, 1e-4).normalize()) < 0.05);

@@ -18,6 +18,11 @@ pub struct SceneFeatures {
     pub has_specular: bool,
     /// Some surface transmits light (a dielectric): a caustic through glass is possible.
     pub has_transmission: bool,
+    /// Some surface has a Dirac-delta lobe (a mirror, smooth glass, a smooth metal), which
+    /// no light sample can go through.
+    pub has_delta_lobe: bool,
+    /// The scene has a point, spot or directional light.
+    pub has_delta_light: bool,
     /// Some surface has a diffuse lobe (photons can be stored). Emitters count: the photon
     /// tracer stores photons on any diffuse surface, an emitting one too (the white
     /// furnace is nothing but emitting diffuse walls).
@@ -113,6 +118,8 @@ impl Scene {
             lights: sources.count(),
             has_specular: used(&is_specular),
             has_transmission: used(&|m| m.surface.transmits()),
+            has_delta_lobe: used(&has_delta_lobe),
+            has_delta_light: !sources.deltas.is_empty(),
             has_diffuse: used(&|m| albedo_nonzero(&m.diffuse, &desc.textures)),
             has_textures: used(&|m| matches!(m.diffuse, Albedo::Texture(_))),
             surface_area: bvh.prims().iter().map(|p| crate::geometry::shapes::area(&p.shape) as f64).filter(|a| a.is_finite()).sum(),
@@ -201,6 +208,18 @@ impl Scene {
             return Vec3::ZERO;
         }
         self.materials.get(hit.material as usize).map_or(Vec3::ZERO, |m| m.emitted)
+    }
+}
+
+/// The material has a Dirac-delta lobe: the seed's mirror (roughness 0), smooth glass or a
+/// thin sheet, a smooth conductor.
+fn has_delta_lobe(m: &MaterialDesc) -> bool {
+    use super::Surface as S;
+    match &m.surface {
+        S::Seed => m.reflective.max_element() > 0.0 && phong_exponent(m.roughness).is_none(),
+        S::Dielectric(_) | S::ThinDielectric(_) => true,
+        S::RoughDielectric { alpha, .. } => *alpha < crate::material::microfacet::SMOOTH_ALPHA,
+        S::Conductor(c) => c.alpha < crate::material::microfacet::SMOOTH_ALPHA,
     }
 }
 

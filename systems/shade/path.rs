@@ -40,6 +40,14 @@ impl StageSystem for Params {
     fn set_budget(&mut self, budget: &crate::ecs::SuiteBudget) {
         self.spp = budget.spp;
     }
+    /// A delta light is reached only by a shadow ray, and a shadow ray cannot pass a delta
+    /// lobe: the caustics a point light makes through glass or in a mirror are missing.
+    fn unsampled_transport(&self, scene: &Scene) -> Option<String> {
+        let f = &scene.features;
+        (f.has_delta_light && f.has_delta_lobe && f.has_diffuse).then(|| {
+            "the caustics of the point, spot and directional lights (L S+ D paths through a mirror, smooth glass or smooth metal: no light sample passes a delta lobe and no BSDF sample reaches a delta light); those caustics are black in this image — a photon-mapping shader (sppm, final_gather) renders them".to_string()
+        })
+    }
     fn install(&self, world: &mut World, schedule: &mut Schedule) {
         world.insert_resource(self.clone());
         schedule.add_systems(shade_path);
