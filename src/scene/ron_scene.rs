@@ -40,11 +40,16 @@ use super::obj::{ObjOptions, load_obj_into};
 use super::texture_io::load_texture;
 use crate::error::ParseError;
 
+mod light_spec;
 mod spec;
+mod surface_spec;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_lobes;
 
-pub use spec::{CameraSpec, MaterialSpec, ScaleSpec, ShapeSpec, TransformSpec};
+pub use light_spec::{LightSpec, RotationSpec};
+pub use spec::{CameraSpec, ConductorSpec, DielectricSpec, MaterialSpec, ScaleSpec, ShapeSpec, ThinDielectricSpec, TransformSpec};
 
 /// Loads a RON scene file; textures and meshes are looked up relative to it.
 pub fn load_ron_scene(path: &Path) -> Result<SceneDesc> {
@@ -70,6 +75,9 @@ struct SceneFile<'a> {
     /// [`ShapeSpec`]s.
     #[serde(borrow, default)]
     shapes: Vec<&'a RawValue>,
+    /// [`LightSpec`]s: lights other than emissive faces.
+    #[serde(borrow, default)]
+    lights: Vec<&'a RawValue>,
 }
 
 /// The materials map, keeping file order and refusing duplicate names.
@@ -126,7 +134,9 @@ impl Source<'_> {
     }
 
     /// An error at `needle` inside `raw`, else at `raw`'s start. A needle starting with a
-    /// quote is searched as is; otherwise it is a field name, found as `name:`.
+    /// quote is searched as is; otherwise it is a field name, found as `name:`, or a
+    /// dotted path of nested fields (`dielectric.ior`: `ior:` after `dielectric:`, at
+    /// the outer field if the inner one is not written).
     fn error_at(&self, raw: &str, needle: &str, msg: impl Into<String>) -> ParseError {
         let base = self.offset_of(raw).unwrap_or(0);
         let inner = if needle.is_empty() {
@@ -134,7 +144,15 @@ impl Source<'_> {
         } else if needle.starts_with('"') {
             raw.find(needle)
         } else {
-            find_field(raw, needle)
+            let mut at: Option<usize> = None;
+            for part in needle.split('.') {
+                let from = at.unwrap_or(0);
+                match find_field(&raw[from..], part) {
+                    Some(i) => at = Some(from + i),
+                    None => break,
+                }
+            }
+            at
         };
         let skip = raw.len() - raw.trim_start().len();
         let (line, col) = self.line_col(base + inner.unwrap_or(skip));
@@ -260,16 +278,22 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
             }
             None => Albedo::Constant(spec.diffuse.unwrap_or(Vec3::ZERO)),
         };
+        let surface = surface_spec::surface(&spec).map_err(|(field, msg)| fail(&field, msg))?;
         let mut m = MaterialDesc {
             name: name.clone(),
             diffuse,
-            reflective: spec.reflective,
+            reflective: spec.reflective.unwrap_or(Vec3::ZERO),
             roughness: spec.roughness,
             emitted: spec.emitted,
-            ..MaterialDesc::default()
+            surface,
+            front_only: spec.one_sided,
         };
         if let Some(w) = m.conserve_energy(&scene.textures) {
             scene.warnings.push(format!("{}: {w}", file.display()));
+        }
+        if let Some(w) = surface_spec::excess_reflectance(&m, &scene.textures) {
+            let at = src.error_at(r, "conductor", "");
+            scene.warnings.push(format!("{}:{}:{}: material `{name}`: {w}", file.display(), at.line, at.column));
         }
         index.insert(name.as_str(), scene.materials.len() as u32);
         scene.materials.push(m);
@@ -289,7 +313,37 @@ pub fn parse_ron_scene(text: &str, file: &Path, base_dir: &Path) -> Result<Scene
         add_shape(&mut scene, shape, r, base_dir, &src, &lookup)?;
     }
 
+    for raw in &top.lights {
+        let r = raw.get_ron();
+        let spec: LightSpec = src.parse(raw)?;
+        let light = spec.to_desc(base_dir).map_err(|(field, msg)| src.error_at(r, field, msg))?;
+        scene.lights.push(light);
+    }
+    // Rays that miss see the environment, and the white default backdrop would be seen
+    // on top of it: with an environment light the default backdrop is black.
+    if top.background.is_none() && scene.lights.iter().any(|l| l.is_environment()) {
+        scene.background = Vec3::ZERO;
+    }
+    warn_one_sided_dielectrics(&mut scene, file);
     Ok(scene)
+}
+
+/// Rays meeting a one-sided face from behind pass through it, so a dielectric on one-sided
+/// faces lets light in but never out again (the inside of a glass slab sees through its
+/// walls): a warning per such material.
+fn warn_one_sided_dielectrics(scene: &mut SceneDesc, file: &Path) {
+    let mut seen = vec![false; scene.materials.len()];
+    for t in scene.triangles.iter().filter(|t| !t.two_sided) {
+        if let Some(m) = scene.materials.get(t.material as usize) {
+            if m.surface.transmits() && !std::mem::replace(&mut seen[t.material as usize], true) {
+                let name = m.name.clone();
+                scene.warnings.push(format!(
+                    "{}: material `{name}` (a dielectric) is on one-sided faces: rays from inside pass through them; write `two_sided: true` on its shapes",
+                    file.display()
+                ));
+            }
+        }
+    }
 }
 
 fn add_shape(

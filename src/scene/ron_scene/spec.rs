@@ -4,6 +4,8 @@
 use glam::{Vec2, Vec3};
 use serde::Deserialize;
 
+pub use super::surface_spec::{ConductorSpec, DielectricSpec, ThinDielectricSpec};
+
 /// `camera: (...)`. Give `fov` for a perspective camera or `size` for an orthographic one.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -27,10 +29,13 @@ fn unit_y() -> Vec3 {
     Vec3::Y
 }
 
-/// One entry of `materials: { "name": (...) }`. BRDF = diffuse/π + reflective·δ(mirror)
-/// (glossy when `roughness > 0`), plus one-sided emission (docs/seed_format.md, "Materials").
-/// Omitted colours are black; if `diffuse + reflective > 1` in a channel the material is
-/// clamped with a warning.
+/// One entry of `materials: { "name": (...) }`. BRDF = diffuse/π + one lobe: the seed's
+/// `reflective`·δ(mirror) (glossy when `roughness > 0`), a `dielectric`, a
+/// `thin_dielectric` or a `conductor` ([`super::surface_spec`]); plus one-sided emission
+/// (docs/scene_format.md, "Materials"). Omitted colours are black; if `diffuse +
+/// reflective > 1` in a channel the material is clamped with a warning. At most one lobe;
+/// a dielectric takes no `diffuse` or `texture` (that would be a plastic); `diffuse` +
+/// `conductor` adds the two lobes.
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
@@ -41,9 +46,9 @@ pub struct MaterialSpec {
     /// `t = 0` at the bottom row. Exclusive with `diffuse`.
     #[serde(default)]
     pub texture: Option<String>,
-    /// Mirror reflectance, linear RGB.
+    /// Mirror reflectance, linear RGB (the seed's mirror lobe).
     #[serde(default)]
-    pub reflective: Vec3,
+    pub reflective: Option<Vec3>,
     /// 0 = perfect mirror; > 0 makes the mirror lobe glossy (the seed's `roughness`).
     #[serde(default)]
     pub roughness: f32,
@@ -51,6 +56,19 @@ pub struct MaterialSpec {
     /// never emit).
     #[serde(default)]
     pub emitted: Vec3,
+    /// A smooth (or, with `roughness > 0`, rough) dielectric: glass.
+    #[serde(default)]
+    pub dielectric: Option<DielectricSpec>,
+    /// A thin dielectric sheet: a window pane.
+    #[serde(default)]
+    pub thin_dielectric: Option<ThinDielectricSpec>,
+    /// A metal: a named preset or eta/k, smooth or GGX-rough.
+    #[serde(default)]
+    pub conductor: Option<ConductorSpec>,
+    /// Scatters from the front side only and is black seen from behind (Mitsuba 3's
+    /// one-sided BSDFs). Default false: the same from both sides. Not for dielectrics.
+    #[serde(default)]
+    pub one_sided: bool,
 }
 
 impl MaterialSpec {
@@ -59,7 +77,7 @@ impl MaterialSpec {
         if self.diffuse.is_some() && self.texture.is_some() {
             return Err(("texture", "give `diffuse` or `texture`, not both".into()));
         }
-        let colors = [("diffuse", self.diffuse.unwrap_or(Vec3::ZERO)), ("reflective", self.reflective), ("emitted", self.emitted)];
+        let colors = [("diffuse", self.diffuse.unwrap_or(Vec3::ZERO)), ("reflective", self.reflective.unwrap_or(Vec3::ZERO)), ("emitted", self.emitted)];
         for (field, c) in colors {
             if !c.is_finite() || c.min_element() < 0.0 {
                 return Err((field, format!("`{field}` must be finite and >= 0, found {c:?}")));
@@ -68,7 +86,7 @@ impl MaterialSpec {
         if !(self.roughness.is_finite() && self.roughness >= 0.0) {
             return Err(("roughness", format!("roughness must be >= 0, found {}", self.roughness)));
         }
-        Ok(())
+        self.check_lobes()
     }
 }
 
