@@ -2,8 +2,10 @@
 //! single index).
 //!
 //! MTL → [`MaterialDesc`]: `Kd` → diffuse, `map_Kd` → textured diffuse (sRGB-decoded like
-//! every albedo texture), `Ks` → mirror reflectance, `Ke` → emitted radiance; `Ns`, `illum`
-//! and the rest have no counterpart in the seed's material model and are ignored. Phong's
+//! every albedo texture), `Ks` → mirror reflectance, `Ke` → emitted radiance; the
+//! transparency models (`illum 4, 6, 7`, `Ni`, `d`, `Tf`) → glass and the PBR extension's
+//! `Pm`/`Pr` → a metal ([`mtl_surface`], each with a warning where it approximates); `Ns`
+//! and the rest have no counterpart and are ignored. Phong's
 //! `Ks` is not a mirror reflectance, so a physically tidy scene should set it on purpose;
 //! the usual exporter values (`Kd + Ks > 1`) are clamped with a warning like any material.
 //!
@@ -269,6 +271,7 @@ fn add_mtl_material(scene: &mut SceneDesc, m: &tobj::Material, stem: &str, base_
         emitted: rgb(m.emissive),
         ..MaterialDesc::default()
     };
+    mtl_surface::apply(m, &mut desc, &mut scene.warnings);
     if let Some(w) = desc.conserve_energy(&scene.textures) {
         scene.warnings.push(w);
     }
@@ -374,5 +377,6 @@ fn fields_with_columns(line: &str) -> impl Iterator<Item = (usize, &str)> {
 }
 
 mod mtl;
+mod mtl_surface;
 #[cfg(test)]
 mod tests;

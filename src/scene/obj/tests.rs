@@ -187,3 +187,48 @@ fn obj_without_a_triangle_is_not_a_scene() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// MTL glass (`illum 4/6/7`, `Ni`, `Tf`, or `d` < 1 with `Ni`) becomes a dielectric and
+/// the PBR extension's `Pm`/`Pr` a GGX conductor, each approximation named in a warning;
+/// `illum 3` keeps `Ks` as the mirror.
+#[test]
+fn mtl_glass_and_metal_map_to_surfaces() {
+    use crate::scene::surface::{ConductorDesc, DielectricDesc, Surface};
+    let dir = temp_dir("mtl-surfaces");
+    let mtl = "newmtl glass\nKd 0 0 0\nNi 1.45\nillum 7\nTf 0.9 1 0.8\n\n\
+               newmtl window\nKd 0.5 0.5 0.5\nNi 1.52\nd 0.2\nillum 2\n\n\
+               newmtl noni\nillum 4\n\n\
+               newmtl gold\nKd 1 0.8 0.4\nPm 1\nPr 0.4\n\n\
+               newmtl half\nKd 0.8 0.8 0.8\nPm 0.5\n\n\
+               newmtl mirror\nKd 0.1 0.1 0.1\nKs 0.7 0.7 0.7\nillum 3\n\n\
+               newmtl coat\nKd 0.5 0.5 0.5\nPr 0.3\n";
+    std::fs::write(dir.join("m.mtl"), mtl).unwrap();
+    let names = ["glass", "window", "noni", "gold", "half", "mirror", "coat"];
+    let mut obj = String::from("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n");
+    for n in names {
+        obj.push_str(&format!("usemtl {n}\nf 1 2 3\n"));
+    }
+    std::fs::write(dir.join("s.obj"), obj).unwrap();
+    let s = load_scene(&dir.join("s.obj")).unwrap();
+    let m = |n: &str| s.materials.iter().find(|m| m.name == format!("s/{n}")).unwrap_or_else(|| panic!("{n}: {:?}", s.materials));
+    let warned = |n: &str, what: &str| s.warnings.iter().any(|w| w.contains(&format!("`s/{n}`")) && w.contains(what));
+    let glass = DielectricDesc { ior: 1.45, transmittance: Vec3::new(0.9, 1.0, 0.8), ..DielectricDesc::default() };
+    assert_eq!(m("glass").surface, Surface::Dielectric(glass));
+    assert!(!warned("glass", "dielectric"), "black Kd: nothing dropped, nothing to say: {:?}", s.warnings);
+    assert_eq!(m("window").surface, Surface::Dielectric(DielectricDesc { ior: 1.52, ..DielectricDesc::default() }));
+    assert_eq!(m("window").diffuse, Albedo::Constant(Vec3::ZERO));
+    assert!(warned("window", "dropped"), "{:?}", s.warnings);
+    assert_eq!(m("noni").surface, Surface::Dielectric(DielectricDesc::default()));
+    assert!(warned("noni", "ior 1.5"), "{:?}", s.warnings);
+    let gold = ConductorDesc { alpha: 0.4 * 0.4, reflectance: Vec3::new(1.0, 0.8, 0.4), ..ConductorDesc::default() };
+    let Surface::Conductor(c) = m("gold").surface else { panic!("{:?}", m("gold").surface) };
+    assert!((c.alpha - gold.alpha).abs() < 1e-6 && c.reflectance == gold.reflectance && (c.eta, c.k) == (gold.eta, gold.k), "{c:?}");
+    assert_eq!(m("gold").diffuse, Albedo::Constant(Vec3::ZERO));
+    assert!(warned("gold", "approximated as a GGX conductor"), "{:?}", s.warnings);
+    assert!(matches!(m("half").surface, Surface::Conductor(c) if c.reflectance == Vec3::splat(0.4) && c.alpha == 0.0));
+    assert_eq!(m("half").diffuse, Albedo::Constant(Vec3::splat(0.4)));
+    assert_eq!((m("mirror").surface.clone(), m("mirror").reflective), (Surface::Seed, Vec3::splat(0.7)));
+    assert_eq!(m("coat").surface, Surface::Seed);
+    assert!(warned("coat", "`Pr` (roughness) without `Pm`"), "{:?}", s.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
