@@ -117,7 +117,7 @@ fn merged(a: &Common, b: &Common) -> Common {
 pub fn main_with(cli: Cli) -> Result<()> {
     // `stages`, `compare` and `report` take none of the run flags: given before them, they
     // used to be ignored silently (`photonlab --out X compare a b` still wrote to runs/).
-    if matches!(&cli.command, Some(Command::Stages | Command::Compare { .. } | Command::Report { .. })) {
+    if matches!(&cli.command, Some(Command::Stages | Command::Compare { .. } | Command::Report { .. } | Command::ExportMitsuba { .. })) {
         let given = cli.common.given();
         if !given.is_empty() {
             bail!("{} do(es) not apply to this command; `photonlab <command> --help` lists its options", given.join(", "));
@@ -143,6 +143,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
         }
         Some(Command::Compare { a, b, out, name, exposure }) => return super::sweep_cmds::compare(a, b, out.as_deref(), name.as_deref(), *exposure),
         Some(Command::Report { dir, metric }) => return super::sweep_cmds::report(dir, *metric),
+        Some(Command::ExportMitsuba { scene, out, size, spp }) => return crate::scene::mitsuba_export::command(scene, out, size.as_deref(), *spp),
         Some(Command::Slurm { experiment, script, cpus_per_task, common }) => {
             return super::sweep_cmds::slurm(experiment, script.as_deref(), *cpus_per_task, &merged(&cli.common, common));
         }

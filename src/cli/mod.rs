@@ -68,6 +68,19 @@ pub enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Write a scene (any format photonlab reads) as a Mitsuba 3 XML scene with the same
+    /// meaning, its meshes and images in a folder named after OUT beside it
+    /// (docs/mitsuba_scenes.md, "Export").
+    ExportMitsuba {
+        scene: PathBuf,
+        out: PathBuf,
+        /// Film size (default: the scene's, else 256 x 256).
+        #[arg(long, num_args = 2, value_names = ["W", "H"])]
+        size: Option<Vec<u32>>,
+        /// Sampler's samples per pixel (default: the scene's, else 64).
+        #[arg(long, value_name = "N")]
+        spp: Option<u32>,
+    },
     /// Compare two renders (run directories or EXR files): side-by-side PNG, error map of
     /// A against B, and the metrics.
     Compare {

@@ -6,6 +6,7 @@ pub mod desc;
 pub mod light_desc;
 pub mod load;
 pub mod mitsuba;
+pub mod mitsuba_export;
 pub mod needs;
 pub mod obj;
 pub mod ron_scene;
