@@ -324,7 +324,7 @@ fn embedded_scene_only_for_the_default_experiment() {
 fn png_reference_is_refused() {
     let out = tmp("pngref");
     let exp = repo().join("experiments/cornell_mirror.ron");
-    let png = repo().join("refs/reflective_ring_ref.png");
+    let png = repo().join("refs/reflective_ring_photonlab_path.png");
     let o = photonlab(
         &["run", exp.to_str().unwrap(), "--size", "8", "8", "--reference", png.to_str().unwrap(), "--out", out.join("runs").to_str().unwrap(), "-q"],
         &repo(),

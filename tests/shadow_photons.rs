@@ -231,7 +231,7 @@ fn shadow_rays_picture_marks_the_penumbra_only() {
 fn antiphotons_drive_the_shadow_test() {
     for (scene, reference, umbra) in [
         ("../scenes/cornell_box_reflective_sphere.obj", "refs/cornell_box_reflective_sphere_ref.exr", false),
-        ("../scenes/reflective_ring.obj", "refs/reflective_ring_ref.exr", true),
+        ("../scenes/reflective_ring.obj", "refs/reflective_ring_photonlab_path.exr", true),
     ] {
         let reference = read_exr(&repo().join(reference)).unwrap();
         let run = |test: &str| {

@@ -32,7 +32,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 SCENES = {
     "cornell_mirror": ("scenes/cornell_box_reflective_sphere.obj", "refs/cornell_box_reflective_sphere_ref.exr"),
-    "ring": ("scenes/reflective_ring.obj", "refs/reflective_ring_ref.exr"),
+    "ring": ("scenes/reflective_ring.obj", "refs/reflective_ring_photonlab_path.exr"),
 }
 
 

@@ -243,3 +243,25 @@ fn inexpressible_scenes_are_refused() {
     assert!(err.contains("from behind"), "a light inside the box: {err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Each shipped scene's Mitsuba reference is there with its metadata: the scene it was
+/// rendered from, a size the EXR has, its measured noise (two renders of half the
+/// samples with different seeds) well below its signal, and the command that remakes it.
+#[test]
+fn shipped_scenes_have_mitsuba_references() {
+    for name in ["cornell_glass", "point_lens", "metal_ring", "sds", "environment_constant", "environment_map", "reflective_ring"] {
+        let meta_path = repo().join(format!("refs/{name}_mitsuba_ref_meta.json"));
+        let text = std::fs::read_to_string(&meta_path).unwrap_or_else(|e| panic!("{}: {e}", meta_path.display()));
+        let meta: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let scene = meta["scene"].as_str().unwrap();
+        assert!(repo().join(scene).exists() && scene.contains(name), "{name}: {scene}");
+        assert!(meta["integrator"].as_str().unwrap().starts_with("mitsuba 3."), "{name}: {}", meta["integrator"]);
+        assert!(meta["command"].as_str().unwrap().starts_with("python scripts/mitsuba_reference/"), "{name}");
+        let film = crate::film::read_exr(&repo().join(format!("refs/{name}_mitsuba_ref.exr"))).unwrap();
+        let size = [meta["resolution"][0].as_u64().unwrap(), meta["resolution"][1].as_u64().unwrap()];
+        assert_eq!([film.width as u64, film.height as u64], size, "{name}");
+        let mean = film.pixels.iter().map(|p| (p.x + p.y + p.z) as f64 / 3.0).sum::<f64>() / film.pixels.len() as f64;
+        let noise = meta["est_ref_rmse"].as_f64().unwrap();
+        assert!(mean > 0.01 && noise > 0.0 && noise < 0.02 * mean.max(0.25), "{name}: mean {mean}, est. noise {noise}");
+    }
+}
