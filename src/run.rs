@@ -148,7 +148,9 @@ pub fn direct_light_note(exp: &Experiment, scene: &Scene) -> Option<String> {
         return None;
     }
     if n > RATIO_MAX_TRIS {
-        return Some(format!("direct_light: ratio needs at most {RATIO_MAX_TRIS} emitting triangles and this scene has {n}: direct light used the MIS estimator"));
+        return Some(format!(
+            "direct_light: ratio needs at most {RATIO_MAX_TRIS} emitting triangles and this scene has {n}: direct light used the MIS estimator"
+        ));
     }
     (!scene.sources.area_only()).then(|| {
         "direct_light: ratio applies to the emissive triangles only: the point, spot and directional lights take one shadow ray each (a delta light has nothing to take a ratio over), the environment its MIS estimator".to_string()

@@ -48,7 +48,11 @@ fn diffuse_knot_matches_mitsuba() {
 fn path_traced_with_noise(scene: &str, defines: &[(&str, &str)], reference: &str, (w, h): (u32, u32), spp: u32) -> ([f64; 3], f64, f64) {
     let path = repo().join(scene);
     let render = |seed: u64, spp: u32| {
-        let mut exp = Experiment::from_str(&format!("(scene: {:?}, resolution: ({w}, {h}), seed: {seed}, stages: (shade: path(spp: {spp})))", path.display().to_string()), &path).unwrap();
+        let mut exp = Experiment::from_str(
+            &format!("(scene: {:?}, resolution: ({w}, {h}), seed: {seed}, stages: (shade: path(spp: {spp})))", path.display().to_string()),
+            &path,
+        )
+        .unwrap();
         exp.scene_defines = defines.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect::<BTreeMap<_, _>>();
         let (scene, _) = photonlab::run::load_scene(&exp).unwrap_or_else(|e| panic!("{e:#}"));
         photonlab::run::execute(&exp, scene, 0.0, &Default::default()).unwrap().film
@@ -114,7 +118,8 @@ fn one_sided_diffuse_is_black_from_behind() {
         );
         let path = dir.join("s.xml");
         std::fs::write(&path, xml).unwrap();
-        let exp = Experiment::from_str(&format!("(scene: {:?}, resolution: (8, 8), stages: (shade: path(spp: 4)))", path.display().to_string()), &path).unwrap();
+        let exp =
+            Experiment::from_str(&format!("(scene: {:?}, resolution: (8, 8), stages: (shade: path(spp: 4)))", path.display().to_string()), &path).unwrap();
         let (scene, _) = photonlab::run::load_scene(&exp).unwrap();
         photonlab::run::execute(&exp, scene, 0.0, &Default::default()).unwrap().film.mean()
     };

@@ -69,8 +69,8 @@ mod tests {
 
     /// The pdf integrates to 1 over the hemisphere, f is reciprocal, the sampled weights
     /// are f·cos/pdf, and a rough conductor of F = 1 reflects all but what single
-    /// scattering loses (its albedo ∫ f cos dωi is the mean sampled weight, ≤ 1 and ≥
-    /// 0.9 for α ≤ 0.5).
+    /// scattering loses (its albedo ∫ f cos dωi is the mean sampled weight, ≤ 1, ≥ 0.9
+    /// for α ≤ 0.2).
     #[test]
     fn rough_conductor_is_normalised_reciprocal_and_near_white() {
         let mut rng = Rng::new(3, StreamKey::Other { purpose: 43, index: 0 });
@@ -80,8 +80,13 @@ mod tests {
                 let wo = Vec3::new(theta.sin(), 0.0, theta.cos());
                 let n = if alpha < 0.1 { 1500 } else { 600 };
                 let axis = Vec3::new(-wo.x, -wo.y, wo.z); // the mirror direction
+                // The pdf's mass is what the sampler keeps: GGX's long tail sends some
+                // reflections below the surface (3.8 % of the normals at α = 0.2 tilt past
+                // 45°, P(tan²θm > 1) = α²/(1 + α²)), which are absorbed.
                 let total = integrate_sphere_about(axis, |wi| c.eval(wo, wi).1 as f64, n);
-                assert!((total - 1.0).abs() < 0.02, "α {alpha} θ {theta}: ∫ pdf {total}");
+                let m_kept = 20_000;
+                let kept = (0..m_kept).filter(|_| c.sample(wo, rng.vec2()).is_some()).count() as f64 / m_kept as f64;
+                assert!((total - kept).abs() < 0.01, "α {alpha} θ {theta}: ∫ pdf {total}, sampler keeps {kept}");
                 let albedo = integrate_sphere_about(axis, |wi| (c.eval(wo, wi).0.x * wi.z.max(0.0)) as f64, n);
                 let (mut mean, m) = (0.0f64, 50_000);
                 for _ in 0..m {
@@ -94,7 +99,16 @@ mod tests {
                 }
                 mean /= m as f64;
                 assert!((mean - albedo).abs() < 0.01, "α {alpha} θ {theta}: sampled albedo {mean} vs ∫ f cos {albedo}");
-                assert!(albedo <= 1.001 && albedo > if theta > 1.0 { 0.85 } else { 0.9 }, "α {alpha} θ {theta}: albedo {albedo}");
+                // Single scattering loses what would bounce again among the facets (Heitz
+                // et al. 2016): little at α ≤ 0.2, about a third at α = 0.5.
+                let floor = if alpha > 0.3 {
+                    0.6
+                } else if theta > 1.0 {
+                    0.85
+                } else {
+                    0.9
+                };
+                assert!(albedo <= 1.001 && albedo > floor, "α {alpha} θ {theta}: albedo {albedo}");
             }
             let (a, b) = (Vec3::new(0.3, 0.2, 0.93).normalize(), Vec3::new(-0.5, 0.1, 0.86).normalize());
             assert!((c.eval(a, b).0 - c.eval(b, a).0).abs().max_element() < 1e-5 * c.eval(a, b).0.max_element());

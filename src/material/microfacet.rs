@@ -65,11 +65,13 @@ impl Ggx {
     /// The distribution of normals visible from ωo: D_ωo(ωm) = G₁(ωo) max(0, ωo·ωm) D(ωm)
     /// / |cos θo|; it integrates to 1 over ωm (Heitz 2014, Eq. 18).
     pub fn d_visible(&self, wo: Vec3, wm: Vec3) -> f32 {
-        let cos_o = wo.z.abs();
-        if cos_o == 0.0 {
+        // ωo below the macro-surface (inside a rough dielectric) sees the mirrored
+        // configuration; facets turned away from it are hidden (the max, not |·|).
+        let wo = if wo.z < 0.0 { -wo } else { wo };
+        if wo.z == 0.0 {
             return 0.0;
         }
-        self.g1(wo) * wo.dot(wm).abs() * self.d(wm) / cos_o
+        self.g1(wo) * wo.dot(wm).max(0.0) * self.d(wm) / wo.z
     }
 
     /// A normal distributed as [`Self::d_visible`] for ωo (Heitz 2018, listing 1): the
