@@ -40,7 +40,7 @@ fn antiphotons_cancel_exactly_behind_occluders() {
 /// (docs/antiphotons.md). The equality is checked on the part the two castings differ in, the photon
 /// (global) term alone (direct light comes from the same shadow rays in both), against a
 /// bound from the seed-to-seed spread of each casting's mean. `compare` box-downsamples
-/// the 500x500 references to 32x32.
+/// the references (500x500 Cornell boxes, the ring's 128x128 Mitsuba render) to 32x32.
 #[test]
 fn antiphoton_images_match_standard_casting() {
     const SEEDS: u64 = 4;
@@ -49,7 +49,7 @@ fn antiphoton_images_match_standard_casting() {
     for (scene, reference_name, n_eq) in [
         ("cornell_box_diffuse_sphere.obj", "cornell_box_diffuse_sphere", 20_000u64),
         ("cornell_box_reflective_sphere.obj", "cornell_box_reflective_sphere", 20_000),
-        ("reflective_ring.obj", "reflective_ring", 200_000),
+        ("reflective_ring.obj", "reflective_ring_mitsuba", 200_000),
     ] {
         let run = |casting: &str, n: u64, terms: &str, seed: u64| {
             let s = format!("photons: {casting}(count: {n}, caustic_count: 0), shade: photon_direct_vis(spp: 4, shadow_samples: 4, terms: {terms})");

@@ -79,7 +79,7 @@ fn camera_inside_closed_box_without_light_is_black() {
         // nothing emitting, the plan leaves photon casting out.
         if v.photon_based {
             let skipped = out.report.skipped.iter().find(|s| s.stage == "photons");
-            assert!(skipped.is_some_and(|s| s.reason.contains("no emissive face")), "{}: {:?}", v.name, out.report.skipped);
+            assert!(skipped.is_some_and(|s| s.reason.contains("no light")), "{}: {:?}", v.name, out.report.skipped);
         }
     }
 }

@@ -174,7 +174,7 @@ fn a_scene_without_lights_is_black_with_a_note_in_report_json() {
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.join("report.json")).unwrap()).unwrap();
     let skipped = json["skipped"].as_array().unwrap();
     let photons = skipped.iter().find(|s| s["stage"] == "photons").expect("photons skipped");
-    assert_eq!(photons["reason"], "the scene has no emissive face: no photons to cast");
+    assert_eq!(photons["reason"], "the scene has no light: no photons to cast");
     assert!(json["notes"].as_array().unwrap().iter().any(|n| n == photonlab::run::NO_LIGHTS_NOTE), "{}", json["notes"]);
     assert!(out.film.pixels.iter().all(|p| *p == Vec3::ZERO), "an unlit scene on a black backdrop is black");
     let _ = std::fs::remove_dir_all(&dir);

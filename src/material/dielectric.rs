@@ -179,7 +179,7 @@ mod tests {
                     rad += sample_smooth(wo, eta, &WHITE, u, Transport::Radiance).map_or(0.0, |s| s.weight.x as f64);
                 }
                 assert!((imp / n as f64 - 1.0).abs() < 1e-6, "eta {eta} θ {theta}: {}", imp / n as f64);
-                let t = fresnel::refract(wo, Vec3::Z, eta).map_or(0.0, |(_, e)| ((1.0 - r) / (e * e) as f64));
+                let t = fresnel::refract(wo, Vec3::Z, eta).map_or(0.0, |(_, e)| (1.0 - r) / (e * e) as f64);
                 assert!((rad / n as f64 - (r + t)).abs() < 0.01, "eta {eta} θ {theta}: {} vs {}", rad / n as f64, r + t);
             }
         }
